@@ -1,0 +1,44 @@
+"""parastab: dynamic stability of a nonrigid parachute and payload system.
+
+An implementation of D. F. Wolf, "Dynamic Stability of a Nonrigid Parachute and Payload
+System", J. Aircraft 8(8), 1971, with a Rust core. Start with :func:`paper_sample` or one
+of the ``System.from_*`` entry points.
+
+``parastab.reference`` is the pure-Python reference implementation that every Rust
+result is checked against.
+"""
+
+from __future__ import annotations
+
+from . import aero, events
+from ._core import __version__
+from ._errors import ParameterError, SimulationError
+from .model import (
+    STATE_NAMES,
+    constraint_residual,
+    pitched_state,
+    reference_state,
+    rhs,
+    riser_force,
+)
+from .simulate import SimulationResult, simulate
+from .system import I1Convention, System, paper_sample
+
+__all__ = [
+    "STATE_NAMES",
+    "I1Convention",
+    "ParameterError",
+    "SimulationError",
+    "SimulationResult",
+    "System",
+    "__version__",
+    "aero",
+    "constraint_residual",
+    "events",
+    "paper_sample",
+    "pitched_state",
+    "reference_state",
+    "rhs",
+    "riser_force",
+    "simulate",
+]

@@ -1,0 +1,65 @@
+"""Type stubs of the compiled core, ``parastab._core``. Use the public API instead."""
+
+from collections.abc import Mapping, Sequence
+from typing import Any, final
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "STATE_NAMES",
+    "CoreSystem",
+    "DenseOutput",
+    "__version__",
+    "aero_eval",
+    "constraint_residual",
+    "dimensionless_from_physical",
+    "dimensionless_from_ratios",
+    "rhs",
+    "simulate",
+]
+__version__: str
+STATE_NAMES: list[str]
+
+@final
+class CoreSystem:
+    def __new__(
+        cls,
+        dimensionless: Mapping[str, float],
+        aero_parachute: Mapping[str, Any],
+        aero_payload: Mapping[str, Any],
+        check_equilibrium: bool = True,
+    ) -> CoreSystem: ...
+    def derived(self) -> dict[str, float]: ...
+
+def dimensionless_from_ratios(
+    params: Mapping[str, float], i1_convention: str
+) -> dict[str, float]: ...
+def dimensionless_from_physical(params: Mapping[str, float]) -> tuple[dict[str, float], float]: ...
+def aero_eval(
+    model: Mapping[str, Any], alpha: Sequence[float]
+) -> tuple[list[float], list[float], list[float]]: ...
+def rhs(system: CoreSystem, y: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]: ...
+def constraint_residual(system: CoreSystem, y: NDArray[np.float64]) -> NDArray[np.float64]: ...
+
+@final
+class DenseOutput:
+    def __call__(self, t: Sequence[float]) -> NDArray[np.float64]: ...
+    @property
+    def t_span(self) -> tuple[float, float]: ...
+
+def simulate(
+    system: CoreSystem,
+    t0: float,
+    tf: float,
+    y0: NDArray[np.float64],
+    rtol: float,
+    atol: float,
+    t_eval: Sequence[float] | None,
+    dense_output: bool,
+    events: Sequence[tuple[str, float, int, bool, int]],
+    max_step: float,
+    first_step: float | None,
+    max_steps: int,
+    euler_guard: float,
+) -> dict[str, Any]: ...

@@ -1,0 +1,75 @@
+"""Built-in events for :func:`parastab.simulate`, located on the dense output in Rust.
+
+Each constructor returns an :class:`Event`; pass a sequence of them as ``events=``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ._errors import ParameterError, check_positive
+from .model import STATE_NAMES
+
+__all__ = ["Event", "angle", "divergence", "ground", "riser_slack"]
+
+_STATES = STATE_NAMES
+
+
+@dataclass(frozen=True)
+class Event:
+    """An event to locate. Build one with the functions of this module.
+
+    Attributes
+    ----------
+    kind : {"angle", "divergence", "riser_slack", "ground"}
+    value : float
+        The threshold: radians for angles, units of L for the ground.
+    state : int
+        The state index watched by an "angle" event, else -1.
+    terminal : bool
+        Whether the first crossing stops the run.
+    direction : {-1, 0, 1}
+        Which crossings count: falling, either, rising (solve_ivp's convention).
+    """
+
+    kind: str
+    value: float
+    state: int
+    terminal: bool
+    direction: int
+
+    def as_core(self) -> tuple[str, float, int, bool, int]:
+        """The tuple the Rust core takes."""
+        return (self.kind, self.value, self.state, self.terminal, self.direction)
+
+
+def _degrees(name: str, degrees: float, upper: float) -> float:
+    d = check_positive(name, degrees)
+    if not d < upper:
+        raise ParameterError(f"{name} = {degrees!r} is out of range; it must be in (0, {upper:g})")
+    return math.radians(d)
+
+
+def divergence(degrees: float = 60.0, *, terminal: bool = True) -> Event:
+    """Any body's |θj|, or the payload's total angle from the vertical, reaches ``degrees``."""
+    return Event("divergence", _degrees("degrees", degrees, 90.0), -1, bool(terminal), 1)
+
+
+def angle(state: str, degrees: float, *, terminal: bool = True) -> Event:
+    """|y[state]| reaches ``degrees``; ``state`` is an angle's name, e.g. "th3" or "phi1"."""
+    if state not in _STATES[12:21]:
+        raise ParameterError(
+            f"state = {state!r} is out of range; it must be one of {_STATES[12:21]}"
+        )
+    return Event("angle", _degrees("degrees", degrees, 360.0), _STATES.index(state), terminal, 1)
+
+
+def riser_slack(*, terminal: bool = False) -> Event:
+    """The riser force falls through zero: the rigid riser would be pushing (model.md §7)."""
+    return Event("riser_slack", 0.0, -1, bool(terminal), -1)
+
+
+def ground(altitude: float, *, terminal: bool = True) -> Event:
+    """The payload CG reaches the ground, ``altitude`` (units of L) below the start."""
+    return Event("ground", check_positive("altitude", altitude), -1, bool(terminal), 1)

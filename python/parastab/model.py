@@ -1,0 +1,91 @@
+"""The nonlinear two-body model: states, the right-hand side and the riser force.
+
+Backed by the Rust core (``parastab-core``'s ``model``); ``parastab.reference.model`` is
+its pure-Python twin.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from ._errors import ParameterError, check_finite
+from .system import System
+
+__all__ = [
+    "STATE_NAMES",
+    "constraint_residual",
+    "pitched_state",
+    "reference_state",
+    "rhs",
+    "riser_force",
+]
+
+#: The 24 states, in order (model.md §2, §4): body velocities u, v, w of the parachute (1)
+#: and payload (3); angular velocities p, q of parachute, riser (2) and payload; Euler
+#: angles ψ, θ, φ of each; and the parachute CG position x, y, z (z down), in units of L.
+STATE_NAMES: tuple[str, ...] = tuple(_core.STATE_NAMES)
+
+
+def _state(y: ArrayLike, name: str = "y") -> NDArray[np.float64]:
+    try:
+        arr = np.ascontiguousarray(y, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be an array of 24 real numbers") from None
+    if arr.shape != (len(STATE_NAMES),):
+        raise ParameterError(
+            f"{name} has shape {arr.shape}; it must have shape (24,), ordered as STATE_NAMES"
+        )
+    return arr
+
+
+def _system(system: object) -> System:
+    if not isinstance(system, System):
+        raise ParameterError(f"system must be a parastab.System, got {type(system).__name__}")
+    return system
+
+
+def reference_state(system: System) -> NDArray[np.float64]:
+    """Steady vertical descent (Eq. 26): w1 = w3 = 1 and every other state 0."""
+    _system(system)
+    y = np.zeros(len(STATE_NAMES))
+    y[STATE_NAMES.index("w1")] = y[STATE_NAMES.index("w3")] = 1.0
+    return y
+
+
+def pitched_state(system: System, degrees: float) -> NDArray[np.float64]:
+    """The whole system pitched by ``degrees`` with its velocity still vertical.
+
+    Every body has θ = θ0, u = −sin θ0 and w = cos θ0 (model.md §6 item 6): the initial
+    condition of Eq. 35 and Fig. 9. It satisfies the riser constraint exactly.
+    """
+    theta = math.radians(check_finite("degrees", degrees))
+    if not abs(theta) < math.pi / 2:
+        raise ParameterError(f"degrees = {degrees!r} is out of range; it must be in (-90, 90)")
+    y = reference_state(system)
+    for body in ("1", "3"):
+        y[STATE_NAMES.index("u" + body)] = -math.sin(theta)
+        y[STATE_NAMES.index("w" + body)] = math.cos(theta)
+    for body in ("1", "2", "3"):
+        y[STATE_NAMES.index("th" + body)] = theta
+    return y
+
+
+def rhs(system: System, y: ArrayLike) -> NDArray[np.float64]:
+    """dy/dt* at state ``y`` (shape (24,), ordered as STATE_NAMES), model.md §4."""
+    dy, _ = _core.rhs(_system(system)._core, _state(y))
+    return dy
+
+
+def riser_force(system: System, y: ArrayLike) -> float:
+    """The riser force f = F2/(½ ρ C0² A1) at state ``y``; negative means the riser pushes."""
+    _, f = _core.rhs(_system(system)._core, _state(y))
+    return f
+
+
+def constraint_residual(system: System, y: ArrayLike) -> NDArray[np.float64]:
+    """The velocity-form riser constraint's residual (Eq. 8) at ``y``, in Earth axes."""
+    return _core.constraint_residual(_system(system)._core, _state(y))

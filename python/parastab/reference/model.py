@@ -1,0 +1,594 @@
+"""The nonlinear parachute–riser–payload model, in pure Python (model.md §1–4, Eqs. 1–17).
+
+This is the oracle for ``parastab-core``'s ``model`` module. It deliberately takes another
+route through the algebra: where the core eliminates the riser force with one 3×3 solve,
+this module solves for all 13 unknowns at once,
+
+    (u1', v1', w1', p1', q1', u3', v3', w3', p3', q3', q2', p2', f),
+
+from the ten dimensionless dynamic equations of model.md §4 (Eqs. 11–12) and the three
+components of the differentiated velocity constraint (Eq. 8 differentiated, model.md §2),
+as one 13×13 linear system.
+
+State order (``STATE_NAMES``), all dimensionless (model.md §4), angles in radians::
+
+    u1 v1 w1 u3 v3 w3 p1 q1 p2 q2 p3 q3 psi1 th1 phi1 psi2 th2 phi2 psi3 th3 phi3 x y z
+
+Formulation details a compiled twin must share
+----------------------------------------------
+*Air loads.* For air velocity (u, v, w) in body axes, s = hypot(u, v), c² = u² + v² + w²,
+α = atan2(s, w). The lateral load is −fn·(u, v) with fn = (C_N(α)/α)·(α/s)·c², where
+
+- if w > 0 and s² < 1e-8·w²: α/s = (1 − x² / 3 + x⁴ / 5) / w, x² = s²/w² (the series of
+  atan(x)/x; the next term, x⁶/7 < 2e-25, is below rounding);
+- else if s = 0: the lateral load is 0 (no lateral velocity, no direction to push);
+- else: the lateral load is −C_N(α)·c²·(u/s, v/s), the same quantity written so that it
+  cannot overflow when s is tiny and w ≤ 0.
+
+The axial load is −C_T(α)·c².
+
+*Exact equilibrium.* The reference state must give a right-hand side of exactly 0.0. With
+the riser force written f = f0 + φ, f0 = C_T1(0) − r1g·CT0 (model.md §4), each force is
+grouped into terms that vanish exactly there:
+
+- axial loads as −[C_T(α)c² − C_T(0)], computed as −[(C_T(α) − C_T(0))c² + C_T(0)(c² − 1)];
+- gravity along z as r_jg·CT0·(B33 − 1), the riser's as f0·(BR3 − 1) and f0·(BS3 − 1);
+- what is left over is the constant imbalance of the payload axial equation,
+  ε = (r1g + r3g)·CT0 − (C_T1(0) + rA·C_T3(0)), zero when CT0 was built as
+  CT1 + rA·CT3 (the parachute's leftover, −C_T1(0) + r1g·CT0 + f0, is zero by the
+  definition of f0).
+
+In exact arithmetic this is the model of model.md §4 unchanged; the 13×13 system is then
+solved for φ in place of f.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Final, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._errors import ParameterError, check_finite
+from .aero import PreparedAero, prepare
+
+__all__ = [
+    "N_DYNAMIC_STATES",
+    "N_STATES",
+    "STATE_NAMES",
+    "constraint_residual",
+    "direction_cosines",
+    "jacobian",
+    "pitched_state",
+    "reference_state",
+    "rhs",
+    "riser_force",
+]
+
+FloatArray = NDArray[np.float64]
+
+STATE_NAMES: Final = (
+    "u1", "v1", "w1", "u3", "v3", "w3",
+    "p1", "q1", "p2", "q2", "p3", "q3",
+    "psi1", "th1", "phi1", "psi2", "th2", "phi2", "psi3", "th3", "phi3",
+    "x", "y", "z",
+)  # fmt: skip
+"""The 24 state names, in state-vector order."""
+
+N_STATES: Final = 24
+"""Length of the state vector: 21 integrated states plus the parachute CG position."""
+
+N_DYNAMIC_STATES: Final = 21
+"""The states the right-hand side depends on (all but x, y, z)."""
+
+# Below this value of (s/w)², α/s comes from its series (see the module docstring).
+_SERIES_SWITCH: Final = 1e-8
+
+
+class SystemLike(Protocol):
+    """What the model reads from a system: ``parastab.System`` or ``ReferenceSystem``."""
+
+    @property
+    def dimensionless(self) -> Mapping[str, float]:
+        """k1 i1 k3 i3 r1 r2 r3 r4 rA r1g r3g CT0 (model.md §4)."""
+        ...
+
+    @property
+    def aero_parachute(self) -> Any:
+        """The parachute's coefficient model."""
+        ...
+
+    @property
+    def aero_payload(self) -> Any:
+        """The payload's coefficient model."""
+        ...
+
+
+# --------------------------------------------------------------------------------------
+# Parameters
+
+
+@dataclass(frozen=True)
+class _Model:
+    """The numbers the right-hand side needs, read and checked once."""
+
+    k1: float
+    i1: float
+    k3: float
+    i3: float
+    r1: float
+    r2: float
+    r3: float
+    r4: float
+    ra: float  # rA
+    r1g: float
+    r3g: float
+    ct0: float  # CT0
+    aero1: PreparedAero
+    aero3: PreparedAero
+    ct1_0: float
+    ct3_0: float
+    f0: float
+    balance: float
+
+
+_POSITIVE: Final = ("k1", "i1", "k3", "i3", "r1", "r2", "r3", "rA")
+_ALL_KEYS: Final = ("k1", "i1", "k3", "i3", "r1", "r2", "r3", "r4", "rA", "r1g", "r3g", "CT0")
+
+
+def _prepare(system: SystemLike) -> _Model:
+    """Read the dimensionless set and the coefficient models of ``system``."""
+    try:
+        d = system.dimensionless
+        aero_parachute = system.aero_parachute
+        aero_payload = system.aero_payload
+    except AttributeError as exc:
+        raise ParameterError(
+            f"system = {system!r} is not a system: it needs dimensionless, aero_parachute "
+            "and aero_payload"
+        ) from exc
+    values: dict[str, float] = {}
+    for key in _ALL_KEYS:
+        if key not in d:
+            raise ParameterError(f"system.dimensionless lacks {key!r}")
+        value = float(d[key])
+        if not math.isfinite(value):
+            raise ParameterError(
+                f"{key} = {value!r} is not finite; it must be a finite real number"
+            )
+        values[key] = value
+    for key in _POSITIVE:
+        # These divide or scale the inertia terms; zero makes the 13×13 system singular
+        # (r2 = 0 is the degenerate riser of model.md §7).
+        if not values[key] > 0.0:
+            raise ParameterError(f"{key} = {values[key]!r} is out of range; it must be > 0")
+    aero1 = prepare(aero_parachute)
+    aero3 = prepare(aero_payload)
+    ct1_0 = aero1.ct(0.0)
+    ct3_0 = aero3.ct(0.0)
+    v = values
+    return _Model(
+        k1=v["k1"],
+        i1=v["i1"],
+        k3=v["k3"],
+        i3=v["i3"],
+        r1=v["r1"],
+        r2=v["r2"],
+        r3=v["r3"],
+        r4=v["r4"],
+        ra=v["rA"],
+        r1g=v["r1g"],
+        r3g=v["r3g"],
+        ct0=v["CT0"],
+        aero1=aero1,
+        aero3=aero3,
+        ct1_0=ct1_0,
+        ct3_0=ct3_0,
+        f0=ct1_0 - v["r1g"] * v["CT0"],
+        # The same operation order as CT0 = CT1 + rA·CT3, so ε is 0.0 for such a set.
+        balance=(v["r1g"] + v["r3g"]) * v["CT0"] - (ct1_0 + v["rA"] * ct3_0),
+    )
+
+
+# --------------------------------------------------------------------------------------
+# Kinematics
+
+
+def _dcm(psi: float, theta: float, phi: float) -> FloatArray:
+    cps, sps = math.cos(psi), math.sin(psi)
+    cth, sth = math.cos(theta), math.sin(theta)
+    cph, sph = math.cos(phi), math.sin(phi)
+    return np.array(
+        [
+            [cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps],
+            [cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps],
+            [-sth, sph * cth, cph * cth],
+        ]
+    )
+
+
+def direction_cosines(psi: float, theta: float, phi: float) -> FloatArray:
+    """Direction-cosine matrix B, body axes to Earth axes (model.md §1, Eq. 2).
+
+    Built from the Euler angles ψ (about z), θ (about y), φ (about x), in that order.
+
+    Parameters
+    ----------
+    psi, theta, phi : float
+        Euler angles, radians.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        B, so that a vector with body components v has Earth components B @ v.
+    """
+    return _dcm(float(psi), float(theta), float(phi))
+
+
+def _euler_rates(p: float, q: float, theta: float, phi: float) -> tuple[float, float, float]:
+    """(ψ', θ', φ') for body rates (p, q, 0), Eq. 3; singular at θ = ±90°."""
+    sph, cph = math.sin(phi), math.cos(phi)
+    cth = math.cos(theta)
+    return q * sph / cth, q * cph, p + q * sph * math.sin(theta) / cth
+
+
+# --------------------------------------------------------------------------------------
+# Aerodynamics (Eqs. 15–17)
+
+
+def _air_load(
+    aero: PreparedAero, ct_0: float, u: float, v: float, w: float
+) -> tuple[float, float, float]:
+    """Air load per unit dynamic pressure and area: (Fx, Fy, Fz + C_T(0)).
+
+    The axial component is returned shifted by C_T(0), so that it is exactly 0 in steady
+    vertical descent; the caller adds the constant back where it cancels.
+    """
+    s2 = u * u + v * v
+    w2 = w * w
+    c2 = s2 + w2
+    s = math.hypot(u, v)
+    alpha = math.atan2(s, w)
+    if w > 0.0 and s2 < _SERIES_SWITCH * w2:
+        # α/s from the series of atan(x)/x, x = s/w: no 0/0 at s = 0.
+        x2 = s2 / w2
+        alpha_over_s = (1.0 - x2 / 3.0 + x2 * x2 / 5.0) / w
+        fn = aero.cn_over_alpha(alpha) * alpha_over_s * c2
+        fx, fy = -fn * u, -fn * v
+    elif s == 0.0:
+        fx = fy = 0.0
+    else:
+        fn_s = aero.cn(alpha) * c2
+        fx, fy = -fn_s * (u / s), -fn_s * (v / s)
+    # c² − 1 = s² + (w − 1)(w + 1), which is exactly 0 at w = 1, s = 0.
+    dct = aero.ct(alpha) - ct_0
+    fz_shifted = -(dct * c2 + ct_0 * (s2 + (w - 1.0) * (w + 1.0)))
+    return fx, fy, fz_shifted
+
+
+# --------------------------------------------------------------------------------------
+# The 13×13 solve
+
+
+@dataclass(frozen=True)
+class _Solution:
+    """The unknowns of one right-hand-side evaluation, plus what the caller reuses."""
+
+    x: FloatArray  # u1' v1' w1' p1' q1' u3' v3' w3' p3' q3' q2' p2' φ
+    b1: FloatArray
+    b3: FloatArray
+    f: float
+
+
+def _state(y: ArrayLike) -> FloatArray:
+    arr = np.asarray(y, dtype=np.float64)
+    if arr.shape != (N_STATES,):
+        raise ParameterError(f"y has shape {arr.shape}; expected ({N_STATES},)")
+    return arr
+
+
+def _solve(m: _Model, y: FloatArray) -> _Solution:
+    (u1, v1, w1, u3, v3, w3, p1, q1, p2, q2, p3, q3) = (float(c) for c in y[:12])
+    psi1, th1, phi1, psi2, th2, phi2, psi3, th3, phi3 = (float(c) for c in y[12:21])
+    b1 = _dcm(psi1, th1, phi1)
+    b2 = _dcm(psi2, th2, phi2)
+    b3 = _dcm(psi3, th3, phi3)
+    riser_axis = b2[:, 2]
+    br = b1.T @ riser_axis  # Eq. 5
+    bs = b3.T @ riser_axis  # Eq. 7
+
+    fa1x, fa1y, fa1z = _air_load(m.aero1, m.ct1_0, u1, v1, w1)
+    # The payload's air velocity is taken at its centre of pressure, +r4 along z3.
+    fa3x, fa3y, fa3z = _air_load(m.aero3, m.ct3_0, u3 + m.r4 * q3, v3 - m.r4 * p3, w3)
+
+    mass1 = m.k1 * m.r1
+    inertia1 = m.i1 * m.r1 * m.r1
+    mass3 = m.k3 * m.r3 * m.ra
+    inertia3 = m.i3 * m.r3**3 * m.ra
+    g1 = m.r1g * m.ct0
+    g3 = m.r3g * m.ct0
+    f0 = m.f0
+
+    a = np.zeros((13, 13))
+    rhs = np.zeros(13)
+    # Unknown columns: 0 u1' 1 v1' 2 w1' 3 p1' 4 q1' 5 u3' 6 v3' 7 w3' 8 p3' 9 q3'
+    # 10 q2' 11 p2' 12 φ = f − f0.
+    # Parachute, Eqs. 12a–e.
+    a[0, 0] = mass1
+    a[0, 12] = -br[0]
+    rhs[0] = fa1x + g1 * b1[2, 0] + f0 * br[0] - mass1 * q1 * w1
+    a[1, 1] = mass1
+    a[1, 12] = -br[1]
+    rhs[1] = fa1y + g1 * b1[2, 1] + f0 * br[1] + mass1 * p1 * w1
+    a[2, 2] = mass1
+    a[2, 12] = -br[2]
+    rhs[2] = fa1z + g1 * (b1[2, 2] - 1.0) + f0 * (br[2] - 1.0) - mass1 * (p1 * v1 - q1 * u1)
+    a[3, 3] = inertia1
+    a[3, 12] = br[1]
+    rhs[3] = -f0 * br[1]
+    a[4, 4] = inertia1
+    a[4, 12] = -br[0]
+    rhs[4] = f0 * br[0]
+    # Payload, Eqs. 12f–j (12f with +p3 w3, model.md §4).
+    a[5, 5] = mass3
+    a[5, 12] = bs[0]
+    rhs[5] = m.ra * fa3x + g3 * b3[2, 0] - f0 * bs[0] - mass3 * q3 * w3
+    a[6, 6] = mass3
+    a[6, 12] = bs[1]
+    rhs[6] = m.ra * fa3y + g3 * b3[2, 1] - f0 * bs[1] + mass3 * p3 * w3
+    a[7, 7] = mass3
+    a[7, 12] = bs[2]
+    rhs[7] = (
+        m.ra * fa3z
+        + g3 * (b3[2, 2] - 1.0)
+        - f0 * (bs[2] - 1.0)
+        + m.balance
+        - mass3 * (p3 * v3 - q3 * u3)
+    )
+    a[8, 8] = inertia3
+    a[8, 12] = m.r3 * bs[1]
+    rhs[8] = -m.r3 * f0 * bs[1] - m.r4 * m.ra * fa3y
+    a[9, 9] = inertia3
+    a[9, 12] = -m.r3 * bs[0]
+    rhs[9] = m.r3 * f0 * bs[0] + m.r4 * m.ra * fa3x
+    # Differentiated riser constraint (model.md §2), Earth axes:
+    #   B³(u3' − r3 q3', v3' + r3 p3', w3') − B¹(u1' + r1 q1', v1' − r1 p1', w1')
+    #   − B²(r2 q2', −r2 p2', 0) = B²(0, 0, −r2(p2² + q2²)) − B³(ω3×a3) + B¹(ω1×a1).
+    c = slice(10, 13)
+    a[c, 0] = -b1[:, 0]
+    a[c, 1] = -b1[:, 1]
+    a[c, 2] = -b1[:, 2]
+    a[c, 3] = m.r1 * b1[:, 1]
+    a[c, 4] = -m.r1 * b1[:, 0]
+    a[c, 5] = b3[:, 0]
+    a[c, 6] = b3[:, 1]
+    a[c, 7] = b3[:, 2]
+    a[c, 8] = m.r3 * b3[:, 1]
+    a[c, 9] = -m.r3 * b3[:, 0]
+    a[c, 10] = -m.r2 * b2[:, 0]
+    a[c, 11] = m.r2 * b2[:, 1]
+    a1x, a1y, a1z = u1 + m.r1 * q1, v1 - m.r1 * p1, w1
+    a3x, a3y, a3z = u3 - m.r3 * q3, v3 + m.r3 * p3, w3
+    # ω × a for ω = (p, q, 0).
+    w1a1 = np.array([q1 * a1z, -p1 * a1z, p1 * a1y - q1 * a1x])
+    w3a3 = np.array([q3 * a3z, -p3 * a3z, p3 * a3y - q3 * a3x])
+    rhs[c] = b2[:, 2] * (-m.r2 * (p2 * p2 + q2 * q2)) - b3 @ w3a3 + b1 @ w1a1
+
+    try:
+        x: FloatArray = np.linalg.solve(a, rhs).astype(np.float64, copy=False)
+    except np.linalg.LinAlgError as exc:
+        raise ParameterError(
+            "the 13×13 system of the right-hand side is singular at this state"
+        ) from exc
+    return _Solution(x=x, b1=b1, b3=b3, f=f0 + float(x[12]))
+
+
+def _rhs(m: _Model, y: FloatArray) -> FloatArray:
+    sol = _solve(m, y)
+    x = sol.x
+    u1, v1, w1 = float(y[0]), float(y[1]), float(y[2])
+    p1, q1, p2, q2, p3, q3 = (float(c) for c in y[6:12])
+    out = np.empty(N_STATES)
+    out[0:3] = x[0:3]
+    out[3:6] = x[5:8]
+    out[6] = x[3]  # p1'
+    out[7] = x[4]  # q1'
+    out[8] = x[11]  # p2'
+    out[9] = x[10]  # q2'
+    out[10] = x[8]  # p3'
+    out[11] = x[9]  # q3'
+    out[12:15] = _euler_rates(p1, q1, float(y[13]), float(y[14]))
+    out[15:18] = _euler_rates(p2, q2, float(y[16]), float(y[17]))
+    out[18:21] = _euler_rates(p3, q3, float(y[19]), float(y[20]))
+    out[21:24] = sol.b1 @ np.array([u1, v1, w1])  # Eq. 1
+    return out
+
+
+def _constraint_residual(m: _Model, y: FloatArray) -> FloatArray:
+    u1, v1, w1, u3, v3, w3, p1, q1, p2, q2, p3, q3 = (float(c) for c in y[:12])
+    b1 = _dcm(float(y[12]), float(y[13]), float(y[14]))
+    b2 = _dcm(float(y[15]), float(y[16]), float(y[17]))
+    b3 = _dcm(float(y[18]), float(y[19]), float(y[20]))
+    riser = b2 @ np.array([m.r2 * q2, -m.r2 * p2, 0.0])
+    a3 = b3 @ np.array([u3 - m.r3 * q3, v3 + m.r3 * p3, w3])
+    a1 = b1 @ np.array([u1 + m.r1 * q1, v1 - m.r1 * p1, w1])
+    out: FloatArray = riser - (a3 - a1)
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# Public functions
+
+
+def reference_state(system: SystemLike) -> FloatArray:
+    """Steady vertical descent: w1 = w3 = 1, every other state 0 (model.md §4).
+
+    Parameters
+    ----------
+    system : System or ReferenceSystem
+        The system; its parameters do not enter the state, but are checked.
+
+    Returns
+    -------
+    ndarray, shape (24,)
+        The state vector, in ``STATE_NAMES`` order.
+    """
+    _prepare(system)
+    y = np.zeros(N_STATES)
+    y[STATE_NAMES.index("w1")] = 1.0
+    y[STATE_NAMES.index("w3")] = 1.0
+    return y
+
+
+def pitched_state(system: SystemLike, degrees: float) -> FloatArray:
+    """All three bodies pitched by θ0 with the velocity still vertical (model.md §6 item 6).
+
+    θ1 = θ2 = θ3 = θ0, u1 = u3 = −sin θ0, w1 = w3 = cos θ0, every other state 0, so that
+    the Earth velocity is (0, 0, 1) and the riser constraint holds exactly.
+
+    Parameters
+    ----------
+    system : System or ReferenceSystem
+        The system; its parameters do not enter the state, but are checked.
+    degrees : float
+        The pitch θ0, in degrees, with |θ0| < 90.
+
+    Returns
+    -------
+    ndarray, shape (24,)
+        The state vector, in ``STATE_NAMES`` order.
+
+    Raises
+    ------
+    ParameterError
+        If ``degrees`` is not finite or |degrees| >= 90.
+    """
+    deg = check_finite("degrees", degrees)
+    if not abs(deg) < 90.0:
+        raise ParameterError(
+            f"degrees = {deg!r} is out of range; the pitch must satisfy |degrees| < 90"
+        )
+    y = reference_state(system)
+    theta = math.radians(deg)
+    for body in ("1", "3"):
+        y[STATE_NAMES.index("u" + body)] = -math.sin(theta)
+        y[STATE_NAMES.index("w" + body)] = math.cos(theta)
+    for body in ("1", "2", "3"):
+        y[STATE_NAMES.index("th" + body)] = theta
+    return y
+
+
+def rhs(system: SystemLike, y: ArrayLike) -> FloatArray:
+    """The right-hand side dy/dt* of the 24-state model (model.md §4).
+
+    The ten dynamic equations (Eqs. 11–12) and the differentiated riser constraint
+    (Eq. 8, model.md §2) are solved together for the accelerations and the riser force;
+    the Euler rates follow Eq. 3 and the parachute position Eq. 1.
+
+    Parameters
+    ----------
+    system : System or ReferenceSystem
+        The system.
+    y : array_like, shape (24,)
+        The state, in ``STATE_NAMES`` order.
+
+    Returns
+    -------
+    ndarray, shape (24,)
+        dy/dt*. At ``reference_state(system)`` the first 21 entries are exactly 0.0 and
+        (x, y, z)' = (0, 0, 1), provided CT0 = CT1(0) + rA·CT3(0) holds in floating point
+        as computed (otherwise they are of the order of the rounding of CT0).
+
+    Raises
+    ------
+    ParameterError
+        If ``y`` has the wrong shape or the system is degenerate.
+    """
+    return _rhs(_prepare(system), _state(y))
+
+
+def riser_force(system: SystemLike, y: ArrayLike) -> float:
+    """The dimensionless riser tension f = F2 / (½ρC0²A1) (model.md §4).
+
+    Negative f means the rigid connector is pushing; a real riser would be slack.
+
+    Parameters
+    ----------
+    system : System or ReferenceSystem
+        The system.
+    y : array_like, shape (24,)
+        The state, in ``STATE_NAMES`` order.
+
+    Returns
+    -------
+    float
+        f; C_T1(0) − r1g·CT0 in steady vertical descent.
+    """
+    return _solve(_prepare(system), _state(y)).f
+
+
+def constraint_residual(system: SystemLike, y: ArrayLike) -> FloatArray:
+    """Residual of the velocity-form riser constraint (Eq. 8, dimensionless, model.md §4).
+
+    B²(r2 q2, −r2 p2, 0) − [B³(u3 − r3 q3, v3 + r3 p3, w3) − B¹(u1 + r1 q1, v1 − r1 p1, w1)].
+
+    The right-hand side enforces only its time derivative, so this stays constant up to
+    integration error (model.md §7).
+
+    Parameters
+    ----------
+    system : System or ReferenceSystem
+        The system.
+    y : array_like, shape (24,)
+        The state, in ``STATE_NAMES`` order.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        The residual, in Earth axes.
+    """
+    return _constraint_residual(_prepare(system), _state(y))
+
+
+def jacobian(system: SystemLike, y: ArrayLike) -> FloatArray:
+    """∂(rhs)/∂y for the 21 dynamic states, by finite differences.
+
+    Central differences with step h_j = 2⁻¹²·max(1, |y_j|), Richardson-extrapolated from h
+    and h/2: the truncation error is O(h⁴) ≈ 4e-15 times the fifth derivative and the
+    rounding error about 1e-16·|rhs terms|/h ≈ 5e-13·|rhs terms|, so entries are good to
+    about 1e-12 relative (at the paper's sample the eigenvalues agree with the linear
+    analysis to 1e-13).
+
+    Parameters
+    ----------
+    system : System or ReferenceSystem
+        The system.
+    y : array_like, shape (24,)
+        The state, in ``STATE_NAMES`` order.
+
+    Returns
+    -------
+    ndarray, shape (21, 21)
+        J[i, j] = ∂ rhs_i / ∂ y_j for i, j < 21 (x, y, z do not enter the right-hand side).
+    """
+    m = _prepare(system)
+    y0 = _state(y).copy()
+    n = N_DYNAMIC_STATES
+    jac = np.empty((n, n))
+    for j in range(n):
+        h = 2.0**-12 * max(1.0, abs(float(y0[j])))
+
+        def diff(step: float, j: int = j) -> FloatArray:
+            yp = y0.copy()
+            ym = y0.copy()
+            yp[j] += step
+            ym[j] -= step
+            # Divide by the step actually taken, which rounding may have changed.
+            d: FloatArray = (_rhs(m, yp)[:n] - _rhs(m, ym)[:n]) / (yp[j] - ym[j])
+            return d
+
+        jac[:, j] = (4.0 * diff(0.5 * h) - diff(h)) / 3.0
+    return jac

@@ -1,0 +1,161 @@
+"""Nonlinear simulation: the model integrated in Rust by Dormand–Prince 5(4)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, cast
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from ._errors import ParameterError, check_finite
+from .events import Event
+from .model import _state, _system
+from .system import System
+
+__all__ = ["SimulationResult", "simulate"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """What :func:`simulate` returns: scipy ``solve_ivp``'s fields plus the riser force.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Output times t* (every accepted step, or ``t_eval``).
+    y : ndarray, shape (24, n)
+        States at ``t``, ordered as ``parastab.STATE_NAMES``.
+    status : int
+        0 reached the end, 1 stopped by a terminal event or the Euler guard, −1 failed.
+    message : str
+        Why it stopped.
+    nfev, naccept, nreject : int
+        Right-hand-side evaluations, accepted and rejected steps.
+    t_events, y_events : list of ndarray
+        Per event, the times (k,) and states (k, 24) of its crossings.
+    sol : callable or None
+        The dense output, ``sol(t) -> (24, len(t))``, when ``dense_output=True``.
+    riser_force : ndarray, shape (n,)
+        The riser force f at ``t``; negative means the rigid riser pushes.
+    constraint_residual : ndarray, shape (n,)
+        The largest component of the velocity-constraint residual (Eq. 8) at ``t``.
+    """
+
+    t: FloatArray
+    y: FloatArray
+    status: int
+    message: str
+    nfev: int
+    naccept: int
+    nreject: int
+    t_events: list[FloatArray]
+    y_events: list[FloatArray]
+    sol: Callable[[ArrayLike], FloatArray] | None
+    riser_force: FloatArray
+    constraint_residual: FloatArray
+    njev: int = field(default=0)
+    nlu: int = field(default=0)
+
+    @property
+    def success(self) -> bool:
+        """True unless the integration failed (status −1)."""
+        return self.status >= 0
+
+
+def _span(t_span: object) -> tuple[float, float]:
+    try:
+        first, last = cast("tuple[object, object]", t_span)
+    except (TypeError, ValueError):
+        raise ParameterError(f"t_span = {t_span!r} must be a pair (t0, tf)") from None
+    t0, t1 = check_finite("t_span[0]", first), check_finite("t_span[1]", last)
+    if not t1 > t0:
+        raise ParameterError(f"t_span = ({t0!r}, {t1!r}) is out of range; it must have tf > t0")
+    return t0, t1
+
+
+def simulate(
+    system: System,
+    t_span: tuple[float, float],
+    y0: ArrayLike,
+    *,
+    rtol: float = 1e-6,
+    atol: float = 1e-9,
+    t_eval: ArrayLike | None = None,
+    dense_output: bool = False,
+    events: Sequence[Event] = (),
+    max_step: float = math.inf,
+    first_step: float | None = None,
+    max_steps: int = 100_000,
+    euler_guard_deg: float = 89.0,
+) -> SimulationResult:
+    """Integrate the nonlinear model (model.md §4) from ``y0`` over ``t_span``.
+
+    Dormand–Prince 5(4) with Hairer's step control and dense output, in Rust, with the GIL
+    released. Arguments follow ``scipy.integrate.solve_ivp``.
+
+    Parameters
+    ----------
+    system : System
+    t_span : (float, float)
+        Start and end of dimensionless time t* = C0 t / L; tf > t0.
+    y0 : array_like, shape (24,)
+        Initial state, e.g. ``parastab.pitched_state(system, 5.0)``.
+    rtol, atol : float
+        Relative (> 0) and absolute (>= 0) tolerances.
+    t_eval : array_like, optional
+        Strictly increasing output times within ``t_span``; default: every step.
+    dense_output : bool
+        Keep the continuous solution as ``result.sol``.
+    events : sequence of Event
+        From ``parastab.events``: divergence, angle, riser_slack, ground.
+    max_step, first_step, max_steps
+        Step limits: largest step, first step (default automatic), most steps.
+    euler_guard_deg : float, default 89
+        The run stops with status 1 when any |θj| reaches it, before the Euler angles'
+        singularity at 90°.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ParameterError
+        For a bad input (non-finite y0, reversed span, rtol <= 0, ...).
+    """
+    core = _system(system)._core
+    t0, t1 = _span(t_span)
+    y = _state(y0, "y0")
+    times = None
+    if t_eval is not None:
+        arr = np.asarray(t_eval, dtype=np.float64)
+        if arr.ndim != 1:
+            raise ParameterError(f"t_eval has shape {arr.shape}; it must be 1-D")
+        times = arr.tolist()
+    for e in events:
+        if not isinstance(e, Event):
+            raise ParameterError(f"events must hold parastab.events.Event objects, got {e!r}")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+        raise ParameterError(f"max_steps = {max_steps!r} is out of range; it must be an int >= 1")
+    out: dict[str, Any] = _core.simulate(
+        core,
+        t0,
+        t1,
+        y,
+        float(rtol),
+        float(atol),
+        times,
+        bool(dense_output),
+        [e.as_core() for e in events],
+        float(max_step),
+        None if first_step is None else float(first_step),
+        max_steps,
+        math.radians(check_finite("euler_guard_deg", euler_guard_deg)),
+    )
+    return SimulationResult(**out)

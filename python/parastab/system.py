@@ -1,0 +1,510 @@
+"""Parachute–payload systems: the three ways in, and the dimensionless set they share.
+
+The conversions and range checks run in the Rust core (``parastab-core``'s ``params``);
+``parastab.reference.params`` computes the same numbers in pure Python for the tests.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from types import MappingProxyType
+from typing import Any, Literal
+
+from . import _core, _sample
+from ._errors import ParameterError, check_finite
+from .aero import AeroModel, Linear, Polynomial, Table, aero_from_dict, as_model
+
+__all__ = ["I1Convention", "System", "paper_sample"]
+
+I1Convention = Literal["paper", "consistent"]
+
+_Kind = Literal["ratios", "physical", "dimensionless"]
+
+_RATIO_KEYS = ("rA", "Bm", "Bi", "r1g", "rD1", "r21", "CI1", "r4T", "r3T", "rD3", "CI3")
+_PHYSICAL_KEYS = (
+    "m1",
+    "m3",
+    "I1",
+    "I3",
+    "ma",
+    "Ia",
+    "D1",
+    "D3",
+    "L1",
+    "L2",
+    "L3",
+    "L4",
+    "rho",
+    "g",
+)
+_DIMENSIONLESS_KEYS = ("k1", "i1", "k3", "i3", "r1", "r2", "r3", "r4", "rA", "r1g")
+_AERO_SYMBOLS = ("CNa1", "CT1", "CNa3", "CT3")
+
+#: Standard gravity, m/s², the default of ``System.from_physical``.
+STANDARD_GRAVITY = 9.80665
+
+
+def _as_float(name: str, value: object) -> float:
+    # Only the conversion: finiteness and ranges are checked once, in the Rust core.
+    if isinstance(value, bool):
+        raise ParameterError(f"{name} must be a real number, got {value!r}")
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+
+
+def _with_linear_terms(
+    body: str, model: AeroModel | None, cn_alpha: float | None, ct: float | None
+) -> AeroModel:
+    """The body's model, with its slope C_Nα and its C_T(0) set where given.
+
+    The symbols are checked here so that errors name CNa1 or CT3, not the model's fields.
+    """
+    sym_n, sym_t = ("CNa1", "CT1") if body == "parachute" else ("CNa3", "CT3")
+    if model is None:
+        if cn_alpha is None or ct is None:
+            raise ParameterError(f"the {body} needs either aero_{body} or both {sym_n} and {sym_t}")
+        return Linear(check_finite(sym_n, cn_alpha), check_finite(sym_t, ct))
+    model = as_model(f"aero_{body}", model)
+    if cn_alpha is None and ct is None:
+        return model
+    if isinstance(model, Linear):
+        return Linear(
+            model.cn_alpha if cn_alpha is None else check_finite(sym_n, cn_alpha),
+            model.ct if ct is None else check_finite(sym_t, ct),
+        )
+    if isinstance(model, Polynomial):
+        cn = model.cn if cn_alpha is None else (check_finite(sym_n, cn_alpha), *model.cn[1:])
+        ctc = model.ct if ct is None else (check_finite(sym_t, ct), *model.ct[1:])
+        return Polynomial(cn=cn, ct=ctc)
+    raise ParameterError(
+        f"{sym_n} and {sym_t} cannot be set on a tabulated model; pass a new aero_{body}"
+    )
+
+
+class System:
+    """A parachute and payload joined by a riser: Wolf's model with its parameters.
+
+    Build one with :func:`paper_sample`, :meth:`from_ratios`, :meth:`from_physical` or
+    :meth:`from_dimensionless`. Systems are immutable; :meth:`replace` returns a changed
+    copy. They pickle, compare by value and round-trip through :meth:`to_dict`.
+
+    Attributes
+    ----------
+    dimensionless : Mapping[str, float]
+        The set of Eq. 14, keys ``k1 i1 k3 i3 r1 r2 r3 r4 rA r1g r3g CT0``.
+    Fr, Fr_m : float
+        The descent Froude number C0/√(gL) and the minimum of Eq. 25.
+    aero_parachute, aero_payload : AeroModel
+        The coefficient models C_N1, C_T1 and C_N3, C_T3.
+    kind : {"ratios", "physical", "dimensionless"}
+        The entry point it was built from; ``inputs`` holds what it was given.
+    i1_convention : {"paper", "consistent"}
+        The form of i1 (model.md §4): "paper" is the printed Eq. 22, "consistent" is
+        Eq. 14 with I1 = C_I1 m1 D1². Physical and dimensionless inputs are "consistent"
+        by construction.
+    C0 : float or None
+        The descent speed in m/s, known only for physical input.
+    """
+
+    __slots__ = (
+        "C0",
+        "Fr",
+        "Fr_m",
+        "_core",
+        "_derived",
+        "aero_parachute",
+        "aero_payload",
+        "dimensionless",
+        "i1_convention",
+        "inputs",
+        "kind",
+    )
+
+    dimensionless: Mapping[str, float]
+    aero_parachute: AeroModel
+    aero_payload: AeroModel
+    kind: _Kind
+    inputs: Mapping[str, Any]
+    i1_convention: I1Convention
+    C0: float | None
+    Fr: float
+    Fr_m: float
+    _derived: Mapping[str, float]
+    _core: _core.CoreSystem
+
+    def __init__(self) -> None:
+        raise TypeError(
+            "build a System with paper_sample(), System.from_ratios(), "
+            "System.from_physical() or System.from_dimensionless()"
+        )
+
+    @classmethod
+    def _build(
+        cls,
+        kind: _Kind,
+        inputs: dict[str, Any],
+        dimensionless: Mapping[str, float],
+        aero_parachute: AeroModel,
+        aero_payload: AeroModel,
+        i1_convention: I1Convention,
+        c0: float | None,
+        check_equilibrium: bool = True,
+    ) -> System:
+        core = _core.CoreSystem(
+            dict(dimensionless),
+            aero_parachute.to_dict(),
+            aero_payload.to_dict(),
+            check_equilibrium,
+        )
+        derived = core.derived()
+        self = object.__new__(cls)
+        values = {
+            "kind": kind,
+            "inputs": MappingProxyType(inputs),
+            "dimensionless": MappingProxyType(dict(dimensionless)),
+            "aero_parachute": aero_parachute,
+            "aero_payload": aero_payload,
+            "i1_convention": i1_convention,
+            "C0": c0,
+            "Fr": derived["Fr"],
+            "Fr_m": derived["Fr_m"],
+            "_derived": MappingProxyType(derived),
+            "_core": core,
+        }
+        for name, value in values.items():
+            object.__setattr__(self, name, value)
+        return self
+
+    # --- entry points ---------------------------------------------------------------
+
+    @classmethod
+    def from_ratios(
+        cls,
+        *,
+        rA: float,
+        Bm: float,
+        Bi: float,
+        r1g: float,
+        rD1: float,
+        r21: float,
+        CI1: float,
+        r4T: float,
+        r3T: float,
+        rD3: float,
+        CI3: float,
+        i1_convention: I1Convention,
+        Fr: float | None = None,
+        Fr_ratio: float | None = None,
+        CNa1: float | None = None,
+        CT1: float | None = None,
+        CNa3: float | None = None,
+        CT3: float | None = None,
+        aero_parachute: AeroModel | None = None,
+        aero_payload: AeroModel | None = None,
+    ) -> System:
+        """A system from the paper's convenient parameters (Eqs. 18–25).
+
+        Parameters
+        ----------
+        rA : float
+            Area ratio A3/A1, > 0.
+        Bm, Bi : float
+            Apparent mass and inertia coefficients of Eq. 19, >= 0.
+        r1g : float
+            Parachute mass fraction m1/(m1 + m3), in (0, 1).
+        rD1, r21, CI1 : float
+            D1/L1, L2/L1 and I1/(m1 D1²), each > 0.
+        r4T : float
+            L4/L3T. Negative puts the payload's centre of pressure behind its CG, which
+            makes the payload statically stable.
+        r3T, rD3, CI3 : float
+            L3/L3T, D3/L3T and I3/(m3 L3T²), each > 0.
+        i1_convention : {"paper", "consistent"}
+            Required. "paper" uses the printed Eq. 22 (rD1 to the first power), which
+            reproduces the paper's roots; "consistent" squares rD1, as Eq. 14 with
+            I1 = C_I1 m1 D1² implies. See model.md §4.
+        Fr, Fr_ratio : float
+            Exactly one: the descent Froude number, or its ratio to Fr_m (Eq. 25).
+        CNa1, CT1, CNa3, CT3 : float, optional
+            Linear coefficients (Eq. 28). They build ``Linear`` models, or set the linear
+            terms of the models given.
+        aero_parachute, aero_payload : AeroModel, optional
+            Coefficient models; CT1 and CT3 are their values at α = 0.
+
+        Raises
+        ------
+        ParameterError
+            If a value is out of range, naming it and the range.
+        """
+        chute = _with_linear_terms("parachute", aero_parachute, CNa1, CT1)
+        payload = _with_linear_terms("payload", aero_payload, CNa3, CT3)
+        given = {"rA": rA, "Bm": Bm, "Bi": Bi, "r1g": r1g, "rD1": rD1, "r21": r21, "CI1": CI1}
+        given.update({"r4T": r4T, "r3T": r3T, "rD3": rD3, "CI3": CI3})
+        params = {k: _as_float(k, v) for k, v in given.items()}
+        if (Fr is None) == (Fr_ratio is None):
+            raise ParameterError(
+                f"give exactly one of Fr and Fr_ratio, got Fr={Fr!r} and Fr_ratio={Fr_ratio!r}"
+            )
+        froude = {"Fr": Fr} if Fr is not None else {"Fr_ratio": Fr_ratio}
+        params.update({k: _as_float(k, v) for k, v in froude.items()})
+        convention = _check_convention(i1_convention)
+        d = _core.dimensionless_from_ratios(
+            {**params, "CT1": chute.ct0, "CT3": payload.ct0}, convention
+        )
+        inputs: dict[str, Any] = {**params, "i1_convention": convention}
+        inputs.update(aero_parachute=chute, aero_payload=payload)
+        return cls._build("ratios", inputs, d, chute, payload, convention, None)
+
+    @classmethod
+    def from_physical(
+        cls,
+        *,
+        m1: float,
+        m3: float,
+        I1: float,
+        I3: float,
+        ma: float,
+        Ia: float,
+        D1: float,
+        D3: float,
+        L1: float,
+        L2: float,
+        L3: float,
+        L4: float,
+        rho: float,
+        g: float = STANDARD_GRAVITY,
+        CNa1: float | None = None,
+        CT1: float | None = None,
+        CNa3: float | None = None,
+        CT3: float | None = None,
+        aero_parachute: AeroModel | None = None,
+        aero_payload: AeroModel | None = None,
+    ) -> System:
+        """A system from physical quantities in SI units (Eq. 14).
+
+        The descent speed C0 follows from the equilibrium
+        (m1 + m3) g = ½ ρ C0² (A1 C_T1 + A3 C_T3), with A = π D²/4. i1 is computed
+        straight from Eq. 14, so it is the "consistent" convention.
+
+        Parameters
+        ----------
+        m1, m3 : float
+            Parachute and payload masses, kg, > 0.
+        I1, I3 : float
+            Their transverse moments of inertia about their CGs, kg m², > 0.
+        ma, Ia : float
+            The parachute's apparent mass (kg) and apparent inertia (kg m²), >= 0.
+        D1, D3 : float
+            Reference diameters, m, > 0.
+        L1, L2, L3 : float
+            Parachute CG to riser attachment, riser length, payload attachment to payload
+            CG, m, each > 0.
+        L4 : float
+            Payload CG to its centre of pressure, m, positive ahead of the CG (toward the
+            direction of descent), negative behind it.
+        rho : float
+            Air density, kg/m³, > 0.
+        g : float, default 9.80665
+            Gravitational acceleration, m/s², > 0.
+        CNa1, CT1, CNa3, CT3, aero_parachute, aero_payload
+            The aerodynamics, as in :meth:`from_ratios`.
+        """
+        chute = _with_linear_terms("parachute", aero_parachute, CNa1, CT1)
+        payload = _with_linear_terms("payload", aero_payload, CNa3, CT3)
+        given = {"m1": m1, "m3": m3, "I1": I1, "I3": I3, "ma": ma, "Ia": Ia, "D1": D1}
+        given.update({"D3": D3, "L1": L1, "L2": L2, "L3": L3, "L4": L4, "rho": rho, "g": g})
+        params = {k: _as_float(k, v) for k, v in given.items()}
+        d, c0 = _core.dimensionless_from_physical({**params, "CT1": chute.ct0, "CT3": payload.ct0})
+        inputs: dict[str, Any] = {**params, "aero_parachute": chute, "aero_payload": payload}
+        return cls._build("physical", inputs, d, chute, payload, "consistent", c0)
+
+    @classmethod
+    def from_dimensionless(
+        cls,
+        *,
+        k1: float,
+        i1: float,
+        k3: float,
+        i3: float,
+        r1: float,
+        r2: float,
+        r3: float,
+        r4: float,
+        rA: float,
+        r1g: float,
+        CT0: float | None = None,
+        CNa1: float | None = None,
+        CT1: float | None = None,
+        CNa3: float | None = None,
+        CT3: float | None = None,
+        aero_parachute: AeroModel | None = None,
+        aero_payload: AeroModel | None = None,
+        equilibrium: bool = True,
+    ) -> System:
+        """A system from the dimensionless set of Eq. 14 itself.
+
+        r1 + r2 + r3 must be 1, and r3g = 1 − r1g. CT0 defaults to C_T1(0) + rA C_T3(0),
+        the value steady vertical descent requires; if given it must equal that, unless
+        ``equilibrium=False``: then CT0 is free, steady descent is no longer an equilibrium
+        and the linear analysis does not apply (free fall, studies of other trims).
+        """
+        chute = _with_linear_terms("parachute", aero_parachute, CNa1, CT1)
+        payload = _with_linear_terms("payload", aero_payload, CNa3, CT3)
+        given = {"k1": k1, "i1": i1, "k3": k3, "i3": i3, "r1": r1, "r2": r2, "r3": r3}
+        given.update({"r4": r4, "rA": rA, "r1g": r1g})
+        params = {k: _as_float(k, v) for k, v in given.items()}
+        inputs: dict[str, Any] = dict(params)
+        if CT0 is None:
+            ct0 = chute.ct0 + params["rA"] * payload.ct0
+        else:
+            ct0 = inputs["CT0"] = _as_float("CT0", CT0)
+        d = {**params, "r3g": 1.0 - params["r1g"], "CT0": ct0}
+        inputs.update(aero_parachute=chute, aero_payload=payload)
+        if not equilibrium:
+            inputs["equilibrium"] = False
+        return cls._build(
+            "dimensionless", inputs, d, chute, payload, "consistent", None, bool(equilibrium)
+        )
+
+    # --- derived values -------------------------------------------------------------
+
+    @property
+    def reference_riser_force(self) -> float:
+        """f0 = C_T1 − r1g·CT0, the riser force in steady vertical descent."""
+        return self._derived["f0"]
+
+    @property
+    def symbols(self) -> Mapping[str, float]:
+        """The aerodynamic paper symbols CNa1, CT1, CNa3, CT3 (slopes and values at α = 0)."""
+        return MappingProxyType({k: self._derived[k] for k in _AERO_SYMBOLS})
+
+    # --- copies and serialisation ---------------------------------------------------
+
+    def replace(self, **changes: Any) -> System:
+        """A copy with some inputs changed, through the same entry point.
+
+        Accepts the keyword arguments of that entry point. CNa1, CT1, CNa3 and CT3 set the
+        linear terms of the current models. Giving Fr drops Fr_ratio, and vice versa.
+        """
+        inputs = dict(self.inputs)
+        if "Fr" in changes:
+            inputs.pop("Fr_ratio", None)
+        if "Fr_ratio" in changes:
+            inputs.pop("Fr", None)
+        inputs.update(changes)
+        return _ENTRY[self.kind](**inputs)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (JSON-ready) that :meth:`from_dict` turns back into this system."""
+        inputs = {
+            k: (v.to_dict() if isinstance(v, (Linear, Polynomial, Table)) else v)
+            for k, v in self.inputs.items()
+        }
+        return {"kind": self.kind, "inputs": inputs}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> System:
+        """Rebuild a system from :meth:`to_dict`'s output."""
+        kind = data.get("kind")
+        if kind not in _ENTRY:
+            raise ParameterError(
+                f"kind = {kind!r} is out of range; it must be one of {sorted(_ENTRY)}"
+            )
+        inputs = dict(data.get("inputs", {}))
+        for key in ("aero_parachute", "aero_payload"):
+            if isinstance(inputs.get(key), Mapping):
+                inputs[key] = aero_from_dict(inputs[key])
+        return _ENTRY[kind](**inputs)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (System.from_dict, (self.to_dict(),))
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"System is immutable; use replace({name}=...) for a changed copy")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError("System is immutable")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, System):
+            return NotImplemented
+        return self.kind == other.kind and dict(self.inputs) == dict(other.inputs)
+
+    def __hash__(self) -> int:
+        return hash((self.kind, tuple(sorted(self.inputs.items()))))
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.inputs.items())
+        return f"System.from_{self.kind}({args})"
+
+
+def _check_convention(value: object) -> I1Convention:
+    if value == "paper":
+        return "paper"
+    if value == "consistent":
+        return "consistent"
+    raise ParameterError(
+        f"i1_convention = {value!r} is out of range; it must be 'paper' or 'consistent'"
+    )
+
+
+_ENTRY: dict[str, Callable[..., System]] = {
+    "ratios": System.from_ratios,
+    "physical": System.from_physical,
+    "dimensionless": System.from_dimensionless,
+}
+
+
+def paper_sample(
+    aero: Literal["linear", "cubic"] = "linear",
+    *,
+    i1_convention: I1Convention = "paper",
+    **overrides: float,
+) -> System:
+    """Wolf's sample system (Eqs. 32–33) with Fr = 19.7 and the printed i1 formula.
+
+    Parameters
+    ----------
+    aero : {"linear", "cubic"}
+        "linear" (Eq. 28) uses C_Nα1 = 0.1, the paper's baseline. "cubic" uses Eq. 36,
+        whose linear terms are the modified parachute's: CNa1 = CT1 = CNa3 = 1.0 and
+        CT3 = 0.5; overrides of those symbols set the cubic's linear terms.
+    i1_convention : {"paper", "consistent"}, default "paper"
+        The form of i1; "paper" reproduces Eq. 34 (model.md §4).
+    **overrides : float
+        Paper symbols (CNa1, CT1, rA, Bm, Bi, r1g, rD1, r21, CI1, CNa3, CT3, r4T, r3T, rD3,
+        CI3) and Fr or Fr_ratio.
+
+    Examples
+    --------
+    >>> import parastab as ps
+    >>> round(ps.paper_sample(CNa1=1.0).Fr, 1)
+    19.7
+    """
+    allowed = {*_sample.PAPER_SAMPLE_RATIOS, "Fr", "Fr_ratio"}
+    unknown = sorted(set(overrides) - allowed)
+    if unknown:
+        raise ParameterError(
+            f"unknown paper symbol(s) {unknown}; paper_sample accepts {sorted(allowed)}"
+        )
+    if aero not in ("linear", "cubic"):
+        raise ParameterError(f"aero = {aero!r} is out of range; it must be 'linear' or 'cubic'")
+    p: dict[str, Any] = dict(_sample.PAPER_SAMPLE_RATIOS)
+    if aero == "cubic":
+        p.update(_sample.CUBIC_LINEAR_TERMS)
+    if "Fr_ratio" not in overrides:
+        p["Fr"] = _sample.PAPER_SAMPLE_FR
+    p.update(overrides)
+    if aero == "cubic":
+        sym = {k: _as_float(k, p.pop(k)) for k in _AERO_SYMBOLS}
+        p["aero_parachute"] = Polynomial(
+            cn=(sym["CNa1"], _sample.CUBIC_CN3_PARACHUTE),
+            ct=(sym["CT1"], _sample.CUBIC_CT2_PARACHUTE),
+        )
+        p["aero_payload"] = Polynomial(
+            cn=(sym["CNa3"], _sample.CUBIC_CN3_PAYLOAD),
+            ct=(sym["CT3"], _sample.CUBIC_CT2_PAYLOAD),
+        )
+    return System.from_ratios(i1_convention=i1_convention, **p)

@@ -1,0 +1,30 @@
+//! Pure-Rust core of parastab.
+//!
+//! parastab implements D. F. Wolf, "Dynamic Stability of a Nonrigid Parachute and Payload
+//! System", J. Aircraft 8(8), 1971: two rigid axisymmetric bodies, a parachute with apparent
+//! mass and inertia and a payload, joined by a fixed-length riser. This crate knows nothing
+//! of Python; the `parastab-py` crate binds it.
+//!
+//! - [`params`]: the paper's convenient ratios, physical inputs, and the dimensionless set
+//!   of Eq. 14 that the equations of motion use.
+//! - [`aero`]: the aerodynamic coefficient models C_N(α), C_T(α).
+//! - [`error`]: the error type every fallible function returns.
+//!
+//! # References
+//!
+//! D. F. Wolf, "Dynamic Stability of a Nonrigid Parachute and Payload System",
+//! Journal of Aircraft 8(8), 603–609, 1971.
+
+pub mod aero;
+pub mod error;
+pub mod integrate;
+pub mod linear;
+pub mod model;
+pub mod params;
+pub mod roots;
+pub mod samples;
+pub mod simulate;
+
+pub use aero::AeroModel;
+pub use error::ParamError;
+pub use params::{Dimensionless, Froude, I1Convention, Physical, Ratios, System};

@@ -1,0 +1,359 @@
+//! The two-body right-hand side: 21 dimensionless equations of motion plus the trajectory
+//! (model.md §2–4; Eqs. 1, 3, 8, 12, 16, 17).
+//!
+//! Generic over the scalar: `f64` for integration, dual numbers for exact Jacobians, SIMD
+//! lanes for ensembles. Branches are written as lane selects so one source serves all.
+
+use nalgebra::{convert, Matrix3, RealField, SVector, SimdRealField, Vector3};
+
+use crate::aero::AeroModel;
+use crate::params::System;
+
+/// Number of states: 21 of motion and attitude, then the parachute CG position.
+pub const N_STATES: usize = 24;
+
+/// Number of states that the motion itself depends on (the position is an output).
+pub const N_DYNAMIC: usize = 21;
+
+/// The state vector, ordered as [`STATE_NAMES`].
+pub type State<T> = SVector<T, N_STATES>;
+
+/// The state names, in order: body velocities, angular velocities, Euler angles, position.
+pub const STATE_NAMES: [&str; N_STATES] = [
+    "u1", "v1", "w1", "u3", "v3", "w3", "p1", "q1", "p2", "q2", "p3", "q3", "psi1", "th1", "phi1",
+    "psi2", "th2", "phi2", "psi3", "th3", "phi3", "x", "y", "z",
+];
+
+/// Indices of the Euler angles (ψ, θ, φ) of body j = 1, 2, 3 in the state vector.
+pub const EULER: [usize; 3] = [12, 15, 18];
+
+/// Below this (s/w)², α/s comes from its series; the first omitted term is then < 1e-24.
+const SERIES_SWITCH: f64 = 1e-8;
+
+/// Direction cosines B (body to Earth axes) from Euler angles ψ, θ, φ (Eq. 2, corrected).
+pub fn direction_cosines<T: SimdRealField + Copy>(psi: T, theta: T, phi: T) -> Matrix3<T> {
+    Attitude::new(psi, theta, phi).b
+}
+
+/// One body's attitude: B and the sines and cosines that the Euler rates reuse.
+struct Attitude<T: SimdRealField> {
+    b: Matrix3<T>,
+    st: T,
+    ct: T,
+    sf: T,
+    cf: T,
+}
+
+impl<T: SimdRealField + Copy> Attitude<T> {
+    fn new(psi: T, theta: T, phi: T) -> Self {
+        let (sp, cp) = psi.simd_sin_cos();
+        let (st, ct) = theta.simd_sin_cos();
+        let (sf, cf) = phi.simd_sin_cos();
+        let b = cosines(sp, cp, st, ct, sf, cf);
+        Self { b, st, ct, sf, cf }
+    }
+
+    /// (ψ', θ', φ') from Eq. 3 with R = 0.
+    fn euler_rates(&self, p: T, q: T) -> (T, T, T) {
+        let q_over_ct = q / self.ct;
+        (
+            q_over_ct * self.sf,
+            q * self.cf,
+            p + q_over_ct * self.sf * self.st,
+        )
+    }
+}
+
+fn cosines<T: SimdRealField + Copy>(sp: T, cp: T, st: T, ct: T, sf: T, cf: T) -> Matrix3<T> {
+    Matrix3::new(
+        ct * cp,
+        sf * st * cp - cf * sp,
+        cf * st * cp + sf * sp,
+        ct * sp,
+        sf * st * sp + cf * cp,
+        cf * st * sp - sf * cp,
+        -st,
+        sf * ct,
+        cf * ct,
+    )
+}
+
+/// The aerodynamic force per unit dynamic pressure on a body moving at (u, v, w) through
+/// still air, in its own axes (Eqs. 15–17; model.md §3), with C_T(0) added to the axial
+/// component so that it is exactly zero in steady descent.
+///
+/// Lateral: −C_N c² (u, v)/s, axial: −C_T c² + C_T(0), written as
+/// −[(C_T(α) − C_T(0)) c² + C_T(0)(c² − 1)] with c² − 1 = s² + (w − 1)(w + 1). The ratio
+/// C_N/s is evaluated as (C_N(α)/α)(α/s) with a series for α/s near α = 0, so the force is
+/// finite and smooth there.
+pub fn aero_force_shifted<T>(model: &AeroModel, ct0: f64, u: T, v: T, w: T) -> Vector3<T>
+where
+    T: SimdRealField + Copy,
+    T::Element: RealField + Copy,
+{
+    let zero = T::zero();
+    let one = T::one();
+    let s2 = u * u + v * v;
+    let c2 = s2 + w * w;
+    let w2 = w * w;
+    let series = w.simd_gt(zero) & s2.simd_lt(convert::<f64, T>(SERIES_SWITCH) * w2);
+    // hypot, not √s²: s² underflows for |u| < 1e-154 while the direction u/s is still known.
+    let s = u.simd_hypot(v);
+    let lateral = s.simd_gt(zero);
+    // atan(x)/x = 1 − x²/3 + x⁴/5 − …, with x = s/w; needs no square root.
+    let x2 = s2 / w.select(series, one).simd_powi(2);
+    let third: T = convert(1.0 / 3.0);
+    let fifth: T = convert(0.2);
+    let ratio_series = (one - x2 * (third - x2 * fifth)) / w;
+    let alpha_general = s.simd_atan2(w);
+    let pi: T = convert(std::f64::consts::PI);
+    let alpha_axis = zero.select(w.simd_ge(zero), pi);
+    // On the axis α is a constant, so dual numbers never see the square root's pole.
+    let alpha = (s * ratio_series)
+        .select(series, alpha_general)
+        .select(lateral, alpha_axis);
+    let alpha2 = (s2 * ratio_series * ratio_series).select(series, alpha * alpha);
+    let cn_over_alpha = model.cn_over_alpha_generic(alpha, alpha2);
+    // Near the axis (C_N/α)(α/s) c² multiplies (u, v); elsewhere C_N c² multiplies the unit
+    // direction (u/s, v/s), which stays right as α → π with C_N(π) ≠ 0.
+    let s_safe = s.select(lateral, one);
+    let per_speed = (cn_over_alpha * ratio_series * c2).select(
+        series,
+        (cn_over_alpha * alpha * c2 / s_safe).select(lateral, zero),
+    );
+    let ct0: T = convert(ct0);
+    let dct = model.ct_generic(alpha, alpha2) - ct0;
+    let axial = -(dct * c2 + ct0 * (s2 + (w - one) * (w + one)));
+    Vector3::new(-per_speed * u, -per_speed * v, axial)
+}
+
+/// The aerodynamic force per unit dynamic pressure, (−C_N c² u/s, −C_N c² v/s, −C_T c²).
+pub fn aero_force(model: &AeroModel, u: f64, v: f64, w: f64) -> Vector3<f64> {
+    let ct0 = model.ct0();
+    let f = aero_force_shifted(model, ct0, u, v, w);
+    Vector3::new(f.x, f.y, f.z - ct0)
+}
+
+/// The derivative of the state and the riser force f, the paper's C_T2 c1².
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Derivative<T: SimdRealField> {
+    /// dy/dt*, ordered as [`STATE_NAMES`].
+    pub dy: State<T>,
+    /// The riser force f = F2/(½ ρ C0² A1): tension when positive.
+    pub riser_force: T,
+}
+
+/// ω × a for ω = (p, q, 0): no roll about the symmetry axis.
+fn omega_cross<T: SimdRealField + Copy>(p: T, q: T, a: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(q * a.z, -p * a.z, p * a.y - q * a.x)
+}
+
+/// The right-hand side of the dimensionless equations (model.md §4) and the riser force.
+///
+/// Each body acceleration is affine in f. Substituting them into the differentiated riser
+/// constraint (model.md §2) gives three linear equations in (q2', p2', f). Written in the
+/// riser's axes that 3×3 system is triangular, so it is solved by substitution.
+///
+/// The unknown is φ = f − f0, f0 = C_T1(0) − r1g CT0, and every force is grouped into terms
+/// that vanish in steady descent (axial loads shifted by C_T(0), gravity and riser as
+/// B33 − 1, BR3 − 1, BS3 − 1), so the reference state gives exactly zero. What is left is
+/// the payload's constant imbalance ε = (r1g + r3g) CT0 − (C_T1(0) + rA C_T3(0)), zero for
+/// a valid system. The reference implementation groups its terms the same way.
+pub fn rhs<T>(system: &System, y: &State<T>) -> Derivative<T>
+where
+    T: SimdRealField + Copy,
+    T::Element: RealField + Copy,
+{
+    let d = &system.params;
+    let c = |x: f64| -> T { convert(x) };
+    let (r1, r2, r3, r4, ra) = (c(d.r1), c(d.r2), c(d.r3), c(d.r4), c(d.r_a));
+    let m1 = c(d.k1 * d.r1);
+    let j1 = c(d.i1 * d.r1 * d.r1);
+    let m3 = c(d.k3 * d.r3 * d.r_a);
+    let j3 = c(d.i3 * d.r3.powi(3) * d.r_a);
+    let w1g = c(d.r1g * d.ct0);
+    let w3g = c(d.r3g * d.ct0);
+    let (ct1_0, ct3_0) = (system.parachute.ct0(), system.payload.ct0());
+    let f0 = ct1_0 - d.r1g * d.ct0;
+    let imbalance = c((d.r1g + d.r3g) * d.ct0 - (ct1_0 + d.r_a * ct3_0));
+    let (f0, one) = (c(f0), T::one());
+
+    let (u1, v1, w1, u3, v3, w3) = (y[0], y[1], y[2], y[3], y[4], y[5]);
+    let (p1, q1, p2, q2, p3, q3) = (y[6], y[7], y[8], y[9], y[10], y[11]);
+    let att = [
+        Attitude::new(y[12], y[13], y[14]),
+        Attitude::new(y[15], y[16], y[17]),
+        Attitude::new(y[18], y[19], y[20]),
+    ];
+    let (b1, b2, b3) = (&att[0].b, &att[1].b, &att[2].b);
+    let riser_axis = b2.column(2).into_owned();
+    let br = b1.tr_mul(&riser_axis); // Eq. 5
+    let bs = b3.tr_mul(&riser_axis); // Eq. 7
+
+    let fa1 = aero_force_shifted(&system.parachute, ct1_0, u1, v1, w1);
+    // The payload's air velocity is taken at its centre of pressure, +r4 along z3.
+    let fa3 = aero_force_shifted(&system.payload, ct3_0, u3 + r4 * q3, v3 - r4 * p3, w3) * ra;
+
+    // Accelerations with φ = 0 (suffix _0) and per unit φ (suffix _f).
+    let load1 = Vector3::new(
+        fa1.x + w1g * b1[(2, 0)] + f0 * br.x,
+        fa1.y + w1g * b1[(2, 1)] + f0 * br.y,
+        fa1.z + w1g * (b1[(2, 2)] - one) + f0 * (br.z - one),
+    );
+    let acc1_0 = load1 / m1 + Vector3::new(-q1 * w1, p1 * w1, q1 * u1 - p1 * v1);
+    let acc1_f = br / m1;
+    let (dp1_0, dq1_0) = (-f0 * br.y / j1, f0 * br.x / j1);
+    let (dp1_f, dq1_f) = (-br.y / j1, br.x / j1);
+    let load3 = Vector3::new(
+        fa3.x + w3g * b3[(2, 0)] - f0 * bs.x,
+        fa3.y + w3g * b3[(2, 1)] - f0 * bs.y,
+        fa3.z + w3g * (b3[(2, 2)] - one) - f0 * (bs.z - one) + imbalance,
+    );
+    let acc3_0 = load3 / m3 + Vector3::new(-q3 * w3, p3 * w3, q3 * u3 - p3 * v3);
+    let acc3_f = -bs / m3;
+    let dp3_0 = (-r3 * f0 * bs.y - r4 * fa3.y) / j3;
+    let dq3_0 = (r3 * f0 * bs.x + r4 * fa3.x) / j3;
+    let (dp3_f, dq3_f) = (-r3 * bs.y / j3, r3 * bs.x / j3);
+
+    // Riser-end accelerations: d/dt of a1 = (u1 + r1 q1, v1 − r1 p1, w1) and of a3.
+    let a1 = Vector3::new(u1 + r1 * q1, v1 - r1 * p1, w1);
+    let a3 = Vector3::new(u3 - r3 * q3, v3 + r3 * p3, w3);
+    let zero = T::zero();
+    let end1_0 = acc1_0 + Vector3::new(r1 * dq1_0, -r1 * dp1_0, zero) + omega_cross(p1, q1, &a1);
+    let end1_f = acc1_f + Vector3::new(r1 * dq1_f, -r1 * dp1_f, zero);
+    let end3_0 = acc3_0 + Vector3::new(-r3 * dq3_0, r3 * dp3_0, zero) + omega_cross(p3, q3, &a3);
+    let end3_f = acc3_f + Vector3::new(-r3 * dq3_f, r3 * dp3_f, zero);
+
+    // B²(r2 q2', −r2 p2', −r2(p2²+q2²)) = B³ end3 − B¹ end1, in riser axes.
+    let known = b2.tr_mul(&(b3 * end3_0 - b1 * end1_0));
+    let per_f = b2.tr_mul(&(b3 * end3_f - b1 * end1_f));
+    let phi = -(known.z + r2 * (p2 * p2 + q2 * q2)) / per_f.z;
+    let dq2 = (known.x + per_f.x * phi) / r2;
+    let dp2 = -(known.y + per_f.y * phi) / r2;
+
+    let mut dy = State::<T>::zeros();
+    dy.fixed_rows_mut::<3>(0)
+        .copy_from(&(acc1_0 + acc1_f * phi));
+    dy.fixed_rows_mut::<3>(3)
+        .copy_from(&(acc3_0 + acc3_f * phi));
+    dy[6] = dp1_0 + dp1_f * phi;
+    dy[7] = dq1_0 + dq1_f * phi;
+    dy[8] = dp2;
+    dy[9] = dq2;
+    dy[10] = dp3_0 + dp3_f * phi;
+    dy[11] = dq3_0 + dq3_f * phi;
+    for (j, (p, q)) in [(p1, q1), (p2, q2), (p3, q3)].into_iter().enumerate() {
+        let k = EULER[j];
+        (dy[k], dy[k + 1], dy[k + 2]) = att[j].euler_rates(p, q);
+    }
+    let velocity = b1 * Vector3::new(u1, v1, w1); // Eq. 1
+    dy.fixed_rows_mut::<3>(N_DYNAMIC).copy_from(&velocity);
+    Derivative {
+        dy,
+        riser_force: f0 + phi,
+    }
+}
+
+/// The riser force f alone.
+pub fn riser_force(system: &System, y: &State<f64>) -> f64 {
+    rhs(system, y).riser_force
+}
+
+/// The velocity-form riser constraint (Eq. 8), dimensionless, in Earth axes:
+/// B²(r2 q2, −r2 p2, 0) − [B³(u3 − r3 q3, v3 + r3 p3, w3) − B¹(u1 + r1 q1, v1 − r1 p1, w1)].
+///
+/// The differentiated constraint keeps it constant only up to integration error.
+pub fn constraint_residual(system: &System, y: &State<f64>) -> Vector3<f64> {
+    let d = &system.params;
+    let b1 = direction_cosines(y[12], y[13], y[14]);
+    let b2 = direction_cosines(y[15], y[16], y[17]);
+    let b3 = direction_cosines(y[18], y[19], y[20]);
+    let riser = b2 * Vector3::new(d.r2 * y[9], -d.r2 * y[8], 0.0);
+    let end3 = b3 * Vector3::new(y[3] - d.r3 * y[11], y[4] + d.r3 * y[10], y[5]);
+    let end1 = b1 * Vector3::new(y[0] + d.r1 * y[7], y[1] - d.r1 * y[6], y[2]);
+    riser - (end3 - end1)
+}
+
+/// Steady vertical descent: w1 = w3 = 1, all else 0 (Eq. 26).
+pub fn reference_state() -> State<f64> {
+    let mut y = State::zeros();
+    y[2] = 1.0;
+    y[5] = 1.0;
+    y
+}
+
+/// All three bodies pitched by `theta` radians with the velocity still vertical:
+/// u = −sin θ, w = cos θ for both bodies (model.md §6 item 6).
+pub fn pitched_state(theta: f64) -> State<f64> {
+    let mut y = State::zeros();
+    let (s, c) = theta.sin_cos();
+    y[0] = -s;
+    y[2] = c;
+    y[3] = -s;
+    y[5] = c;
+    for k in EULER {
+        y[k + 1] = theta;
+    }
+    y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{Froude, I1Convention, Ratios};
+
+    fn sample(aero: (AeroModel, AeroModel)) -> System {
+        let ratios = Ratios {
+            ct1: aero.0.ct0(),
+            ct3: aero.1.ct0(),
+            r_a: 1.0,
+            bm: 0.5,
+            bi: 0.2,
+            r1g: 0.05,
+            rd1: 0.5,
+            r21: 5.0,
+            ci1: 0.17,
+            r4t: 0.4,
+            r3t: 0.5,
+            rd3: 0.33,
+            ci3: 0.1,
+            froude: Froude::Value(19.7),
+            i1_convention: I1Convention::Paper,
+        };
+        System::new(ratios.dimensionless().unwrap(), aero.0, aero.1).unwrap()
+    }
+
+    fn cubic() -> System {
+        sample((
+            AeroModel::polynomial(&[1.0, 2.5], &[1.0, -0.8]).unwrap(),
+            AeroModel::polynomial(&[1.0, 2.0], &[0.5, -0.4]).unwrap(),
+        ))
+    }
+
+    #[test]
+    fn reference_state_is_an_exact_equilibrium() {
+        let s = cubic();
+        let d = rhs(&s, &reference_state());
+        assert!(d.dy.iter().take(N_DYNAMIC).all(|&x| x == 0.0), "{:?}", d.dy);
+        assert!((d.riser_force - s.reference_riser_force()).abs() < 1e-15);
+        assert!((d.dy[23] - 1.0).abs() < 1e-15, "the system descends at C0");
+    }
+
+    #[test]
+    fn pitched_state_satisfies_the_constraint() {
+        let s = cubic();
+        let r = constraint_residual(&s, &pitched_state(0.3));
+        assert!(r.norm() < 1e-15, "{r}");
+    }
+
+    #[test]
+    fn series_and_general_branches_meet() {
+        let m = AeroModel::polynomial(&[1.0, 2.5], &[1.0, -0.8]).unwrap();
+        // Either side of the switch at (s/w)² = 1e-8; the series' truncation is ~1e-25.
+        let lo = aero_force(&m, 0.99999e-4, 0.0, 1.0);
+        let hi = aero_force(&m, 1.00001e-4, 0.0, 1.0);
+        assert!(((lo.x / 0.99999e-4) - (hi.x / 1.00001e-4)).abs() < 1e-9);
+        let tumbling = aero_force(&m, 0.0, 0.0, -1.0);
+        assert!(tumbling.iter().all(|x| x.is_finite()));
+    }
+}

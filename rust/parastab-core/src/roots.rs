@@ -1,0 +1,1213 @@
+//! Roots of real polynomials, for the degree-7 characteristic polynomial of Eq. 29.
+//!
+//! Coefficients are given **highest power first**, as numpy's `roots` takes them:
+//! `[a0, a1, …, an]` is a0 zⁿ + a1 zⁿ⁻¹ + … + an.
+//!
+//! The method is the Aberth–Ehrlich iteration, started from the Newton polygon of the
+//! coefficients (each edge of one or two roots by the roots of its own dominant terms, which
+//! for the well-separated modes of Eq. 29 are within a few per cent; longer edges by points
+//! on the edge's circle), and stopped per root when the residual reaches the rounding level
+//! of Horner's rule (a backward-stable criterion). Degree 7 runs a dedicated kernel: Jacobi
+//! form, all seven roots side by side in fixed arrays, typically three updates and a
+//! check; other degrees use the Gauss–Seidel form on slices. Then:
+//!
+//! 1. the approximations are made an exactly conjugate-symmetric set (conjugate pairs are
+//!    averaged; a root whose imaginary part lies within its inclusion radius is made real);
+//! 2. isolated roots are polished by Newton's method with a compensated Horner evaluation;
+//! 3. the roots are sorted as the Python reference sorts them ([`sort_roots`]).
+//!
+//! If the iteration does not converge within 100 sweeps (it always has in testing,
+//! including at double, triple and near-double roots, which cost 10–15 sweeps), the
+//! eigenvalues of the balanced companion matrix, from nalgebra's real Schur form, restart
+//! it. [`companion_eigenvalues`] exposes that route as a check.
+//!
+//! The degree-7 entry points ([`roots7`], [`lambda_p_of_polynomial`]) work on fixed-size
+//! arrays and never touch the heap, except in the (so far unseen) Schur fallback.
+//!
+//! # References
+//!
+//! - O. Aberth, "Iteration methods for finding all zeros of a polynomial simultaneously",
+//!   Mathematics of Computation 27(122), 339–344, 1973.
+//! - L. W. Ehrlich, "A modified Newton method for polynomials", Communications of the ACM
+//!   10(2), 107–108, 1967.
+//! - D. A. Bini, "Numerical computation of polynomial zeros by means of Aberth's method",
+//!   Numerical Algorithms 13, 179–200, 1996 (the Newton-polygon starting points and the
+//!   stopping criterion).
+//! - S. Graillat, N. Louvet, P. Langlois, "Compensated Horner scheme", 2005, and
+//!   S. Graillat, V. Ménissier-Morain, "Compensated Horner scheme in complex floating point
+//!   arithmetic", 2008 (the polishing evaluation).
+
+use std::f64::consts::PI;
+
+use nalgebra::{Complex, DMatrix, Schur};
+use thiserror::Error;
+
+/// A complex number in double precision.
+pub type C64 = Complex<f64>;
+
+/// |Im λ| ≤ `REAL_TOL`·max(1, |λ|) always counts as a real root (as in the Python reference).
+pub const REAL_TOL: f64 = 1e-12;
+
+/// Aberth sweeps before falling back to the companion matrix.
+const MAX_ABERTH_SWEEPS: usize = 100;
+/// Aberth sweeps when restarting from the companion eigenvalues.
+const MAX_RESTART_SWEEPS: usize = 30;
+/// Iteration budget of the Schur fallback, per unit of degree.
+const SCHUR_SWEEPS_PER_DEGREE: usize = 200;
+/// Newton polishing steps per root (one is usually all that helps).
+const POLISH_STEPS: usize = 2;
+/// The offset angle of the starting circles (the value Bini 1996 suggests).
+const START_ANGLE: f64 = 0.7;
+
+/// A polynomial whose roots cannot be computed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RootError {
+    /// A coefficient is NaN or infinite.
+    #[error("polynomial coefficient a[{index}] = {value:?} is not finite")]
+    NotFinite {
+        /// Its index, highest power first.
+        index: usize,
+        /// The value received.
+        value: f64,
+    },
+    /// The leading coefficient is zero, so the degree is not what the caller said.
+    #[error("the leading polynomial coefficient a[0] is 0; it must be nonzero")]
+    ZeroLeading,
+    /// Neither the Aberth iteration nor the companion-matrix Schur form converged.
+    #[error(
+        "the roots of the degree-{degree} polynomial did not converge (Aberth iteration and \
+         companion-matrix Schur form both failed)"
+    )]
+    NoConvergence {
+        /// The degree of the polynomial.
+        degree: usize,
+    },
+}
+
+// ---------------------------------------------------------------------------------------------
+// Small complex helpers (num-complex's division and `norm` go through hypot and two divisions).
+
+#[inline(always)]
+fn norm_sqr(z: C64) -> f64 {
+    z.re * z.re + z.im * z.im
+}
+
+#[inline(always)]
+fn abs(z: C64) -> f64 {
+    norm_sqr(z).sqrt()
+}
+
+#[inline(always)]
+fn inv(z: C64) -> C64 {
+    let r = 1.0 / norm_sqr(z);
+    C64::new(z.re * r, -z.im * r)
+}
+
+#[inline(always)]
+fn div(a: C64, b: C64) -> C64 {
+    let r = 1.0 / norm_sqr(b);
+    C64::new(
+        (a.re * b.re + a.im * b.im) * r,
+        (a.im * b.re - a.re * b.im) * r,
+    )
+}
+
+/// Horner's rule: p(z), p'(z) and S(|z|) = Σ |a_k| |z|^k, which bounds p's rounding error.
+#[inline(always)]
+fn horner_with_derivative(c: &[f64], z: C64) -> (C64, C64, f64) {
+    let r = abs(z);
+    let mut p = C64::new(c[0], 0.0);
+    let mut dp = C64::new(0.0, 0.0);
+    let mut s = c[0].abs();
+    for &a in &c[1..] {
+        dp = dp * z + p;
+        p = C64::new(p.re * z.re - p.im * z.im + a, p.re * z.im + p.im * z.re);
+        s = s * r + a.abs();
+    }
+    (p, dp, s)
+}
+
+/// The residual bound factor: |p(z)| ≤ `residual_tolerance(n)`·S(|z|) means z is an exact root
+/// of a polynomial whose coefficients differ from p's by a few units in the last place.
+#[inline(always)]
+fn residual_tolerance(n: usize) -> f64 {
+    4.0 * n as f64 * f64::EPSILON
+}
+
+/// p(z) by Horner's rule, coefficients highest power first.
+pub fn evaluate(coeffs: &[f64], z: C64) -> C64 {
+    let mut p = C64::new(0.0, 0.0);
+    for &a in coeffs {
+        p = p * z + a;
+    }
+    p
+}
+
+/// The normwise backward error of z as a root: |p(z)| / Σ |a_k| |z|^k.
+///
+/// It is the smallest relative perturbation of the coefficients that makes z an exact root;
+/// a backward-stable root finder leaves it at a small multiple of the unit round-off.
+pub fn backward_error(coeffs: &[f64], z: C64) -> f64 {
+    let r = abs(z);
+    let s = coeffs.iter().fold(0.0, |s, a| s * r + a.abs());
+    if s > 0.0 {
+        abs(evaluate(coeffs, z)) / s
+    } else {
+        0.0
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Error-free transformations and the compensated Horner scheme.
+
+#[inline(always)]
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
+}
+
+/// Veltkamp's splitting of a into high and low halves of 26 bits each.
+#[inline(always)]
+fn split(a: f64) -> (f64, f64) {
+    let c = 134_217_729.0 * a; // 2^27 + 1
+    let h = c - (c - a);
+    (h, a - h)
+}
+
+/// a·b = p + e exactly: with a fused multiply-add where the target has one, else by
+/// Dekker's product (without FMA, `mul_add` would be a slow library call).
+#[inline(always)]
+fn two_prod(a: f64, b: f64) -> (f64, f64) {
+    let p = a * b;
+    if cfg!(target_feature = "fma") {
+        (p, a.mul_add(b, -p))
+    } else {
+        let (ah, al) = split(a);
+        let (bh, bl) = split(b);
+        (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+    }
+}
+
+/// p(z) by the compensated Horner scheme: as accurate as Horner's rule in twice the working
+/// precision, for real coefficients and complex z.
+///
+/// # References
+///
+/// S. Graillat, V. Ménissier-Morain, "Compensated Horner scheme in complex floating point
+/// arithmetic", Proc. 8th Conference on Real Numbers and Computers, 133–146, 2008.
+fn compensated_horner(c: &[f64], z: C64) -> C64 {
+    let (x, y) = (z.re, z.im);
+    let (mut pr, mut pi) = (c[0], 0.0);
+    let mut err = C64::new(0.0, 0.0);
+    for &a in &c[1..] {
+        let (h1, l1) = two_prod(pr, x);
+        let (h2, l2) = two_prod(pi, y);
+        let (s1, e1) = two_sum(h1, -h2);
+        let (s2, e2) = two_sum(s1, a);
+        let (h3, l3) = two_prod(pr, y);
+        let (h4, l4) = two_prod(pi, x);
+        let (s3, e3) = two_sum(h3, h4);
+        err = err * z + C64::new(l1 - l2 + e1 + e2, l3 + l4 + e3);
+        pr = s2;
+        pi = s3;
+    }
+    C64::new(pr, pi) + err
+}
+
+// ---------------------------------------------------------------------------------------------
+// Starting points.
+
+/// The small rotation applied to the closed-form starting points, so that the starting set
+/// is not exactly conjugate-symmetric (a symmetric set cannot split a pair into two real
+/// roots except through rounding noise).
+const START_TWIST: C64 = C64::new(0.999_95, 0.01);
+
+/// Starting points for a hull edge of one or two roots: the roots of the edge's own terms,
+/// a_{k+m} z^m + … + a_k (m ≤ 2), which dominate p on the edge's circle. They carry the
+/// angles as well as the size, so a well-separated problem starts within a few per cent.
+/// `c` is highest power first, of degree `n`; returns false for m > 2.
+#[inline(always)]
+fn dominant_roots(c: &[f64], n: usize, k0: usize, m: usize, out: &mut [C64]) -> bool {
+    let a = |power: usize| c[n - power];
+    match m {
+        1 => {
+            out[0] = C64::new(-a(k0) / a(k0 + 1), 0.0) * START_TWIST;
+            true
+        }
+        2 => {
+            let (qa, qb, qc) = (a(k0 + 2), a(k0 + 1), a(k0));
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc < 0.0 {
+                let re = -qb / (2.0 * qa);
+                let im = (-disc).sqrt() / (2.0 * qa).abs();
+                out[0] = C64::new(re, im) * START_TWIST;
+                out[1] = C64::new(re, -im) * START_TWIST;
+            } else {
+                // The stable pair of formulas; q ≠ 0 because qa qc ≠ 0 or qb ≠ 0.
+                let q = -0.5 * (qb + disc.sqrt().copysign(qb));
+                out[0] = C64::new(q / qa, 0.0) * START_TWIST;
+                out[1] = C64::new(qc / q, 0.0) * START_TWIST;
+            }
+            true
+        }
+        _ => false,
+    }
+}
+
+/// Starting points from the Newton polygon of the coefficients (Bini 1996).
+///
+/// The upper convex hull of the points (k, ln|a_k|), with a_k the coefficient of z^k, splits
+/// the degree into groups; the group of an edge from k to k + m gets m points on the circle
+/// of radius (|a_k|/|a_{k+m}|)^{1/m}, where roots of that size concentrate; edges of one or
+/// two roots use [`dominant_roots`] instead. `c` is monic and its constant term nonzero.
+/// `hull` and `logs` are scratch of length n + 1.
+fn initial_guesses(c: &[f64], z: &mut [C64], hull: &mut [usize], logs: &mut [f64]) {
+    let n = z.len();
+    for k in 0..=n {
+        let a = c[n - k].abs();
+        logs[k] = if a > 0.0 { a.ln() } else { f64::NEG_INFINITY };
+    }
+    // Andrew's monotone chain, upper hull, over k = 0..=n (both ends are finite).
+    let mut h = 0usize;
+    for k in 0..=n {
+        if !logs[k].is_finite() {
+            continue;
+        }
+        while h >= 2 {
+            let (k1, k2) = (hull[h - 2], hull[h - 1]);
+            // Drop k2 if it lies on or below the chord from k1 to k.
+            let cross =
+                (k2 - k1) as f64 * (logs[k] - logs[k1]) - (k - k1) as f64 * (logs[k2] - logs[k1]);
+            if cross >= 0.0 {
+                h -= 1;
+            } else {
+                break;
+            }
+        }
+        hull[h] = k;
+        h += 1;
+    }
+    let mut next = 0usize;
+    for e in 0..h - 1 {
+        let (k0, k1) = (hull[e], hull[e + 1]);
+        let m = k1 - k0;
+        if dominant_roots(c, n, k0, m, &mut z[next..]) {
+            next += m;
+            continue;
+        }
+        let radius = ((logs[k0] - logs[k1]) / m as f64).exp();
+        let offset = 2.0 * PI * k0 as f64 / n as f64 + START_ANGLE;
+        for i in 0..m {
+            let (s, co) = (2.0 * PI * i as f64 / m as f64 + offset).sin_cos();
+            z[next] = C64::new(radius * co, radius * s);
+            next += 1;
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The Aberth–Ehrlich iteration.
+
+/// Aberth–Ehrlich sweeps (Gauss–Seidel) on the monic `c` from the starting points in `z`.
+///
+/// Each sweep takes every unconverged z_i to z_i − p/(p' − p Σ_{j≠i} 1/(z_i − z_j)) (Aberth
+/// 1973; Ehrlich 1967). A root stops moving once |p(z_i)| ≤ 4nε S(|z_i|) (Bini 1996).
+/// Returns whether every root converged within `max_sweeps`.
+fn aberth(c: &[f64], z: &mut [C64], done: &mut [bool], max_sweeps: usize) -> bool {
+    aberth_sweeps(c, z, done, max_sweeps).is_some()
+}
+
+/// As [`aberth`], returning the number of sweeps taken (the last one finds every root
+/// converged), or `None`.
+fn aberth_sweeps(c: &[f64], z: &mut [C64], done: &mut [bool], max_sweeps: usize) -> Option<usize> {
+    let n = z.len();
+    let tol = residual_tolerance(n);
+    done.fill(false);
+    for sweep in 0..max_sweeps {
+        let mut all = true;
+        for i in 0..n {
+            if done[i] {
+                continue;
+            }
+            let zi = z[i];
+            let (p, dp, s) = horner_with_derivative(c, zi);
+            let bound = tol * s;
+            if norm_sqr(p) <= bound * bound {
+                done[i] = true;
+                continue;
+            }
+            all = false;
+            let mut sum = C64::new(0.0, 0.0);
+            for (j, &zj) in z.iter().enumerate() {
+                let d = zi - zj;
+                if j != i && norm_sqr(d) > 0.0 {
+                    sum += inv(d);
+                }
+            }
+            let step = div(p, dp - p * sum);
+            let next = zi - step;
+            z[i] = if next.re.is_finite() && next.im.is_finite() {
+                next
+            } else {
+                // p' − pΣ vanished: nudge off the bad point.
+                zi + C64::new(1e-3, 1e-3) * (1.0 + abs(zi))
+            };
+        }
+        if all {
+            return Some(sweep + 1);
+        }
+    }
+    None
+}
+
+// ---------------------------------------------------------------------------------------------
+// The degree-7 fast path: structure-of-arrays Aberth in Jacobi form.
+
+/// Lanes of the degree-7 kernel: 7 roots and one idle lane, so loops vectorise evenly.
+const LANES: usize = 8;
+
+/// log2 x to within 0.09, from the exponent and mantissa bits (x > 0, normal).
+#[inline(always)]
+fn log2_approx(x: f64) -> f64 {
+    let bits = x.to_bits();
+    let exponent = ((bits >> 52) & 0x7ff) as f64 - 1023.0;
+    let mantissa = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    exponent + (mantissa - 1.0)
+}
+
+/// 2^v to within 6% (the inverse of [`log2_approx`]), for |v| < 1000.
+#[inline(always)]
+fn exp2_approx(v: f64) -> f64 {
+    let e = v.floor();
+    let f = v - e;
+    f64::from_bits(((e + 1023.0) as u64) << 52) * (1.0 + f)
+}
+
+/// Unit vectors for the degree-7 starting points: `unity[m][i]` = e^{2πi·i/m} and
+/// `offset[k]` = e^{i(2πk/7 + 0.7)}, computed once.
+struct StartTable {
+    unity: [[C64; 7]; 8],
+    offset: [C64; 8],
+}
+
+fn start_table() -> &'static StartTable {
+    static TABLE: std::sync::OnceLock<StartTable> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut unity = [[C64::new(0.0, 0.0); 7]; 8];
+        for (m, row) in unity.iter_mut().enumerate().skip(1) {
+            for (i, w) in row.iter_mut().enumerate().take(m) {
+                let (s, c) = (2.0 * PI * i as f64 / m as f64).sin_cos();
+                *w = C64::new(c, s);
+            }
+        }
+        let mut offset = [C64::new(0.0, 0.0); 8];
+        for (k, w) in offset.iter_mut().enumerate() {
+            let (s, c) = (2.0 * PI * k as f64 / 7.0 + START_ANGLE).sin_cos();
+            *w = C64::new(c, s);
+        }
+        StartTable { unity, offset }
+    })
+}
+
+/// The Newton-polygon starting points of [`initial_guesses`] for a monic degree-7 `c` with
+/// nonzero constant term, with approximate logarithms and a table of angles (only the
+/// circles' sizes matter, to within a few per cent).
+#[inline(always)]
+fn initial_guesses7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) {
+    let table = start_table();
+    let mut logs = [0.0; 8];
+    for k in 0..8 {
+        let a = c[7 - k].abs();
+        // Zero (or subnormal) coefficients are off the hull.
+        logs[k] = if a >= f64::MIN_POSITIVE {
+            log2_approx(a)
+        } else {
+            f64::NEG_INFINITY
+        };
+    }
+    let mut hull = [0usize; 8];
+    let mut h = 0usize;
+    for k in 0..8 {
+        if !logs[k].is_finite() {
+            continue;
+        }
+        while h >= 2 {
+            let (k1, k2) = (hull[h - 2], hull[h - 1]);
+            let cross =
+                (k2 - k1) as f64 * (logs[k] - logs[k1]) - (k - k1) as f64 * (logs[k2] - logs[k1]);
+            if cross >= 0.0 {
+                h -= 1;
+            } else {
+                break;
+            }
+        }
+        hull[h] = k;
+        h += 1;
+    }
+    let mut next = 0usize;
+    for e in 0..h - 1 {
+        let (k0, k1) = (hull[e], hull[e + 1]);
+        let m = k1 - k0;
+        let mut local = [C64::new(0.0, 0.0); 2];
+        if dominant_roots(c, 7, k0, m, &mut local) {
+            for w in &local[..m] {
+                xs[next] = w.re;
+                ys[next] = w.im;
+                next += 1;
+            }
+            continue;
+        }
+        let radius = exp2_approx(((logs[k0] - logs[k1]) / m as f64).clamp(-1000.0, 1000.0));
+        let offset = table.offset[k0] * radius;
+        for w in &table.unity[m][..m] {
+            let z = offset * w;
+            xs[next] = z.re;
+            ys[next] = z.im;
+            next += 1;
+        }
+    }
+    xs[7] = 0.0;
+    ys[7] = 0.0;
+}
+
+/// Aberth–Ehrlich sweeps in Jacobi form for a monic degree-7 `c`, the roots held as
+/// separate real and imaginary arrays so that Horner's rule runs across all roots at once.
+///
+/// Each sweep evaluates p, p' and S(|z|) at every root, freezes the roots whose residual
+/// has reached 4nε S(|z|) (as [`aberth`]), and moves the others by
+/// p/(p' − p Σ_{j≠i} 1/(z_i − z_j)) computed from the previous sweep's roots. The 21
+/// distinct reciprocals 1/(z_i − z_j) are formed once per sweep, by cyclic shifts.
+#[inline(always)]
+fn aberth7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) -> bool {
+    let tol = residual_tolerance(7);
+    let mut done = [false; LANES];
+    done[7] = true;
+    for _ in 0..MAX_ABERTH_SWEEPS {
+        let mut pr = [1.0; LANES];
+        let mut pi = [0.0; LANES];
+        let mut dr = [0.0; LANES];
+        let mut di = [0.0; LANES];
+        let mut s = [1.0; LANES];
+        let mut r = [0.0; LANES];
+        for i in 0..LANES {
+            r[i] = (xs[i] * xs[i] + ys[i] * ys[i]).sqrt();
+        }
+        for &a in &c[1..] {
+            let aa = a.abs();
+            for i in 0..LANES {
+                let (x, y) = (xs[i], ys[i]);
+                let ndr = dr[i] * x - di[i] * y + pr[i];
+                let ndi = dr[i] * y + di[i] * x + pi[i];
+                let npr = pr[i] * x - pi[i] * y + a;
+                let npi = pr[i] * y + pi[i] * x;
+                dr[i] = ndr;
+                di[i] = ndi;
+                pr[i] = npr;
+                pi[i] = npi;
+                s[i] = s[i] * r[i] + aa;
+            }
+        }
+        let mut all = true;
+        for i in 0..LANES {
+            let bound = tol * s[i];
+            done[i] |= pr[i] * pr[i] + pi[i] * pi[i] <= bound * bound;
+            all &= done[i];
+        }
+        if all {
+            return true;
+        }
+        // Σ_{j≠i} 1/(z_i − z_j), from the 21 distinct reciprocals.
+        let mut sr = [0.0; LANES];
+        let mut si = [0.0; LANES];
+        for i in 0..7 {
+            for j in i + 1..7 {
+                let dx = xs[i] - xs[j];
+                let dy = ys[i] - ys[j];
+                let d2 = dx * dx + dy * dy;
+                let q = if d2 > 0.0 { 1.0 / d2 } else { 0.0 };
+                let (tr, ti) = (dx * q, -dy * q);
+                sr[i] += tr;
+                si[i] += ti;
+                sr[j] -= tr;
+                si[j] -= ti;
+            }
+        }
+        for i in 0..LANES {
+            // step = p / (p' − p·Σ); frozen roots keep their place.
+            let qr = dr[i] - (pr[i] * sr[i] - pi[i] * si[i]);
+            let qi = di[i] - (pr[i] * si[i] + pi[i] * sr[i]);
+            let inv = 1.0 / (qr * qr + qi * qi);
+            let x = xs[i] - (pr[i] * qr + pi[i] * qi) * inv;
+            let y = ys[i] - (pi[i] * qr - pr[i] * qi) * inv;
+            // If p' − pΣ vanished, nudge off the bad point.
+            let ok = x.is_finite() && y.is_finite();
+            let nudge = 1e-3 * (1.0 + r[i]);
+            let (x, y) = if ok {
+                (x, y)
+            } else {
+                (xs[i] + nudge, ys[i] + nudge)
+            };
+            xs[i] = if done[i] { xs[i] } else { x };
+            ys[i] = if done[i] { ys[i] } else { y };
+        }
+    }
+    false
+}
+
+/// The eigenvalues of the balanced companion matrix of the monic `c`, by nalgebra's real
+/// Schur form, with a bounded iteration count.
+fn companion_schur(c: &[f64], z: &mut [C64]) -> bool {
+    let n = z.len();
+    if n == 1 {
+        z[0] = C64::new(-c[1], 0.0);
+        return true;
+    }
+    let mut m = DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        m[(0, j)] = -c[j + 1];
+    }
+    for i in 1..n {
+        m[(i, i - 1)] = 1.0;
+    }
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
+    match Schur::try_new(m, f64::EPSILON, SCHUR_SWEEPS_PER_DEGREE * n) {
+        Some(schur) => {
+            let eig = schur.complex_eigenvalues();
+            for (zi, e) in z.iter_mut().zip(eig.iter()) {
+                *zi = *e;
+            }
+            z.iter().all(|w| w.re.is_finite() && w.im.is_finite())
+        }
+        None => false,
+    }
+}
+
+/// All roots of the monic `c` (nonzero constant term) into `z`, without post-processing.
+fn solve_monic(
+    c: &[f64],
+    z: &mut [C64],
+    done: &mut [bool],
+    hull: &mut [usize],
+    logs: &mut [f64],
+) -> Result<(), RootError> {
+    let n = z.len();
+    match n {
+        0 => return Ok(()),
+        1 => {
+            z[0] = C64::new(-c[1], 0.0);
+            return Ok(());
+        }
+        _ => {}
+    }
+    initial_guesses(c, z, hull, logs);
+    if aberth(c, z, done, MAX_ABERTH_SWEEPS) {
+        return Ok(());
+    }
+    if !companion_schur(c, z) {
+        return Err(RootError::NoConvergence { degree: n });
+    }
+    // Polish the eigenvalues; if even that stalls, they are still backward-stable roots of
+    // the balanced companion matrix, so keep them.
+    aberth(c, z, done, MAX_RESTART_SWEEPS);
+    Ok(())
+}
+
+/// Validate `coeffs` and write the monic form of its nonzero-constant part into `monic`;
+/// returns the number of zero roots (trailing zero coefficients).
+fn normalise(coeffs: &[f64], monic: &mut [f64]) -> Result<usize, RootError> {
+    for (index, &value) in coeffs.iter().enumerate() {
+        if !value.is_finite() {
+            return Err(RootError::NotFinite { index, value });
+        }
+    }
+    let lead = coeffs[0];
+    if lead == 0.0 {
+        return Err(RootError::ZeroLeading);
+    }
+    let zeros = coeffs.iter().rev().take_while(|&&a| a == 0.0).count();
+    let inv_lead = 1.0 / lead;
+    for (m, &a) in monic.iter_mut().zip(coeffs) {
+        *m = a * inv_lead;
+    }
+    monic[0] = 1.0;
+    Ok(zeros)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Post-processing: conjugate symmetry, polishing, order.
+
+/// An inclusion radius for each approximation (Weierstrass/Gerschgorin form): the disc of
+/// radius n (|p(z_i)| + rounding) / Π_{j≠i} |z_i − z_j| about z_i contains a root of the
+/// monic p, and when discs overlap their union holds as many roots as centres.
+fn inclusion_radius(c: &[f64], z: &[C64], i: usize) -> f64 {
+    let n = z.len();
+    let (p, _, s) = horner_with_derivative(c, z[i]);
+    let mut prod = 1.0;
+    for (j, &zj) in z.iter().enumerate() {
+        if j != i {
+            prod *= abs(z[i] - zj);
+        }
+    }
+    let r = n as f64 * (abs(p) + residual_tolerance(n) * s) / prod;
+    if r.is_finite() {
+        r
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Make the approximations of a real polynomial's roots an exactly conjugate-closed set.
+///
+/// A root within its inclusion radius (or within [`REAL_TOL`]) of the real axis becomes
+/// real. The others are paired, each +Im root with the −Im root nearest its conjugate, and
+/// each pair is replaced by the mean (z + conj w)/2 and its conjugate. A root left without
+/// a partner (only possible if the iteration failed) becomes real. The change to each root
+/// is within its uncertainty. `flags` is scratch of length n.
+fn symmetrize(c: &[f64], z: &mut [C64], flags: &mut [bool]) {
+    let n = z.len();
+    // flags[i]: root i still needs a decision.
+    for i in 0..n {
+        let zi = z[i];
+        let near_axis =
+            zi.im.abs() <= REAL_TOL * abs(zi).max(1.0) || zi.im.abs() <= inclusion_radius(c, z, i);
+        flags[i] = !near_axis;
+    }
+    for i in 0..n {
+        if !flags[i] {
+            z[i].im = 0.0;
+        }
+    }
+    loop {
+        // The undecided +Im root with the largest imaginary part.
+        let mut best: Option<usize> = None;
+        for i in 0..n {
+            if flags[i] && z[i].im > 0.0 && best.map_or(true, |b| z[i].im > z[b].im) {
+                best = Some(i);
+            }
+        }
+        let Some(u) = best else { break };
+        flags[u] = false;
+        let target = z[u].conj();
+        let mut partner: Option<usize> = None;
+        for j in 0..n {
+            if flags[j]
+                && z[j].im < 0.0
+                && partner.map_or(true, |p| norm_sqr(z[j] - target) < norm_sqr(z[p] - target))
+            {
+                partner = Some(j);
+            }
+        }
+        match partner {
+            Some(l) => {
+                flags[l] = false;
+                let mean = (z[u] + z[l].conj()) * 0.5;
+                z[u] = mean;
+                z[l] = mean.conj();
+            }
+            None => z[u].im = 0.0,
+        }
+    }
+    for i in 0..n {
+        if flags[i] {
+            // An unpaired −Im root.
+            z[i].im = 0.0;
+            flags[i] = false;
+        }
+    }
+}
+
+/// Newton steps with the compensated Horner scheme on each isolated root of a
+/// conjugate-closed set sorted by [`sort_roots`]: real roots stay real, and the −Im member
+/// of a pair (the next entry) follows the +Im one. A step is taken only while it is small
+/// against the distance to the nearest other root and the residual falls, so clustered roots
+/// are left as the iteration found them.
+fn polish(c: &[f64], z: &mut [C64]) {
+    let n = z.len();
+    let mut i = 0;
+    while i < n {
+        let is_real = z[i].im == 0.0;
+        let mut nearest = f64::INFINITY;
+        for (j, &zj) in z.iter().enumerate() {
+            if j != i {
+                nearest = nearest.min(abs(z[i] - zj));
+            }
+        }
+        let mut zi = z[i];
+        let mut p = compensated_horner(c, zi);
+        for _ in 0..POLISH_STEPS {
+            let (_, dp, _) = horner_with_derivative(c, zi);
+            let mut step = div(p, dp);
+            if is_real {
+                step.im = 0.0;
+            }
+            let size = abs(step);
+            if size.is_nan() || size >= 0.1 * nearest {
+                break;
+            }
+            let next = zi - step;
+            if !is_real && next.im <= 0.0 {
+                break;
+            }
+            let p_next = compensated_horner(c, next);
+            let (r_next, r_now) = (norm_sqr(p_next), norm_sqr(p));
+            if r_next.is_nan() || r_next >= r_now {
+                break;
+            }
+            zi = next;
+            p = p_next;
+            if abs(step) <= f64::EPSILON * abs(zi) {
+                break;
+            }
+        }
+        z[i] = zi;
+        if is_real {
+            i += 1;
+        } else {
+            z[i + 1] = zi.conj();
+            i += 2;
+        }
+    }
+}
+
+/// Sort roots as `parastab.reference.linear.sort_roots` does: conjugate pairs first and
+/// adjacent, by decreasing |Im| with the +Im root first (ties by decreasing Re); then real
+/// roots by decreasing real part.
+///
+/// The input should be conjugate-closed (as [`roots`] and [`roots7`] return); each +Im root
+/// is followed by the −Im root nearest its conjugate, so equal pairs (a double complex
+/// root) come out as two adjacent pairs. In place, without allocating.
+pub fn sort_roots(z: &mut [C64]) {
+    z.sort_by(|a, b| {
+        let real_a = a.im == 0.0;
+        let real_b = b.im == 0.0;
+        real_a
+            .cmp(&real_b)
+            .then_with(|| b.im.abs().total_cmp(&a.im.abs()))
+            .then_with(|| b.re.total_cmp(&a.re))
+            .then_with(|| b.im.total_cmp(&a.im))
+    });
+    let complex = z.iter().take_while(|w| w.im != 0.0).count();
+    let mut k = 0;
+    while k + 1 < complex {
+        if z[k].im > 0.0 {
+            let target = z[k].conj();
+            let mut best = k + 1;
+            for j in k + 1..complex {
+                if z[j].im < 0.0 && norm_sqr(z[j] - target) < norm_sqr(z[best] - target) {
+                    best = j;
+                }
+            }
+            z.swap(k + 1, best);
+        }
+        k += 2;
+    }
+}
+
+/// Finish the raw roots of the monic `c`: conjugate symmetry, polishing, order.
+fn finish(c: &[f64], z: &mut [C64], flags: &mut [bool]) {
+    symmetrize(c, z, flags);
+    sort_roots(z);
+    polish(c, z);
+    sort_roots(z);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Public entry points.
+
+/// All roots of a real polynomial of any degree, coefficients highest power first.
+///
+/// Returns `coeffs.len() − 1` roots, exactly closed under conjugation and sorted by
+/// [`sort_roots`]. Trailing zero coefficients give exact zero roots.
+///
+/// # Errors
+///
+/// [`RootError::NotFinite`] for a NaN or infinite coefficient, [`RootError::ZeroLeading`]
+/// if `coeffs[0]` is 0 (an empty slice also counts), [`RootError::NoConvergence`] if both
+/// methods fail.
+///
+/// # References
+///
+/// Aberth 1973; Ehrlich 1967; Bini 1996 (see the module documentation).
+pub fn roots(coeffs: &[f64]) -> Result<Vec<C64>, RootError> {
+    if coeffs.is_empty() {
+        return Err(RootError::ZeroLeading);
+    }
+    let n = coeffs.len() - 1;
+    let mut monic = vec![0.0; n + 1];
+    let zeros = normalise(coeffs, &mut monic)?;
+    let m = n - zeros;
+    let c = &monic[..=m];
+    let mut z = vec![C64::new(0.0, 0.0); n];
+    let mut done = vec![false; n];
+    let mut hull = vec![0usize; n + 1];
+    let mut logs = vec![0.0; n + 1];
+    solve_monic(c, &mut z[..m], &mut done[..m], &mut hull, &mut logs)?;
+    finish(c, &mut z[..m], &mut done[..m]);
+    sort_roots(&mut z);
+    Ok(z)
+}
+
+/// Solve the degree-7 `coeffs` into `z` (unsorted, raw); returns the nonzero-root count and
+/// the monic coefficients.
+#[inline(always)]
+fn solve7(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<(usize, [f64; 8]), RootError> {
+    let mut monic = [0.0; 8];
+    let zeros = normalise(coeffs, &mut monic)?;
+    let m = 7 - zeros;
+    // The kernel's approximate logarithms need a normal constant term.
+    if m == 7 && monic[7].abs() >= f64::MIN_POSITIVE {
+        let mut xs = [0.0; LANES];
+        let mut ys = [0.0; LANES];
+        initial_guesses7(&monic, &mut xs, &mut ys);
+        if aberth7(&monic, &mut xs, &mut ys) {
+            for (i, zi) in z.iter_mut().enumerate() {
+                *zi = C64::new(xs[i], ys[i]);
+            }
+            return Ok((m, monic));
+        }
+    }
+    let mut done = [false; 7];
+    let mut hull = [0usize; 8];
+    let mut logs = [0.0; 8];
+    solve_monic(
+        &monic[..=m],
+        &mut z[..m],
+        &mut done[..m],
+        &mut hull,
+        &mut logs,
+    )?;
+    Ok((m, monic))
+}
+
+/// The 7 roots of a real degree-7 polynomial, coefficients highest power first; as
+/// [`roots`], without heap allocation.
+///
+/// # Errors
+///
+/// As [`roots`].
+///
+/// # References
+///
+/// Aberth 1973; Ehrlich 1967; Bini 1996 (see the module documentation).
+pub fn roots7(coeffs: &[f64; 8]) -> Result<[C64; 7], RootError> {
+    let mut z = [C64::new(0.0, 0.0); 7];
+    let (m, monic) = solve7(coeffs, &mut z)?;
+    let mut flags = [false; 7];
+    finish(&monic[..=m], &mut z[..m], &mut flags[..m]);
+    sort_roots(&mut z);
+    Ok(z)
+}
+
+/// The largest real part among the roots of a real degree-7 polynomial (λp of the
+/// characteristic polynomial of Eq. 29), coefficients highest power first.
+///
+/// The fast path: the Aberth iteration alone, without symmetrisation, polishing or
+/// sorting. Every root is backward-stable, so the result agrees with
+/// `roots7(coeffs)` to within the conditioning of the rightmost roots (typically a few
+/// units in the last place of the largest root's modulus).
+///
+/// # Errors
+///
+/// As [`roots`].
+pub fn lambda_p_of_polynomial(coeffs: &[f64; 8]) -> Result<f64, RootError> {
+    let mut z = [C64::new(0.0, 0.0); 7];
+    solve7(coeffs, &mut z)?;
+    // Any zero roots (trailing entries) count too.
+    Ok(z.iter().fold(f64::NEG_INFINITY, |m, w| m.max(w.re)))
+}
+
+/// The eigenvalues of the balanced companion matrix, by nalgebra's real Schur form: an
+/// independent route to the roots, for checks. Unsorted; coefficients highest power first.
+///
+/// # Errors
+///
+/// As [`roots`].
+pub fn companion_eigenvalues(coeffs: &[f64]) -> Result<Vec<C64>, RootError> {
+    if coeffs.is_empty() {
+        return Err(RootError::ZeroLeading);
+    }
+    let n = coeffs.len() - 1;
+    let mut monic = vec![0.0; n + 1];
+    let zeros = normalise(coeffs, &mut monic)?;
+    let m = n - zeros;
+    let mut z = vec![C64::new(0.0, 0.0); n];
+    if m > 0 && !companion_schur(&monic[..=m], &mut z[..m]) {
+        return Err(RootError::NoConvergence { degree: n });
+    }
+    Ok(z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Sweeps the Aberth iteration takes from the Newton-polygon start (monic input).
+    pub(super) fn sweeps(c: &[f64]) -> Option<usize> {
+        let n = c.len() - 1;
+        let mut z = vec![C64::new(0.0, 0.0); n];
+        initial_guesses(c, &mut z, &mut vec![0; n + 1], &mut vec![0.0; n + 1]);
+        aberth_sweeps(c, &mut z, &mut vec![false; n], MAX_ABERTH_SWEEPS)
+    }
+
+    #[test]
+    fn the_iteration_converges_without_the_fallback() {
+        // Every test polynomial of these tests, including the multiple roots: the Schur
+        // fallback must stay a fallback.
+        let cases: Vec<Vec<f64>> = vec![
+            from_roots(&[-0.5, 2.0, -3.0], &[(-0.1, 1.5), (0.3, 0.2)]),
+            from_roots(&[1.0, 1.0, -2.0, 0.5, 0.5], &[(0.0, 1.0)]),
+            from_roots(&[-3.0, 1.0, -0.25], &[(-0.1, 1.0), (-0.1, 1.0)]),
+            from_roots(&[0.7, 0.7, 0.7, -1.0, 0.1], &[(0.2, 0.9)]),
+            from_roots(&[1.0 + 1e-4, 1.0 - 1e-4, -2.0, 4.0, -0.6], &[(0.3, 1e-4)]),
+            from_roots(&[1.0 + 1e-9, 1.0 - 1e-9, -2.0, 3.0, -0.1, 0.5, 0.25], &[]),
+            from_roots(
+                &[-0.0026, 150.0, -40.0],
+                &[(-4e-5, 1.744), (-0.0134, 0.208)],
+            ),
+        ];
+        for c in cases {
+            let n = sweeps(&c);
+            assert!(n.is_some_and(|n| n <= 40), "{n:?} sweeps for {c:?}");
+            let c7: [f64; 8] = c.try_into().unwrap();
+            let (mut xs, mut ys) = ([0.0; LANES], [0.0; LANES]);
+            initial_guesses7(&c7, &mut xs, &mut ys);
+            assert!(aberth7(&c7, &mut xs, &mut ys), "kernel on {c7:?}");
+        }
+    }
+
+    /// Coefficients (highest first) of Π (z − r) for real roots and pairs a ± bi.
+    fn from_roots(real: &[f64], pairs: &[(f64, f64)]) -> Vec<f64> {
+        let mut c = vec![1.0];
+        let mul = |c: &mut Vec<f64>, f: &[f64]| {
+            let mut out = vec![0.0; c.len() + f.len() - 1];
+            for (i, a) in c.iter().enumerate() {
+                for (j, b) in f.iter().enumerate() {
+                    out[i + j] += a * b;
+                }
+            }
+            *c = out;
+        };
+        for &r in real {
+            mul(&mut c, &[1.0, -r]);
+        }
+        for &(a, b) in pairs {
+            mul(&mut c, &[1.0, -2.0 * a, a * a + b * b]);
+        }
+        c
+    }
+
+    /// For degree 7: the fast kernel (roots7) agrees with the general path to within `tol`.
+    fn check7(c: &[f64], z: &[C64], tol: f64) {
+        if c.len() != 8 {
+            return;
+        }
+        let c7: [f64; 8] = c.try_into().unwrap();
+        let z7 = roots7(&c7).unwrap();
+        assert_conjugate_closed(&z7);
+        assert!(max_error(&z7, z) < tol, "{z7:?} vs {z:?}");
+        let lp = lambda_p_of_polynomial(&c7).unwrap();
+        let want = z.iter().map(|w| w.re).fold(f64::NEG_INFINITY, f64::max);
+        assert!((lp - want).abs() < tol, "{lp} vs {want}");
+    }
+
+    fn assert_conjugate_closed(z: &[C64]) {
+        let mut i = 0;
+        while i < z.len() {
+            if z[i].im == 0.0 {
+                i += 1;
+                continue;
+            }
+            assert!(z[i].im > 0.0, "{z:?}");
+            assert_eq!(z[i + 1], z[i].conj(), "{z:?}");
+            i += 2;
+        }
+    }
+
+    /// Distance from each expected root to the nearest computed one.
+    fn max_error(z: &[C64], expected: &[C64]) -> f64 {
+        expected
+            .iter()
+            .map(|e| z.iter().map(|w| abs(*w - *e)).fold(f64::INFINITY, f64::min))
+            .fold(0.0, f64::max)
+    }
+
+    /// The expected error of an m-fold root r of p = (z − r)^m q: a residual at the stopping
+    /// level δp = 4nε S(|r|) moves it by about (δp/|q(r)|)^{1/m}; twice that is the bound.
+    /// `others` lists the roots of q.
+    fn multiple_root_tol(c: &[f64], r: C64, m: i32, others: &[C64]) -> f64 {
+        let n = c.len() - 1;
+        let s = c.iter().fold(0.0, |s, a| s * abs(r) + a.abs());
+        let q: f64 = others.iter().map(|w| abs(r - *w)).product();
+        2.0 * (residual_tolerance(n) * s / q).powf(1.0 / f64::from(m))
+    }
+
+    #[test]
+    fn simple_roots_are_accurate_sorted_and_conjugate() {
+        let c = from_roots(&[-0.5, 2.0, -3.0], &[(-0.1, 1.5), (0.3, 0.2)]);
+        let z = roots(&c).unwrap();
+        assert_conjugate_closed(&z);
+        let expected = [
+            C64::new(-0.1, 1.5),
+            C64::new(-0.1, -1.5),
+            C64::new(0.3, 0.2),
+            C64::new(0.3, -0.2),
+            C64::new(2.0, 0.0),
+            C64::new(-0.5, 0.0),
+            C64::new(-3.0, 0.0),
+        ];
+        // Well-separated simple roots of modulus ≲ 3, polished with the compensated
+        // scheme: a few ulps (the coefficients themselves carry ~1e-16 relative error).
+        for (w, e) in z.iter().zip(&expected) {
+            assert!(abs(*w - *e) < 1e-14, "{w} vs {e}");
+        }
+        check7(&c, &z, 1e-14);
+        let c7: [f64; 8] = c.try_into().unwrap();
+        assert!((lambda_p_of_polynomial(&c7).unwrap() - 2.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn double_and_triple_roots() {
+        let one = C64::new(1.0, 0.0);
+        let half = C64::new(0.5, 0.0);
+        let (i, mi) = (C64::new(0.0, 1.0), C64::new(0.0, -1.0));
+        let m2 = C64::new(-2.0, 0.0);
+        // (z − 1)²(z − 0.5)²(z + 2)(z² + 1): two real double roots.
+        let c = from_roots(&[1.0, 1.0, -2.0, 0.5, 0.5], &[(0.0, 1.0)]);
+        let z = roots(&c).unwrap();
+        assert_conjugate_closed(&z);
+        let tol1 = multiple_root_tol(&c, one, 2, &[half, half, m2, i, mi]);
+        let tol2 = multiple_root_tol(&c, half, 2, &[one, one, m2, i, mi]);
+        assert!(max_error(&z, &[one]) < tol1, "{tol1} {z:?}");
+        assert!(max_error(&z, &[half]) < tol2, "{tol2} {z:?}");
+        assert!(max_error(&z, &[m2, i]) < 1e-12);
+        check7(&c, &z, tol1.max(tol2));
+        // A double complex pair: (z² + 0.2z + 1.01)² (z + 3)(z − 1)(z + 0.25).
+        let c = from_roots(&[-3.0, 1.0, -0.25], &[(-0.1, 1.0), (-0.1, 1.0)]);
+        let z = roots(&c).unwrap();
+        assert_conjugate_closed(&z);
+        let (p, pc) = (C64::new(-0.1, 1.0), C64::new(-0.1, -1.0));
+        let others = [pc, pc, C64::new(-3.0, 0.0), one, C64::new(-0.25, 0.0)];
+        let tol = multiple_root_tol(&c, p, 2, &others);
+        assert!(max_error(&z, &[p, pc]) < tol, "{tol} {z:?}");
+        check7(&c, &z, tol);
+        // A triple root, (z − 0.7)³ (z + 1)(z² − 0.4z + 0.85)(z): ε^(1/3)-sized errors.
+        let c = from_roots(&[0.7, 0.7, 0.7, -1.0, 0.0], &[(0.2, 0.9)]);
+        let z = roots(&c).unwrap();
+        assert_conjugate_closed(&z);
+        let r = C64::new(0.7, 0.0);
+        let others = [
+            C64::new(-1.0, 0.0),
+            C64::new(0.0, 0.0),
+            C64::new(0.2, 0.9),
+            C64::new(0.2, -0.9),
+        ];
+        let tol = multiple_root_tol(&c, r, 3, &others);
+        assert!(max_error(&z, &[r]) < tol, "{tol} {z:?}");
+        assert!(z.iter().any(|w| w.norm() < 1e-300), "the exact zero root");
+        check7(&c, &z, tol);
+    }
+
+    #[test]
+    fn near_double_roots_split_correctly() {
+        // Real roots 1 ± 1e-4 and a pair 0.3 ± 1e-4 i: close, but resolvable in double
+        // precision, so they must come out real and complex respectively.
+        let c = from_roots(&[1.0 + 1e-4, 1.0 - 1e-4, -2.0, 4.0, -0.6], &[(0.3, 1e-4)]);
+        let z = roots(&c).unwrap();
+        assert_conjugate_closed(&z);
+        let reals = z.iter().filter(|w| w.im == 0.0).count();
+        assert_eq!(reals, 5, "{z:?}");
+        // A root at distance d from its neighbour has error ≈ ε S / (|p'|) with |p'| ∝ d:
+        // about 1e-12 here; 1e-10 leaves room for the scale of S.
+        let e = max_error(
+            &z,
+            &[
+                C64::new(1.0 + 1e-4, 0.0),
+                C64::new(1.0 - 1e-4, 0.0),
+                C64::new(0.3, 1e-4),
+            ],
+        );
+        assert!(e < 1e-10, "{e} {z:?}");
+        check7(&c, &z, 1e-10);
+        // A sweep passing through a double root at 1: two reals 1 ± 1e-9, the double root,
+        // and a pair 1 ± 1e-9 i. Separations below √ε are not resolvable: only the cluster
+        // is determined, and the set must stay conjugate-closed and λp exact.
+        let others: Vec<C64> = [-2.0, 3.0, -0.1, 0.5, 0.25]
+            .iter()
+            .map(|&x| C64::new(x, 0.0))
+            .collect();
+        for d in [1e-9, -1e-9, 0.0] {
+            let (real, pairs) = if d < 0.0 {
+                (vec![-2.0, 3.0, -0.1, 0.5, 0.25], vec![(1.0, -d)])
+            } else {
+                (vec![1.0 + d, 1.0 - d, -2.0, 3.0, -0.1, 0.5, 0.25], vec![])
+            };
+            let c = from_roots(&real, &pairs);
+            let z = roots(&c).unwrap();
+            assert_eq!(z.len(), 7);
+            assert_conjugate_closed(&z);
+            let tol = multiple_root_tol(&c, C64::new(1.0, 0.0), 2, &others);
+            assert!(max_error(&z, &[C64::new(1.0, 0.0)]) < tol, "{tol} {z:?}");
+            check7(&c, &z, tol);
+            let c7: [f64; 8] = c.try_into().unwrap();
+            // The rightmost root, 3, is simple and well separated.
+            assert!((lambda_p_of_polynomial(&c7).unwrap() - 3.0).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn sorting_keeps_conjugates_adjacent() {
+        let (a, b) = (C64::new(-0.1, 1.0), C64::new(0.2, 0.5));
+        let mut z = [a, b.conj(), a, C64::new(1.0, 0.0), a.conj(), b, a.conj()];
+        sort_roots(&mut z);
+        let want = [a, a.conj(), a, a.conj(), b, b.conj(), C64::new(1.0, 0.0)];
+        assert_eq!(z, want);
+        // A double complex pair through the whole pipeline.
+        let c = from_roots(&[2.0, -1.0, 0.5], &[(0.3, 0.7), (0.3, 0.7)]);
+        let z = roots(&c).unwrap();
+        assert_conjugate_closed(&z);
+    }
+
+    #[test]
+    fn zero_roots_and_low_degrees() {
+        let z = roots(&[2.0, -4.0, 0.0, 0.0]).unwrap();
+        assert_eq!(
+            z,
+            vec![C64::new(2.0, 0.0), C64::new(0.0, 0.0), C64::new(0.0, 0.0)]
+        );
+        assert_eq!(roots(&[3.0]).unwrap(), vec![]);
+        assert_eq!(roots(&[2.0, 1.0]).unwrap(), vec![C64::new(-0.5, 0.0)]);
+        let z = roots(&[1.0, 0.0, 1.0]).unwrap();
+        assert_eq!(z, vec![C64::new(0.0, 1.0), C64::new(0.0, -1.0)]);
+        let c7 = [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        assert!(lambda_p_of_polynomial(&c7).unwrap().abs() < 1e-300);
+    }
+
+    #[test]
+    fn bad_coefficients_are_errors() {
+        assert_eq!(roots(&[]), Err(RootError::ZeroLeading));
+        assert_eq!(roots(&[0.0, 1.0]), Err(RootError::ZeroLeading));
+        let e = roots7(&[1.0, f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]).unwrap_err();
+        assert!(e.to_string().contains("a[1] = NaN"), "{e}");
+    }
+
+    #[test]
+    fn agrees_with_the_companion_matrix_and_is_backward_stable() {
+        // Wide-spread moduli, like the characteristic polynomial (1e-3 .. 1e2).
+        let c = from_roots(
+            &[-0.0026, 150.0, -40.0],
+            &[(-4e-5, 1.744), (-0.0134, 0.208)],
+        );
+        let z = roots(&c).unwrap();
+        let mut e = companion_eigenvalues(&c).unwrap();
+        symmetrize(&c, &mut e, &mut [false; 7]);
+        sort_roots(&mut e);
+        for (a, b) in z.iter().zip(&e) {
+            // Both are backward stable; the rightmost roots are well conditioned.
+            assert!(abs(*a - *b) <= 1e-10 * abs(*b).max(1e-2), "{a} vs {b}");
+        }
+        for w in &z {
+            assert!(backward_error(&c, *w) < 1e-14, "{w}");
+        }
+    }
+}

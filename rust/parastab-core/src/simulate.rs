@@ -1,0 +1,407 @@
+//! Nonlinear trajectories: the model integrated by DOPRI5, with the built-in events.
+
+use nalgebra::{SVector, Vector3};
+
+use crate::error::{finite, positive, range_error, ParamError};
+use crate::integrate::{
+    solve_with_observer, DenseSolution, Direction, Event, IntegrateError, OdeProblem, Options,
+    Output, Stats, Status,
+};
+use crate::model::{self, direction_cosines, State, EULER, N_STATES};
+use crate::params::System;
+
+/// The two-body model as an ODE problem for the integrator.
+#[derive(Debug, Clone, Copy)]
+pub struct Trajectory<'a> {
+    /// The system being integrated.
+    pub system: &'a System,
+}
+
+impl OdeProblem<N_STATES> for Trajectory<'_> {
+    #[inline]
+    fn rhs(&mut self, _t: f64, y: &State<f64>, dy: &mut State<f64>) {
+        *dy = model::rhs(self.system, y).dy;
+    }
+}
+
+/// A built-in event. Angles are in radians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EventKind {
+    /// |y\[state\]| reaches `limit`.
+    Angle {
+        /// Index into the state vector.
+        state: usize,
+        /// The threshold, > 0.
+        limit: f64,
+    },
+    /// Any body's |θj|, or the payload's total angle acos(cos θ3 cos φ3) from the vertical,
+    /// reaches `limit`.
+    Divergence {
+        /// The threshold, in (0, π/2).
+        limit: f64,
+    },
+    /// The riser force f falls through zero: a real riser would go slack.
+    RiserSlack,
+    /// The payload CG descends `altitude` (units of L) below the parachute's start.
+    Ground {
+        /// Height of the release point above the ground, in units of L.
+        altitude: f64,
+    },
+}
+
+/// An event to locate, with its crossing direction and whether it stops the run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EventSpec {
+    /// What to watch.
+    pub kind: EventKind,
+    /// Which crossings count; the built-ins default to the physical one.
+    pub direction: Direction,
+    /// Whether the first counted crossing stops the integration.
+    pub terminal: bool,
+}
+
+/// The Euler guard: |θj| may not reach 90°, where Eq. 3 is singular.
+pub const DEFAULT_EULER_GUARD: f64 = 89.0 * std::f64::consts::PI / 180.0;
+
+/// Settings of [`simulate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimOptions {
+    /// The integrator's options (tolerances, steps, output).
+    pub integrator: Options,
+    /// |θj| at which the run stops with a clear status rather than meet the singularity.
+    pub euler_guard: f64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            integrator: Options::default(),
+            euler_guard: DEFAULT_EULER_GUARD,
+        }
+    }
+}
+
+/// How a simulation ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// It reached the end of the span.
+    Completed,
+    /// A user event stopped it.
+    Event {
+        /// Index into the events passed to [`simulate`].
+        index: usize,
+    },
+    /// A body's pitch reached the Euler guard.
+    EulerGuard {
+        /// The body, 1 (parachute), 2 (riser) or 3 (payload).
+        body: usize,
+        /// Its θ at the stop, radians.
+        theta: f64,
+    },
+    /// The integrator failed; the trajectory holds the steps accepted before.
+    Failed(IntegrateError),
+}
+
+impl Outcome {
+    /// solve_ivp's status: 0 completed, 1 stopped by an event (or the guard), −1 failed.
+    pub fn status(&self) -> i32 {
+        match self {
+            Self::Completed => 0,
+            Self::Event { .. } | Self::EulerGuard { .. } => 1,
+            Self::Failed(_) => -1,
+        }
+    }
+
+    /// A message for people.
+    pub fn message(&self) -> String {
+        match self {
+            Self::Completed => {
+                "The solver successfully reached the end of the integration interval.".into()
+            }
+            Self::Event { index } => format!("A termination event occurred (event {index})."),
+            Self::EulerGuard { body, theta } => format!(
+                "Stopped: |theta{body}| reached {:.2} degrees, at the Euler-angle guard; the \
+                 attitude equations (Eq. 3) are singular at 90 degrees.",
+                theta.abs().to_degrees()
+            ),
+            Self::Failed(e) => format!("The integration failed: {e}"),
+        }
+    }
+}
+
+/// A simulated trajectory, in solve_ivp's terms.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimResult {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Output times.
+    pub t: Vec<f64>,
+    /// States at those times.
+    pub y: Vec<State<f64>>,
+    /// Riser force f at those times.
+    pub riser_force: Vec<f64>,
+    /// Largest component of the velocity-constraint residual (Eq. 8) at those times.
+    pub constraint_residual: Vec<f64>,
+    /// Per event: the times and states of its counted crossings.
+    pub events: Vec<Vec<(f64, State<f64>)>>,
+    /// Work counters.
+    pub stats: Stats,
+    /// The continuous solution, when asked for.
+    pub dense: Option<DenseSolution<N_STATES>>,
+}
+
+/// The payload CG's position in units of L: the parachute CG plus r1, r2, r3 along the body
+/// axes (Fig. 4).
+pub fn payload_position(system: &System, y: &State<f64>) -> Vector3<f64> {
+    let d = &system.params;
+    let axis = |k: usize| {
+        direction_cosines(y[k], y[k + 1], y[k + 2])
+            .column(2)
+            .into_owned()
+    };
+    Vector3::new(y[21], y[22], y[23]) + axis(12) * d.r1 + axis(15) * d.r2 + axis(18) * d.r3
+}
+
+fn event_function<'a>(
+    system: &'a System,
+    kind: EventKind,
+) -> impl FnMut(f64, &SVector<f64, N_STATES>) -> f64 + 'a {
+    move |_t, y| match kind {
+        EventKind::Angle { state, limit } => y[state].abs() - limit,
+        EventKind::Divergence { limit } => {
+            let total = (y[19].cos() * y[20].cos()).clamp(-1.0, 1.0).acos();
+            EULER.iter().map(|&k| y[k + 1].abs()).fold(total, f64::max) - limit
+        }
+        EventKind::RiserSlack => model::rhs(system, y).riser_force,
+        EventKind::Ground { altitude } => payload_position(system, y).z - altitude,
+    }
+}
+
+fn check_event(spec: &EventSpec) -> Result<(), ParamError> {
+    match spec.kind {
+        EventKind::Angle { state, limit } => {
+            if state >= N_STATES {
+                return Err(range_error(
+                    "state",
+                    state as f64,
+                    "a state index in [0, 24)",
+                ));
+            }
+            positive("limit", limit)?;
+        }
+        EventKind::Divergence { limit } => {
+            positive("limit", limit)?;
+            if limit >= std::f64::consts::FRAC_PI_2 {
+                return Err(range_error("limit", limit, "below pi/2 (90 degrees)"));
+            }
+        }
+        EventKind::RiserSlack => {}
+        EventKind::Ground { altitude } => {
+            positive("altitude", altitude)?;
+        }
+    }
+    Ok(())
+}
+
+/// Integrate the model from `y0` over `t_span`, locating `events`.
+///
+/// The Euler guard is always on: a run whose pitch would reach the singularity stops with
+/// [`Outcome::EulerGuard`] instead of producing NaN. A failed integration is reported in
+/// the outcome, with the steps accepted until then.
+///
+/// # Errors
+///
+/// [`ParamError`] for bad input: a non-finite y0 or one whose pitch is past the guard, or
+/// an event out of range. Tolerances and spans are checked by the integrator and reported
+/// as [`Outcome::Failed`] with [`IntegrateError::InvalidInput`]; callers that want an error
+/// should check `outcome` (the Python binding turns it into ValueError).
+pub fn simulate(
+    system: &System,
+    t_span: (f64, f64),
+    y0: &State<f64>,
+    options: &SimOptions,
+    events: &[EventSpec],
+) -> Result<SimResult, ParamError> {
+    for (i, v) in y0.iter().enumerate() {
+        finite(&format!("y0[{i}] ({})", model::STATE_NAMES[i]), *v)?;
+    }
+    let guard = positive("euler_guard", options.euler_guard)?;
+    if guard >= std::f64::consts::FRAC_PI_2 {
+        return Err(range_error("euler_guard", guard, "below pi/2 (90 degrees)"));
+    }
+    for (j, &k) in EULER.iter().enumerate() {
+        if y0[k + 1].abs() >= guard {
+            return Err(range_error(
+                &format!("y0[{}] (th{})", k + 1, j + 1),
+                y0[k + 1],
+                "smaller in magnitude than the Euler guard (89 degrees by default)",
+            ));
+        }
+    }
+    events.iter().try_for_each(check_event)?;
+
+    let mut integrator_events: Vec<Event<'_, N_STATES>> = events
+        .iter()
+        .map(|spec| {
+            let e = Event::new(event_function(system, spec.kind)).direction(spec.direction);
+            if spec.terminal {
+                e.terminal()
+            } else {
+                e
+            }
+        })
+        .collect();
+    let n_user = integrator_events.len();
+    for k in EULER {
+        integrator_events.push(
+            Event::new(move |_t, y: &State<f64>| y[k + 1].abs() - guard)
+                .direction(Direction::Rising)
+                .terminal(),
+        );
+    }
+
+    let keep_steps = matches!(options.integrator.output, Output::Steps);
+    let mut steps: Vec<(f64, State<f64>)> = Vec::new();
+    let mut problem = Trajectory { system };
+    let result = solve_with_observer(
+        &mut problem,
+        t_span,
+        *y0,
+        &options.integrator,
+        &mut integrator_events,
+        |_: &mut Trajectory<'_>, t: f64, y: &State<f64>| {
+            if keep_steps {
+                steps.push((t, *y));
+            }
+        },
+    );
+    let (outcome, t, y, hits, stats, dense) = match result {
+        Ok(sol) => {
+            let outcome = match sol.status {
+                Status::Success => Outcome::Completed,
+                Status::TerminalEvent { event } if event < n_user => {
+                    Outcome::Event { index: event }
+                }
+                Status::TerminalEvent { event } => Outcome::EulerGuard {
+                    body: event - n_user + 1,
+                    theta: sol.y_final[EULER[event - n_user] + 1],
+                },
+            };
+            let hits = sol.events;
+            (outcome, sol.t, sol.y, hits, sol.stats, sol.dense)
+        }
+        Err(e) => {
+            let (t, y) = steps.into_iter().unzip();
+            (
+                Outcome::Failed(e),
+                t,
+                y,
+                vec![Vec::new(); n_user],
+                Stats::default(),
+                None,
+            )
+        }
+    };
+    let riser_force = y
+        .iter()
+        .map(|s| model::rhs(system, s).riser_force)
+        .collect();
+    let constraint_residual = y
+        .iter()
+        .map(|s| model::constraint_residual(system, s).amax())
+        .collect();
+    let events = hits
+        .into_iter()
+        .take(n_user)
+        .map(|list| list.into_iter().map(|h| (h.t, h.y)).collect())
+        .collect();
+    Ok(SimResult {
+        outcome,
+        t,
+        y,
+        riser_force,
+        constraint_residual,
+        events,
+        stats,
+        dense,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aero::AeroModel;
+    use crate::params::{Froude, I1Convention, Ratios};
+
+    fn cubic() -> System {
+        let ratios = Ratios {
+            ct1: 1.0,
+            ct3: 0.5,
+            r_a: 1.0,
+            bm: 0.5,
+            bi: 0.2,
+            r1g: 0.05,
+            rd1: 0.5,
+            r21: 5.0,
+            ci1: 0.17,
+            r4t: 0.4,
+            r3t: 0.5,
+            rd3: 0.33,
+            ci3: 0.1,
+            froude: Froude::Value(19.7),
+            i1_convention: I1Convention::Paper,
+        };
+        System::new(
+            ratios.dimensionless().unwrap(),
+            AeroModel::polynomial(&[1.0, 2.5], &[1.0, -0.8]).unwrap(),
+            AeroModel::polynomial(&[1.0, 2.0], &[0.5, -0.4]).unwrap(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn ten_degrees_diverges_and_stops_at_the_guard() {
+        let s = cubic();
+        let y0 = model::pitched_state(10f64.to_radians());
+        let r = simulate(&s, (0.0, 200.0), &y0, &SimOptions::default(), &[]).unwrap();
+        // model.md §6 item 6: payload pitch passes 85° before t* ≈ 25.
+        assert!(
+            matches!(r.outcome, Outcome::EulerGuard { body: 3, .. }),
+            "{:?}",
+            r.outcome
+        );
+        assert!(*r.t.last().unwrap() < 25.0);
+        assert_eq!(r.outcome.status(), 1);
+    }
+
+    #[test]
+    fn ground_event_at_release_altitude() {
+        let s = cubic();
+        let spec = EventSpec {
+            kind: EventKind::Ground { altitude: 50.0 },
+            direction: Direction::Rising,
+            terminal: true,
+        };
+        let y0 = model::reference_state();
+        let r = simulate(&s, (0.0, 100.0), &y0, &SimOptions::default(), &[spec]).unwrap();
+        // Steady descent at speed 1 from z = 0; the payload CG starts 1 L below the parachute.
+        assert_eq!(r.outcome, Outcome::Event { index: 0 });
+        assert!(
+            (r.events[0][0].0 - 49.0).abs() < 1e-9,
+            "{:?}",
+            r.events[0][0].0
+        );
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let s = cubic();
+        let mut y0 = model::reference_state();
+        y0[3] = f64::NAN;
+        let e = simulate(&s, (0.0, 1.0), &y0, &SimOptions::default(), &[]).unwrap_err();
+        assert!(e.to_string().contains("y0[3] (u3)"), "{e}");
+        let y0 = model::pitched_state(1.56);
+        let e = simulate(&s, (0.0, 1.0), &y0, &SimOptions::default(), &[]).unwrap_err();
+        assert!(e.to_string().contains("th1"), "{e}");
+    }
+}

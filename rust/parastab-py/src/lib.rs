@@ -1,0 +1,438 @@
+//! PyO3 bindings of `parastab-core`, built as `parastab._core`.
+//!
+//! This crate converts types, releases the GIL and maps errors. Nothing numerical lives
+//! here; the public Python API wraps these functions in `python/parastab`.
+
+use std::collections::HashMap;
+
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
+use parastab_core::integrate::{DenseSolution, Direction, IntegrateError, Options, Output};
+use parastab_core::model::{self, State, N_STATES, STATE_NAMES};
+use parastab_core::simulate::{self as sim, EventKind, EventSpec, Outcome, SimOptions};
+use parastab_core::{AeroModel, Dimensionless, Froude, I1Convention, Physical, Ratios, System};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+mod error;
+
+use error::{missing, CoreError};
+
+type Params = HashMap<String, f64>;
+
+fn get(params: &Params, key: &str) -> PyResult<f64> {
+    params.get(key).copied().ok_or_else(|| missing(key))
+}
+
+fn to_dict<'py>(py: Python<'py>, d: &Dimensionless) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    for (k, v) in [
+        ("k1", d.k1),
+        ("i1", d.i1),
+        ("k3", d.k3),
+        ("i3", d.i3),
+        ("r1", d.r1),
+        ("r2", d.r2),
+        ("r3", d.r3),
+        ("r4", d.r4),
+        ("rA", d.r_a),
+        ("r1g", d.r1g),
+        ("r3g", d.r3g),
+        ("CT0", d.ct0),
+    ] {
+        out.set_item(k, v)?;
+    }
+    Ok(out)
+}
+
+fn from_dict(p: &Params) -> PyResult<Dimensionless> {
+    Ok(Dimensionless {
+        k1: get(p, "k1")?,
+        i1: get(p, "i1")?,
+        k3: get(p, "k3")?,
+        i3: get(p, "i3")?,
+        r1: get(p, "r1")?,
+        r2: get(p, "r2")?,
+        r3: get(p, "r3")?,
+        r4: get(p, "r4")?,
+        r_a: get(p, "rA")?,
+        r1g: get(p, "r1g")?,
+        r3g: get(p, "r3g")?,
+        ct0: get(p, "CT0")?,
+    })
+}
+
+/// The dimensionless set from the paper's ratios (Eq. 22).
+///
+/// `params` holds CT1 CT3 rA Bm Bi r1g rD1 r21 CI1 r4T r3T rD3 CI3 and one of Fr, Fr_ratio.
+#[pyfunction]
+fn dimensionless_from_ratios<'py>(
+    py: Python<'py>,
+    params: Params,
+    i1_convention: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let froude = match (params.get("Fr"), params.get("Fr_ratio")) {
+        (Some(&fr), None) => Froude::Value(fr),
+        (None, Some(&ratio)) => Froude::Ratio(ratio),
+        _ => {
+            return Err(error::parameter_error(
+                "give exactly one of Fr and Fr_ratio",
+            ))
+        }
+    };
+    let i1_convention = match i1_convention {
+        "paper" => I1Convention::Paper,
+        "consistent" => I1Convention::Consistent,
+        other => {
+            return Err(error::parameter_error(format!(
+                "i1_convention = {other:?} is out of range; it must be \"paper\" or \"consistent\""
+            )))
+        }
+    };
+    let ratios = Ratios {
+        ct1: get(&params, "CT1")?,
+        ct3: get(&params, "CT3")?,
+        r_a: get(&params, "rA")?,
+        bm: get(&params, "Bm")?,
+        bi: get(&params, "Bi")?,
+        r1g: get(&params, "r1g")?,
+        rd1: get(&params, "rD1")?,
+        r21: get(&params, "r21")?,
+        ci1: get(&params, "CI1")?,
+        r4t: get(&params, "r4T")?,
+        r3t: get(&params, "r3T")?,
+        rd3: get(&params, "rD3")?,
+        ci3: get(&params, "CI3")?,
+        froude,
+        i1_convention,
+    };
+    let d = ratios.dimensionless().map_err(CoreError)?;
+    to_dict(py, &d)
+}
+
+/// The dimensionless set and C0 (m/s) from physical SI inputs (Eq. 14).
+#[pyfunction]
+fn dimensionless_from_physical<'py>(
+    py: Python<'py>,
+    params: Params,
+) -> PyResult<(Bound<'py, PyDict>, f64)> {
+    let physical = Physical {
+        m1: get(&params, "m1")?,
+        m3: get(&params, "m3")?,
+        i1: get(&params, "I1")?,
+        i3: get(&params, "I3")?,
+        ma: get(&params, "ma")?,
+        ia: get(&params, "Ia")?,
+        d1: get(&params, "D1")?,
+        d3: get(&params, "D3")?,
+        l1: get(&params, "L1")?,
+        l2: get(&params, "L2")?,
+        l3: get(&params, "L3")?,
+        l4: get(&params, "L4")?,
+        rho: get(&params, "rho")?,
+        g: get(&params, "g")?,
+        ct1: get(&params, "CT1")?,
+        ct3: get(&params, "CT3")?,
+    };
+    let (d, c0) = physical.dimensionless().map_err(CoreError)?;
+    Ok((to_dict(py, &d)?, c0))
+}
+
+fn aero_model(kind: &str, data: &Bound<'_, PyDict>) -> PyResult<AeroModel> {
+    let field = |name: &str| -> PyResult<Bound<'_, PyAny>> {
+        data.get_item(name)?.ok_or_else(|| missing(name))
+    };
+    let model = match kind {
+        "linear" => AeroModel::linear(field("cn_alpha")?.extract()?, field("ct")?.extract()?),
+        "polynomial" => AeroModel::polynomial(
+            &field("cn")?.extract::<Vec<f64>>()?,
+            &field("ct")?.extract::<Vec<f64>>()?,
+        ),
+        "table" => AeroModel::table(
+            &field("alpha")?.extract::<Vec<f64>>()?,
+            &field("cn")?.extract::<Vec<f64>>()?,
+            &field("ct")?.extract::<Vec<f64>>()?,
+        ),
+        other => {
+            return Err(error::parameter_error(format!(
+                "kind = {other:?} is not an aerodynamic model; expected linear, polynomial or table"
+            )))
+        }
+    };
+    Ok(model.map_err(CoreError)?)
+}
+
+fn aero_from_py(data: &Bound<'_, PyDict>) -> PyResult<AeroModel> {
+    let kind: String = data
+        .get_item("kind")?
+        .ok_or_else(|| missing("kind"))?
+        .extract()?;
+    aero_model(&kind, data)
+}
+
+/// A validated system, held by the Python `System` so each call skips the conversion.
+#[pyclass(frozen, module = "parastab._core")]
+struct CoreSystem {
+    inner: System,
+}
+
+#[pymethods]
+impl CoreSystem {
+    #[new]
+    #[pyo3(signature = (dimensionless, aero_parachute, aero_payload, check_equilibrium = true))]
+    fn new(
+        dimensionless: Params,
+        aero_parachute: &Bound<'_, PyDict>,
+        aero_payload: &Bound<'_, PyDict>,
+        check_equilibrium: bool,
+    ) -> PyResult<Self> {
+        let build = if check_equilibrium {
+            System::new
+        } else {
+            System::without_equilibrium
+        };
+        let inner = build(
+            from_dict(&dimensionless)?,
+            aero_from_py(aero_parachute)?,
+            aero_from_py(aero_payload)?,
+        )
+        .map_err(CoreError)?;
+        Ok(Self { inner })
+    }
+
+    /// Quantities the core derives: Fr, Fr_m, the reference riser force f0 and each
+    /// body's C_Nα and C_T at α = 0.
+    fn derived<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = &self.inner;
+        let out = PyDict::new(py);
+        out.set_item("Fr", s.params.froude())?;
+        out.set_item("Fr_m", s.params.froude_min())?;
+        out.set_item("f0", s.reference_riser_force())?;
+        out.set_item("CNa1", s.parachute.cn_alpha0())?;
+        out.set_item("CT1", s.parachute.ct0())?;
+        out.set_item("CNa3", s.payload.cn_alpha0())?;
+        out.set_item("CT3", s.payload.ct0())?;
+        Ok(out)
+    }
+}
+
+fn state_from(y: &PyReadonlyArray1<'_, f64>) -> PyResult<State<f64>> {
+    let y = y.as_slice()?;
+    if y.len() != N_STATES {
+        return Err(error::parameter_error(format!(
+            "y has length {}; it must have length {N_STATES} (parastab.STATE_NAMES)",
+            y.len()
+        )));
+    }
+    if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+        return Err(error::parameter_error(format!(
+            "y[{i}] ({}) = {:?} is not finite; every state must be a finite real number",
+            STATE_NAMES[i], y[i]
+        )));
+    }
+    Ok(State::from_column_slice(y))
+}
+
+/// The right-hand side at state `y` (length 24) and the riser force: (dy, f).
+#[pyfunction]
+fn rhs<'py>(
+    py: Python<'py>,
+    system: &CoreSystem,
+    y: PyReadonlyArray1<'py, f64>,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
+    let state = state_from(&y)?;
+    let d = model::rhs(&system.inner, &state);
+    Ok((PyArray1::from_slice(py, d.dy.as_slice()), d.riser_force))
+}
+
+/// The velocity-form riser constraint's residual (Eq. 8) at state `y`, in Earth axes.
+#[pyfunction]
+fn constraint_residual<'py>(
+    py: Python<'py>,
+    system: &CoreSystem,
+    y: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let state = state_from(&y)?;
+    let r = model::constraint_residual(&system.inner, &state);
+    Ok(PyArray1::from_slice(py, r.as_slice()))
+}
+
+/// Evaluate a coefficient model at the angles `alpha` (radians): (C_N, C_T, C_N/α).
+#[pyfunction]
+fn aero_eval(
+    model: &Bound<'_, PyDict>,
+    alpha: Vec<f64>,
+) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let m = aero_from_py(model)?;
+    Ok((
+        alpha.iter().map(|&a| m.cn(a)).collect(),
+        alpha.iter().map(|&a| m.ct(a)).collect(),
+        alpha.iter().map(|&a| m.cn_over_alpha(a)).collect(),
+    ))
+}
+
+/// The continuous solution of a simulation (`res.sol`): call it at times in its span.
+#[pyclass(frozen, module = "parastab._core")]
+struct DenseOutput {
+    inner: DenseSolution<N_STATES>,
+}
+
+#[pymethods]
+impl DenseOutput {
+    /// The states at `t` (a 1-D array of times), shape (24, len(t)).
+    fn __call__<'py>(&self, py: Python<'py>, t: Vec<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (t0, t1) = self.inner.t_span();
+        let mut rows = vec![vec![0.0; t.len()]; N_STATES];
+        for (j, &tj) in t.iter().enumerate() {
+            let y = self.inner.eval(tj).ok_or_else(|| {
+                error::parameter_error(format!(
+                    "t = {tj:?} is out of range; it must lie in [{t0:?}, {t1:?}]"
+                ))
+            })?;
+            for (i, row) in rows.iter_mut().enumerate() {
+                row[j] = y[i];
+            }
+        }
+        Ok(PyArray2::from_vec2(py, &rows)?)
+    }
+
+    /// (t0, t_end), the span it covers.
+    #[getter]
+    fn t_span(&self) -> (f64, f64) {
+        self.inner.t_span()
+    }
+}
+
+fn event_spec(
+    (kind, value, state, terminal, direction): (String, f64, i64, bool, i32),
+) -> PyResult<EventSpec> {
+    let kind = match kind.as_str() {
+        "angle" => EventKind::Angle {
+            state: usize::try_from(state).unwrap_or(usize::MAX),
+            limit: value,
+        },
+        "divergence" => EventKind::Divergence { limit: value },
+        "riser_slack" => EventKind::RiserSlack,
+        "ground" => EventKind::Ground { altitude: value },
+        other => {
+            return Err(error::parameter_error(format!(
+                "event kind {other:?} is not one of angle, divergence, riser_slack, ground"
+            )))
+        }
+    };
+    Ok(EventSpec {
+        kind,
+        direction: Direction::from_sign(direction),
+        terminal,
+    })
+}
+
+/// Integrate the model; returns solve_ivp's fields as a dict (see `parastab.simulate`).
+#[pyfunction]
+#[pyo3(signature = (system, t0, tf, y0, rtol, atol, t_eval, dense_output, events, max_step, first_step, max_steps, euler_guard))]
+fn simulate<'py>(
+    py: Python<'py>,
+    system: &CoreSystem,
+    t0: f64,
+    tf: f64,
+    y0: PyReadonlyArray1<'py, f64>,
+    rtol: f64,
+    atol: f64,
+    t_eval: Option<Vec<f64>>,
+    dense_output: bool,
+    events: Vec<(String, f64, i64, bool, i32)>,
+    max_step: f64,
+    first_step: Option<f64>,
+    max_steps: usize,
+    euler_guard: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let y0 = {
+        let y = y0.as_slice()?;
+        if y.len() != N_STATES {
+            return Err(error::parameter_error(format!(
+                "y0 has length {}; it must have length {N_STATES} (parastab.STATE_NAMES)",
+                y.len()
+            )));
+        }
+        State::from_column_slice(y)
+    };
+    let specs = events
+        .into_iter()
+        .map(event_spec)
+        .collect::<PyResult<Vec<_>>>()?;
+    let options = SimOptions {
+        integrator: Options {
+            rtol,
+            atol,
+            first_step,
+            max_step,
+            max_steps,
+            output: t_eval.map_or(Output::Steps, Output::Times),
+            dense_output,
+            ..Options::default()
+        },
+        euler_guard,
+    };
+    let inner = &system.inner;
+    let result = py
+        .detach(|| sim::simulate(inner, (t0, tf), &y0, &options, &specs))
+        .map_err(CoreError)?;
+    if let Outcome::Failed(IntegrateError::InvalidInput(e)) = result.outcome {
+        return Err(CoreError(e).into());
+    }
+    let out = PyDict::new(py);
+    out.set_item("status", result.outcome.status())?;
+    out.set_item("message", result.outcome.message())?;
+    out.set_item("t", PyArray1::from_slice(py, &result.t))?;
+    let rows: Vec<Vec<f64>> = (0..N_STATES)
+        .map(|i| result.y.iter().map(|y| y[i]).collect())
+        .collect();
+    out.set_item("y", PyArray2::from_vec2(py, &rows)?)?;
+    out.set_item("riser_force", PyArray1::from_slice(py, &result.riser_force))?;
+    out.set_item(
+        "constraint_residual",
+        PyArray1::from_slice(py, &result.constraint_residual),
+    )?;
+    let t_events: Vec<Bound<'py, PyArray1<f64>>> = result
+        .events
+        .iter()
+        .map(|list| PyArray1::from_vec(py, list.iter().map(|(t, _)| *t).collect()))
+        .collect();
+    let y_events = result
+        .events
+        .iter()
+        .map(|list| {
+            let rows: Vec<Vec<f64>> = list.iter().map(|(_, y)| y.as_slice().to_vec()).collect();
+            if rows.is_empty() {
+                Ok(PyArray2::zeros(py, [0, N_STATES], false))
+            } else {
+                PyArray2::from_vec2(py, &rows)
+            }
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    out.set_item("t_events", t_events)?;
+    out.set_item("y_events", y_events)?;
+    out.set_item("nfev", result.stats.nfev)?;
+    out.set_item("naccept", result.stats.n_accepted)?;
+    out.set_item("nreject", result.stats.n_rejected)?;
+    match result.dense {
+        Some(inner) => out.set_item("sol", DenseOutput { inner })?,
+        None => out.set_item("sol", py.None())?,
+    }
+    Ok(out)
+}
+
+/// The compiled core of parastab. Use the public API in `parastab` instead.
+#[pymodule(gil_used = false)]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(dimensionless_from_ratios, m)?)?;
+    m.add_function(wrap_pyfunction!(dimensionless_from_physical, m)?)?;
+    m.add_class::<CoreSystem>()?;
+    m.add("STATE_NAMES", STATE_NAMES.to_vec())?;
+    m.add_function(wrap_pyfunction!(rhs, m)?)?;
+    m.add_class::<DenseOutput>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(constraint_residual, m)?)?;
+    m.add_function(wrap_pyfunction!(aero_eval, m)?)?;
+    Ok(())
+}

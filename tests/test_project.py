@@ -1,0 +1,49 @@
+"""The house rules that a reader cannot see from one file."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = ROOT / "python" / "parastab" / "reference"
+# Pure-Python modules the reference may lean on: data and validation, no Rust.
+PURE = {"parastab._errors", "parastab._sample", "parastab.aero"}
+
+
+def quick_start() -> list[str]:
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"## Quick start.*?```sh\n(.*?)```", text, re.S)
+    assert block, "README has a Quick start with one sh block"
+    return [line for line in block.group(1).splitlines() if line.strip()]
+
+
+def test_quick_start_is_two_lines_and_ci_runs_the_second() -> None:
+    lines = quick_start()
+    assert len(lines) == 2
+    assert lines[1] in (ROOT / ".ci" / "run").read_text()
+
+
+def test_reference_never_imports_the_extension() -> None:
+    for path in sorted(REFERENCE.glob("*.py")):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                if node.level == 2:  # from .. import x / from ..x import y
+                    names = (
+                        [f"parastab.{node.module}"]
+                        if node.module
+                        else [f"parastab.{a.name}" for a in node.names]
+                    )
+                elif node.level == 0:
+                    names = [node.module or ""]
+                else:
+                    names = []  # within the reference itself
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            for name in names:
+                if name.startswith("parastab"):
+                    assert name in PURE, f"{path.name} imports {name}"

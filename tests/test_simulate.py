@@ -1,0 +1,153 @@
+"""Nonlinear simulation in Rust: the paper's Fig. 9, the reference, free fall, events."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import parastab as ps
+from parastab.reference import integrate as ref
+
+FIG9 = ps.paper_sample("cubic")
+TH3 = ps.STATE_NAMES.index("th3")
+
+
+@pytest.mark.parametrize(("degrees", "t_end"), [(5.0, 60.0), (10.0, 20.0)])
+def test_fig9_matches_reference(degrees: float, t_end: float) -> None:
+    y0 = ps.pitched_state(FIG9, degrees)
+    t = np.linspace(0.0, t_end, 61)
+    rust = ps.simulate(FIG9, (0.0, t_end), y0, rtol=1e-10, atol=1e-12, t_eval=t)
+    python = ref.simulate(FIG9, (0.0, t_end), y0, rtol=1e-10, atol=1e-12, t_eval=t)
+    assert rust.status == 0 and python.status == 0
+    # Two integrators at rtol 1e-10 each have global errors of order 1e-8 here; the issue's
+    # bound of 1e-6 on O(1) states leaves room for the growth of the 10° divergence.
+    np.testing.assert_allclose(rust.y, python.y, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(rust.riser_force, python.riser_force, rtol=0, atol=1e-6)
+
+
+def test_fig9_five_degrees_stays_bounded() -> None:
+    r = ps.simulate(FIG9, (0.0, 800.0), ps.pitched_state(FIG9, 5.0), rtol=1e-8, atol=1e-10)
+    assert r.status == 0
+    th3 = np.degrees(np.abs(r.y[TH3]))
+    # model.md §6 item 6 / Fig. 9: the payload pitch peaks near 12° and the motion decays.
+    assert 11.0 < th3.max() < 13.0
+    late = th3[r.t > 700.0]
+    assert late.max() < 0.5 * th3.max()
+
+
+def test_fig9_ten_degrees_diverges() -> None:
+    events = [ps.events.angle("th3", 85.0)]
+    r = ps.simulate(FIG9, (0.0, 200.0), ps.pitched_state(FIG9, 10.0), events=events, rtol=1e-8)
+    # model.md §6 item 6: payload pitch passes 85° before t* ≈ 25.
+    assert r.status == 1
+    assert len(r.t_events[0]) == 1 and r.t_events[0][0] < 25.0
+    assert math.degrees(abs(r.y_events[0][0, TH3])) == pytest.approx(85.0, abs=1e-6)
+    guard = ps.simulate(FIG9, (0.0, 200.0), ps.pitched_state(FIG9, 10.0))
+    assert guard.status == 1 and "Euler" in guard.message and np.all(np.isfinite(guard.y))
+
+
+def test_constraint_residual_stays_small() -> None:
+    r = ps.simulate(FIG9, (0.0, 200.0), ps.pitched_state(FIG9, 5.0), rtol=1e-9, atol=1e-12)
+    # model.md §6 item 7.
+    assert r.constraint_residual.max() < 1e-10
+
+
+# Tilted and with apparent mass the riser cannot keep the bodies aligned (it pulls only
+# along its axis), so the closed form holds for a vertical line or a massless-air parachute.
+@pytest.mark.parametrize(("theta_deg", "Bm"), [(0.0, 0.0), (20.0, 0.0), (0.0, 0.8)])
+def test_free_fall_without_aerodynamics(theta_deg: float, Bm: float) -> None:
+    base = ps.paper_sample(Bm=Bm)
+    d = {k: v for k, v in base.dimensionless.items() if k not in ("r3g", "CT0")}
+    still = ps.aero.Linear(0.0, 0.0)
+    s = ps.System.from_dimensionless(
+        **d, CT0=1.5, aero_parachute=still, aero_payload=still, equilibrium=False
+    )
+    k = s.dimensionless
+    theta = math.radians(theta_deg)
+    y0 = np.zeros(24)
+    y0[[13, 16, 19]] = theta
+    t = np.linspace(0.0, 30.0, 7)
+    r = ps.simulate(s, (0.0, 30.0), y0, t_eval=t, rtol=1e-10, atol=1e-12)
+    # The aligned bodies fall together: total weight over total (apparent) mass, Eq. 30.
+    a = k["CT0"] / (k["k1"] * k["r1"] + k["k3"] * k["r3"] * k["rA"])
+    speed = a * t
+    for body in ("1", "3"):
+        u = r.y[ps.STATE_NAMES.index("u" + body)]
+        w = r.y[ps.STATE_NAMES.index("w" + body)]
+        np.testing.assert_allclose(u, -speed * math.sin(theta), atol=1e-9)
+        np.testing.assert_allclose(w, speed * math.cos(theta), atol=1e-9)
+    np.testing.assert_allclose(r.y[23], 0.5 * a * t**2, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(r.y[13], theta, atol=1e-12)
+    # The riser carries what the parachute's weight cannot do for its apparent mass.
+    f = k["r1g"] * k["CT0"] - k["k1"] * k["r1"] * a
+    np.testing.assert_allclose(r.riser_force, -f, atol=1e-12)
+    if Bm == 0.0:
+        assert a == pytest.approx(1.0 / s.Fr**2, rel=1e-12)  # g in units of C0²/L
+
+
+def test_dense_output_and_t_eval() -> None:
+    y0 = ps.pitched_state(FIG9, 5.0)
+    r = ps.simulate(FIG9, (0.0, 50.0), y0, dense_output=True)
+    assert r.sol is not None
+    np.testing.assert_allclose(r.sol(r.t), r.y, rtol=0, atol=1e-13)
+    t = np.linspace(0.0, 50.0, 11)
+    e = ps.simulate(FIG9, (0.0, 50.0), y0, t_eval=t)
+    np.testing.assert_array_equal(e.t, t)
+    np.testing.assert_allclose(e.y, r.sol(t), atol=1e-13)
+    with pytest.raises(ps.ParameterError, match="out of range"):
+        r.sol([60.0])
+
+
+def test_builtin_events() -> None:
+    y0 = ps.reference_state(FIG9)
+    r = ps.simulate(FIG9, (0.0, 100.0), y0, events=[ps.events.ground(40.0)])
+    # Steady descent at speed 1; the payload CG starts r1 + r2 + r3 = 1 below the parachute.
+    assert r.status == 1 and r.t_events[0][0] == pytest.approx(39.0, abs=1e-9)
+    d = ps.simulate(
+        FIG9, (0.0, 200.0), ps.pitched_state(FIG9, 10.0), events=[ps.events.divergence(60)]
+    )
+    assert d.status == 1 and d.t_events[0][0] < 25.0
+    slack = ps.simulate(
+        FIG9, (0.0, 30.0), ps.pitched_state(FIG9, 10.0), events=[ps.events.riser_slack()]
+    )
+    for t_hit in slack.t_events[0]:
+        i = np.searchsorted(slack.t, t_hit)
+        assert slack.riser_force[i - 1] > 0 >= slack.riser_force[min(i, len(slack.t) - 1)] - 1e-9
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"y0": np.full(24, math.nan)}, r"y0\[0\] \(u1\) = NaN"),
+        ({"y0": np.r_[np.zeros(2), math.inf, np.zeros(21)]}, r"y0\[2\] \(w1\) = inf"),
+        ({"y0": np.zeros(21)}, r"shape \(21,\)"),
+        ({"t_span": (10.0, 0.0)}, "tf > t0"),
+        ({"t_span": (0.0, 0.0)}, "tf > t0"),
+        ({"t_span": (0.0,)}, "pair"),
+        ({"t_span": (0.0, math.nan)}, "not finite"),
+        ({"rtol": 0.0}, "rtol"),
+        ({"rtol": -1e-6}, "rtol"),
+        ({"atol": -1.0}, "atol"),
+        ({"t_eval": [5.0, 1.0]}, "t_eval"),
+        ({"t_eval": [0.0, 200.0]}, "t_eval"),
+        ({"max_steps": 0}, "max_steps"),
+        ({"events": ["divergence"]}, "Event"),
+    ],
+)
+def test_bad_input(kwargs: dict[str, object], message: str) -> None:
+    args: dict[str, object] = {"t_span": (0.0, 10.0), "y0": ps.reference_state(FIG9)}
+    args.update(kwargs)
+    t_span, y0 = args.pop("t_span"), args.pop("y0")
+    with pytest.raises(ps.ParameterError, match=message):
+        ps.simulate(FIG9, t_span, y0, **args)  # type: ignore[arg-type]
+
+
+def test_bad_events() -> None:
+    with pytest.raises(ps.ParameterError, match="degrees = 95"):
+        ps.events.divergence(95)
+    with pytest.raises(ps.ParameterError, match="state = 'w3'"):
+        ps.events.angle("w3", 10)
+    with pytest.raises(ps.ParameterError, match="altitude = -1"):
+        ps.events.ground(-1)
