@@ -2,6 +2,9 @@
 //!
 //! Run with `cargo bench -p parastab-core`. The Python comparisons live in benches/*.py.
 
+// criterion_group! expands to a public function without documentation.
+#![allow(missing_docs)]
+
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -13,6 +13,16 @@ from __future__ import annotations
 from . import aero, events
 from ._core import __version__
 from ._errors import ParameterError, SimulationError
+from .linear import (
+    LINEAR_STATE_NAMES,
+    GeneralSolution,
+    LinearAnalysis,
+    ModeTerm,
+    jacobian,
+    lambda_p,
+    linear_analysis,
+    roots_batch,
+)
 from .model import (
     STATE_NAMES,
     constraint_residual,
@@ -25,8 +35,12 @@ from .simulate import SimulationResult, simulate
 from .system import I1Convention, System, paper_sample
 
 __all__ = [
+    "LINEAR_STATE_NAMES",
     "STATE_NAMES",
+    "GeneralSolution",
     "I1Convention",
+    "LinearAnalysis",
+    "ModeTerm",
     "ParameterError",
     "SimulationError",
     "SimulationResult",
@@ -35,10 +49,14 @@ __all__ = [
     "aero",
     "constraint_residual",
     "events",
+    "jacobian",
+    "lambda_p",
+    "linear_analysis",
     "paper_sample",
     "pitched_state",
     "reference_state",
     "rhs",
     "riser_force",
+    "roots_batch",
     "simulate",
 ]

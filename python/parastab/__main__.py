@@ -8,6 +8,7 @@ from collections.abc import Sequence
 
 from . import __version__
 from ._errors import ParameterError
+from .linear import linear_analysis
 from .system import System, paper_sample
 
 
@@ -18,9 +19,6 @@ def _format_root(z: complex) -> str:
 
 
 def _print_linear(title: str, system: System) -> None:
-    # The Rust linear engine replaces the reference here once it lands.
-    from .reference.linear import linear_analysis
-
     lin = linear_analysis(system)
     print(f"## {title}")
     print(
@@ -33,7 +31,7 @@ def _print_linear(title: str, system: System) -> None:
     print("roots of the characteristic polynomial (Eq. 29):")
     for z in lin.roots:
         print(f"  {_format_root(complex(z))}")
-    print(f"axial root -G15 = {-lin.G[14]:.6g}")
+    print(f"axial root -G15 = {lin.axial_root:.6g}")
     print(f"lambda_p = {lin.lambda_p:+.6f}  ({'stable' if lin.lambda_p < 0 else 'unstable'})")
     print()
 

@@ -8,14 +8,20 @@ from numpy.typing import NDArray
 
 __all__ = [
     "STATE_NAMES",
+    "SWEEP_SYMBOLS",
     "CoreSystem",
     "DenseOutput",
+    "LinearCore",
     "__version__",
     "aero_eval",
     "constraint_residual",
     "dimensionless_from_physical",
     "dimensionless_from_ratios",
+    "jacobian",
+    "lambda_p_batch",
+    "linear_analysis",
     "rhs",
+    "roots_batch",
     "simulate",
 ]
 __version__: str
@@ -63,3 +69,41 @@ def simulate(
     max_steps: int,
     euler_guard: float,
 ) -> dict[str, Any]: ...
+
+SWEEP_SYMBOLS: list[str]
+
+@final
+class LinearCore:
+    @property
+    def g(self) -> NDArray[np.float64]: ...
+    @property
+    def polynomial(self) -> NDArray[np.float64]: ...
+    @property
+    def roots(self) -> NDArray[np.complex128]: ...
+    @property
+    def state_matrix(self) -> NDArray[np.float64]: ...
+    @property
+    def axial_root(self) -> float: ...
+    @property
+    def lambda_p(self) -> float: ...
+    def modes(self) -> list[tuple[float, float, float, float, float, float, float]]: ...
+    def general_solution(
+        self, x0: Sequence[float]
+    ) -> tuple[NDArray[np.complex128], list[list[tuple[float, float, float, float]]]]: ...
+    def evaluate(self, x0: Sequence[float], t: Sequence[float]) -> NDArray[np.float64]: ...
+    def response(self, t: Sequence[float], x0: Sequence[float]) -> NDArray[np.float64]: ...
+
+def linear_analysis(system: CoreSystem) -> LinearCore: ...
+def jacobian(system: CoreSystem, y: NDArray[np.float64]) -> NDArray[np.float64]: ...
+def lambda_p_batch(
+    columns: Sequence[NDArray[np.float64]],
+    froude_is_ratio: bool,
+    i1_convention: str,
+    n_threads: int | None,
+) -> NDArray[np.float64]: ...
+def roots_batch(
+    columns: Sequence[NDArray[np.float64]],
+    froude_is_ratio: bool,
+    i1_convention: str,
+    n_threads: int | None,
+) -> NDArray[np.complex128]: ...

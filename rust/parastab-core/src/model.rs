@@ -4,7 +4,8 @@
 //! Generic over the scalar: `f64` for integration, dual numbers for exact Jacobians, SIMD
 //! lanes for ensembles. Branches are written as lane selects so one source serves all.
 
-use nalgebra::{convert, Matrix3, RealField, SVector, SimdRealField, Vector3};
+use nalgebra::{convert, Matrix3, RealField, SMatrix, SVector, SimdRealField, Vector3};
+use num_dual::Dual64;
 
 use crate::aero::AeroModel;
 use crate::params::System;
@@ -254,6 +255,30 @@ where
     }
 }
 
+/// The exact Jacobian of the first 21 derivatives with respect to the first 21 states
+/// (the position does not feed back), at any state.
+///
+/// Forward-mode dual numbers through the same generic [`rhs`]: one pass per column, exact
+/// to rounding, and valid about any state, not only steady descent.
+pub fn jacobian(system: &System, y: &State<f64>) -> SMatrix<f64, N_DYNAMIC, N_DYNAMIC> {
+    let mut jac = SMatrix::<f64, N_DYNAMIC, N_DYNAMIC>::zeros();
+    for j in 0..N_DYNAMIC {
+        let seeded = State::<Dual64>::from_fn(|i, _| {
+            let x = Dual64::from(y[i]);
+            if i == j {
+                x.derivative()
+            } else {
+                x
+            }
+        });
+        let d = rhs(system, &seeded);
+        for i in 0..N_DYNAMIC {
+            jac[(i, j)] = d.dy[i].eps;
+        }
+    }
+    jac
+}
+
 /// The riser force f alone.
 pub fn riser_force(system: &System, y: &State<f64>) -> f64 {
     rhs(system, y).riser_force
@@ -337,6 +362,30 @@ mod tests {
         assert!(d.dy.iter().take(N_DYNAMIC).all(|&x| x == 0.0), "{:?}", d.dy);
         assert!((d.riser_force - s.reference_riser_force()).abs() < 1e-15);
         assert!((d.dy[23] - 1.0).abs() < 1e-15, "the system descends at C0");
+    }
+
+    #[test]
+    fn jacobian_matches_central_differences() {
+        let s = cubic();
+        let mut y = pitched_state(0.2);
+        y[7] = 0.03;
+        y[10] = -0.02;
+        y[1] = 0.05;
+        let jac = jacobian(&s, &y);
+        for j in 0..N_DYNAMIC {
+            let h = 1e-6;
+            let (mut up, mut down) = (y, y);
+            up[j] += h;
+            down[j] -= h;
+            let fd = (rhs(&s, &up).dy - rhs(&s, &down).dy) / (2.0 * h);
+            for i in 0..N_DYNAMIC {
+                // Central differences: truncation O(h^2) ~ 1e-12, rounding 1e-16/h = 1e-10.
+                assert!((jac[(i, j)] - fd[i]).abs() < 1e-8, "({i}, {j})");
+            }
+        }
+        assert!(jacobian(&s, &reference_state())
+            .iter()
+            .all(|x| x.is_finite()));
     }
 
     #[test]

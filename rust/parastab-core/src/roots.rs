@@ -682,7 +682,7 @@ fn symmetrize(c: &[f64], z: &mut [C64], flags: &mut [bool]) {
         // The undecided +Im root with the largest imaginary part.
         let mut best: Option<usize> = None;
         for i in 0..n {
-            if flags[i] && z[i].im > 0.0 && best.map_or(true, |b| z[i].im > z[b].im) {
+            if flags[i] && z[i].im > 0.0 && best.is_none_or(|b| z[i].im > z[b].im) {
                 best = Some(i);
             }
         }
@@ -693,7 +693,7 @@ fn symmetrize(c: &[f64], z: &mut [C64], flags: &mut [bool]) {
         for j in 0..n {
             if flags[j]
                 && z[j].im < 0.0
-                && partner.map_or(true, |p| norm_sqr(z[j] - target) < norm_sqr(z[p] - target))
+                && partner.is_none_or(|p| norm_sqr(z[j] - target) < norm_sqr(z[p] - target))
             {
                 partner = Some(j);
             }

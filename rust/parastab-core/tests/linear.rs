@@ -224,6 +224,15 @@ fn eq35_general_solution_of_the_sample() {
     assert!(s.terms(7).is_err());
 }
 
+/// How far x(0) = V c may miss x0 after solving V c = x0 by LU: backward stability gives
+/// ‖V c − x0‖ ≲ n ε ‖V‖ ‖c‖ ≤ n ε cond(V) ‖x0‖ (unit columns, so ‖V‖ ≤ √n), plus the same
+/// again for recombining and for making c exactly conjugate-structured; 4n² covers the
+/// constants and pivot growth.
+fn modal_tolerance(cond: f64, x0: &[f64; 7]) -> f64 {
+    let norm = x0.iter().map(|x| x * x).sum::<f64>().sqrt();
+    4.0 * 49.0 * f64::EPSILON * cond * norm
+}
+
 #[test]
 fn general_solution_reproduces_x0_and_the_matrix_exponential() {
     for cn1 in [1.0, 0.1] {
@@ -231,8 +240,7 @@ fn general_solution_reproduces_x0_and_the_matrix_exponential() {
         let x0 = [0.3, -1.0, 0.2, 0.5, 0.7, -0.1, 0.25];
         let s = a.general_solution(&x0).unwrap();
         let cond = a.eigenvector_condition();
-        // Solving V c = x0 and recombining loses about ε·cond(V).
-        let tol = 64.0 * f64::EPSILON * cond;
+        let tol = modal_tolerance(cond, &x0);
         let at0 = s.evaluate(0.0);
         for (x, y) in at0.iter().zip(&x0) {
             assert!((x - y).abs() <= tol, "{x} vs {y} (cond {cond})");
@@ -612,7 +620,7 @@ proptest! {
         let x0 = [1.0, -0.5, 0.25, 0.1, 0.3, -0.2, 0.4];
         match a.general_solution(&x0) {
             Ok(s) => {
-                let tol = 64.0 * f64::EPSILON * a.eigenvector_condition();
+                let tol = modal_tolerance(a.eigenvector_condition(), &x0);
                 for (x, y) in s.evaluate(0.0).iter().zip(&x0) {
                     prop_assert!((x - y).abs() <= tol, "{} vs {}", x, y);
                 }

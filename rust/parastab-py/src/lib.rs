@@ -14,6 +14,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 mod error;
+mod linear;
 
 use error::{missing, CoreError};
 
@@ -171,8 +172,8 @@ fn aero_from_py(data: &Bound<'_, PyDict>) -> PyResult<AeroModel> {
 
 /// A validated system, held by the Python `System` so each call skips the conversion.
 #[pyclass(frozen, module = "parastab._core")]
-struct CoreSystem {
-    inner: System,
+pub(crate) struct CoreSystem {
+    pub(crate) inner: System,
 }
 
 #[pymethods]
@@ -215,7 +216,7 @@ impl CoreSystem {
     }
 }
 
-fn state_from(y: &PyReadonlyArray1<'_, f64>) -> PyResult<State<f64>> {
+pub(crate) fn state_from(y: &PyReadonlyArray1<'_, f64>) -> PyResult<State<f64>> {
     let y = y.as_slice()?;
     if y.len() != N_STATES {
         return Err(error::parameter_error(format!(
@@ -432,6 +433,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rhs, m)?)?;
     m.add_class::<DenseOutput>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_class::<linear::LinearCore>()?;
+    m.add_function(wrap_pyfunction!(linear::linear_analysis, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::jacobian, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::lambda_p_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::roots_batch, m)?)?;
+    m.add("SWEEP_SYMBOLS", linear::sweep_symbols())?;
     m.add_function(wrap_pyfunction!(constraint_residual, m)?)?;
     m.add_function(wrap_pyfunction!(aero_eval, m)?)?;
     Ok(())

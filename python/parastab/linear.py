@@ -1,0 +1,300 @@
+"""Linear stability about steady vertical descent (Eqs. 26–35), computed in Rust.
+
+``parastab.reference.linear`` is the pure-Python twin the tests check this against.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core, _sample
+from ._errors import ParameterError
+from .model import _state, _system
+from .system import I1Convention, System
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = [
+    "LINEAR_STATE_NAMES",
+    "GeneralSolution",
+    "LinearAnalysis",
+    "ModeTerm",
+    "jacobian",
+    "lambda_p",
+    "linear_analysis",
+    "roots_batch",
+]
+
+#: The states of the pitch-plane equations (Eq. 29), in the order of ``state_matrix``.
+LINEAR_STATE_NAMES: tuple[str, ...] = ("u1", "th1", "q1", "u3", "th3", "q3", "th2")
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+
+def _readonly(a: Any) -> Any:
+    arr = np.asarray(a)
+    arr.setflags(write=False)
+    return arr
+
+
+def _x0(x0: ArrayLike) -> list[float]:
+    try:
+        arr = np.asarray(x0, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError("x0 must be an array of 7 real numbers") from None
+    if arr.shape != (len(LINEAR_STATE_NAMES),):
+        raise ParameterError(
+            f"x0 has shape {arr.shape}; it must have shape (7,), ordered as LINEAR_STATE_NAMES"
+        )
+    return [float(v) for v in arr]
+
+
+def _times(t: ArrayLike) -> list[float]:
+    arr = np.atleast_1d(np.asarray(t, dtype=np.float64))
+    if arr.ndim != 1 or not np.all(np.isfinite(arr)):
+        raise ParameterError("t must be a 1-D array of finite times")
+    return [float(v) for v in arr]
+
+
+class ModeTerm(NamedTuple):
+    """One mode's part of one state, e^{σt}(A cos ωt + B sin ωt) (Eq. 35).
+
+    A real root has ω = 0 and B = 0; A is its coefficient.
+    """
+
+    sigma: float
+    omega: float
+    A: float
+    B: float
+
+
+@dataclass(frozen=True)
+class GeneralSolution:
+    """x(t*) = Σ_k c_k v_k e^{λ_k t*} for one initial state (Eq. 35).
+
+    Attributes
+    ----------
+    roots : ndarray, shape (7,)
+        The roots λ_k, ordered as ``LinearAnalysis.roots``.
+    amplitudes : ndarray, shape (7, 7), complex
+        ``amplitudes[i, k]`` = c_k v_k[i], the part of state i carried by root k.
+    x0 : ndarray, shape (7,)
+        The initial state.
+    """
+
+    roots: ComplexArray
+    amplitudes: ComplexArray
+    x0: FloatArray
+    _terms: tuple[tuple[ModeTerm, ...], ...]
+    _core: Any
+
+    def terms(self, state: str | int) -> list[ModeTerm]:
+        """The Eq. 35 terms of ``state`` (a name of LINEAR_STATE_NAMES or an index): one
+        per complex pair (its +Im root) and one per real root, in the order of ``roots``."""
+        if isinstance(state, str) and state in LINEAR_STATE_NAMES:
+            index = LINEAR_STATE_NAMES.index(state)
+        elif isinstance(state, int) and not isinstance(state, bool) and 0 <= state < 7:
+            index = state
+        else:
+            raise ParameterError(
+                f"state = {state!r} is out of range; it must be one of {LINEAR_STATE_NAMES} "
+                "or an index in [0, 7)"
+            )
+        return list(self._terms[index])
+
+    def evaluate(self, t: ArrayLike) -> FloatArray:
+        """The modal response at times ``t``, shape (7, len(t))."""
+        return self._core.evaluate(self.x0.tolist(), _times(t))  # type: ignore[no-any-return]
+
+    __call__ = evaluate
+
+
+class LinearAnalysis:
+    """The small-disturbance analysis of one system about steady vertical descent.
+
+    Build it with :func:`linear_analysis`. The members follow api.md: ``G`` (G1..G15),
+    ``polynomial`` (8 coefficients, highest power first, monic), ``roots`` (7, conjugate
+    pairs adjacent, pairs by decreasing |Im| with +Im first, real roots last by decreasing
+    real part), ``lambda_p``, ``state_matrix`` (7×7), ``axial_root`` (−G15, Eq. 30).
+    """
+
+    __slots__ = ("G", "_core", "axial_root", "lambda_p", "polynomial", "roots", "state_matrix")
+
+    G: FloatArray
+    polynomial: FloatArray
+    roots: ComplexArray
+    lambda_p: float
+    state_matrix: FloatArray
+    axial_root: float
+
+    def __init__(self, core: Any) -> None:
+        self._core = core
+        self.G = _readonly(core.g)
+        self.polynomial = _readonly(core.polynomial)
+        self.roots = _readonly(core.roots)
+        self.lambda_p = float(core.lambda_p)
+        self.state_matrix = _readonly(core.state_matrix)
+        self.axial_root = float(core.axial_root)
+
+    def damp(self) -> tuple[FloatArray, FloatArray, ComplexArray]:
+        """(wn, zeta, poles) as python-control's ``damp``: wn = |λ|, ζ = −Re λ / |λ|."""
+        modes = np.array(self._core.modes())
+        return modes[:, 2].copy(), modes[:, 3].copy(), np.array(self.roots)
+
+    @property
+    def modes(self) -> pd.DataFrame:
+        """One row per root: root, natural_frequency, damping_ratio, period (2π/|Im λ|,
+        inf for a real root), time_to_half and time_to_double (ln 2/|Re λ|, inf where the
+        amplitude never halves or doubles)."""
+        import pandas as pd
+
+        rows = self._core.modes()
+        columns = ["natural_frequency", "damping_ratio", "period", "time_to_half"]
+        frame: pd.DataFrame = pd.DataFrame(
+            [r[2:] for r in rows], columns=[*columns, "time_to_double"]
+        )
+        frame.insert(0, "root", [complex(r[0], r[1]) for r in rows])
+        return frame
+
+    def general_solution(self, x0: ArrayLike) -> GeneralSolution:
+        """The coefficients of Eq. 35 for the initial state ``x0`` (LINEAR_STATE_NAMES)."""
+        x = _x0(x0)
+        amplitudes, terms = self._core.general_solution(x)
+        return GeneralSolution(
+            roots=self.roots,
+            amplitudes=_readonly(amplitudes),
+            x0=_readonly(np.array(x)),
+            _terms=tuple(tuple(ModeTerm(*term) for term in state) for state in terms),
+            _core=self._core,
+        )
+
+    def response(self, t: ArrayLike, x0: ArrayLike) -> FloatArray:
+        """The linear response from ``x0`` at times ``t``, shape (7, len(t)), by the matrix
+        exponential (so it holds for defective matrices too)."""
+        return self._core.response(_times(t), _x0(x0))  # type: ignore[no-any-return]
+
+    def __repr__(self) -> str:
+        return f"LinearAnalysis(lambda_p={self.lambda_p:+.6g}, roots={np.round(self.roots, 6)})"
+
+
+def linear_analysis(system: System) -> LinearAnalysis:
+    """The linear stability analysis of ``system`` about steady vertical descent.
+
+    Uses the slopes C_Nα and the values C_T at α = 0 of the system's coefficient models.
+    """
+    return LinearAnalysis(_core.linear_analysis(_system(system)._core))
+
+
+def jacobian(system: System, y: ArrayLike) -> FloatArray:
+    """The exact Jacobian ∂(dy/dt*)/∂y of the first 21 states at ``y``, shape (21, 21).
+
+    Computed with dual numbers through the right-hand side itself, so it is exact to
+    rounding at any state, not only at steady descent.
+    """
+    return _core.jacobian(_system(system)._core, _state(y))
+
+
+_SYMBOLS: tuple[str, ...] = tuple(_core.SWEEP_SYMBOLS)
+
+
+def _sweep_columns(arrays: dict[str, ArrayLike]) -> tuple[list[FloatArray], bool, tuple[int, ...]]:
+    unknown = sorted(set(arrays) - {*_SYMBOLS, "Fr", "Fr_ratio"})
+    if unknown:
+        raise ParameterError(
+            f"unknown paper symbol(s) {unknown}; accepted: {[*_SYMBOLS, 'Fr', 'Fr_ratio']}"
+        )
+    if "Fr" in arrays and "Fr_ratio" in arrays:
+        raise ParameterError("give at most one of Fr and Fr_ratio")
+    froude_key = "Fr_ratio" if "Fr_ratio" in arrays else "Fr"
+    values: dict[str, Any] = dict(_sample.PAPER_SAMPLE_RATIOS)
+    values[froude_key] = _sample.PAPER_SAMPLE_FR  # replaced below when given
+    for name, value in arrays.items():
+        try:
+            values[name] = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{name} must be an array of real numbers") from None
+    names = [*_SYMBOLS, froude_key]
+    try:
+        broadcast = np.broadcast_arrays(*(np.asarray(values[n], dtype=np.float64) for n in names))
+    except ValueError:
+        shapes = {n: np.shape(arrays[n]) for n in arrays}
+        raise ParameterError(f"the arrays do not broadcast together: shapes {shapes}") from None
+    for name, column in zip(names, broadcast, strict=True):
+        bad = np.flatnonzero(~np.isfinite(column))
+        if bad.size:
+            index = [int(i) for i in np.unravel_index(bad[0], column.shape)]
+            raise ParameterError(
+                f"{name}{index} = {float(column.flat[bad[0]])!r} is not finite; "
+                "every value must be a finite real number"
+            )
+    shape = broadcast[0].shape
+    columns = [np.ascontiguousarray(c.reshape(-1)) for c in broadcast]
+    return columns, froude_key == "Fr_ratio", shape
+
+
+def lambda_p(
+    *, n_threads: int | None = None, i1_convention: I1Convention = "paper", **arrays: ArrayLike
+) -> FloatArray:
+    """λp, the most positive real part of the roots, over a sweep of paper symbols.
+
+    Parameters
+    ----------
+    n_threads : int, optional
+        Threads of the local pool; default all cores. Results do not depend on it.
+    i1_convention : {"paper", "consistent"}, default "paper"
+        The form of i1, as in :func:`parastab.paper_sample`.
+    **arrays : array_like
+        Paper symbols (CNa1, CT1, rA, Bm, Bi, r1g, rD1, r21, CI1, CNa3, CT3, r4T, r3T, rD3,
+        CI3) and Fr or Fr_ratio, as arrays that broadcast together. The others take the
+        paper sample's values (Eqs. 32–33, Fr = 19.7).
+
+    Returns
+    -------
+    ndarray
+        λp, of the broadcast shape.
+
+    Examples
+    --------
+    >>> import numpy as np, parastab as ps
+    >>> lp = ps.lambda_p(CNa1=np.linspace(0.1, 1.0, 10), r1g=[[0.02], [0.05]])
+    >>> lp.shape
+    (2, 10)
+    """
+    columns, is_ratio, shape = _sweep_columns(arrays)
+    out = _core.lambda_p_batch(
+        columns, is_ratio, _check_convention(i1_convention), _threads(n_threads)
+    )
+    return out.reshape(shape)
+
+
+def roots_batch(
+    *, n_threads: int | None = None, i1_convention: I1Convention = "paper", **arrays: ArrayLike
+) -> ComplexArray:
+    """The 7 sorted roots over a sweep of paper symbols, shape (..., 7); see :func:`lambda_p`."""
+    columns, is_ratio, shape = _sweep_columns(arrays)
+    out = _core.roots_batch(
+        columns, is_ratio, _check_convention(i1_convention), _threads(n_threads)
+    )
+    return out.reshape((*shape, 7))
+
+
+def _check_convention(value: object) -> str:
+    if value not in ("paper", "consistent"):
+        raise ParameterError(
+            f"i1_convention = {value!r} is out of range; it must be 'paper' or 'consistent'"
+        )
+    return str(value)
+
+
+def _threads(n_threads: object) -> int | None:
+    if n_threads is None:
+        return None
+    if isinstance(n_threads, bool) or not isinstance(n_threads, int) or n_threads < 1:
+        raise ParameterError(f"n_threads = {n_threads!r} is out of range; it must be an int >= 1")
+    return n_threads

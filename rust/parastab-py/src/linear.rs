@@ -1,0 +1,327 @@
+//! Bindings of the linear stability engine: conversion, detaching, error mapping.
+
+use numpy::{Complex64, PyArray1, PyArray2, PyReadonlyArray1};
+use parastab_core::linear::{
+    self, GeneralSolution, LinearAnalysis, LinearError, SweepPoint, N_STATES,
+};
+use parastab_core::model::{self, State, N_DYNAMIC};
+use parastab_core::params::{Froude, I1Convention, Ratios};
+use pyo3::prelude::*;
+
+use crate::error;
+use crate::CoreSystem;
+
+/// Points per detached chunk of a batch: short enough to answer Ctrl-C within a second.
+const SIGNAL_CHUNK: usize = 1 << 16;
+
+fn x0_from(x0: &[f64]) -> PyResult<[f64; N_STATES]> {
+    <[f64; N_STATES]>::try_from(x0).map_err(|_| {
+        error::parameter_error(format!(
+            "x0 has length {}; it must have length {N_STATES} (LINEAR_STATE_NAMES)",
+            x0.len()
+        ))
+    })
+}
+
+fn matrix<'py>(
+    py: Python<'py>,
+    rows: usize,
+    cols: usize,
+    f: impl Fn(usize, usize) -> f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let data: Vec<Vec<f64>> = (0..rows)
+        .map(|i| (0..cols).map(|j| f(i, j)).collect())
+        .collect();
+    Ok(PyArray2::from_vec2(py, &data)?)
+}
+
+/// The linear analysis of one system (Eqs. 26–35), computed in Rust.
+#[pyclass(frozen, module = "parastab._core")]
+pub struct LinearCore {
+    inner: LinearAnalysis,
+}
+
+#[pymethods]
+impl LinearCore {
+    #[getter]
+    fn g<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.g)
+    }
+
+    #[getter]
+    fn polynomial<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.polynomial)
+    }
+
+    #[getter]
+    fn roots<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Complex64>> {
+        PyArray1::from_slice(py, &self.inner.roots)
+    }
+
+    #[getter]
+    fn state_matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let a = &self.inner.state_matrix;
+        matrix(py, N_STATES, N_STATES, |i, j| a[(i, j)])
+    }
+
+    #[getter]
+    fn axial_root(&self) -> f64 {
+        self.inner.axial_root
+    }
+
+    #[getter]
+    fn lambda_p(&self) -> f64 {
+        self.inner.lambda_p()
+    }
+
+    /// Per root: (Re, Im, natural frequency, damping ratio, period, time to half, to double).
+    #[allow(clippy::type_complexity)]
+    fn modes(&self) -> Vec<(f64, f64, f64, f64, f64, f64, f64)> {
+        self.inner
+            .modes()
+            .iter()
+            .map(|m| {
+                (
+                    m.root.re,
+                    m.root.im,
+                    m.natural_frequency,
+                    m.damping_ratio,
+                    m.period,
+                    m.time_to_half,
+                    m.time_to_double,
+                )
+            })
+            .collect()
+    }
+
+    /// The general solution for x0: (amplitudes (7, 7) complex, terms per state).
+    #[allow(clippy::type_complexity)]
+    fn general_solution<'py>(
+        &self,
+        py: Python<'py>,
+        x0: Vec<f64>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<Complex64>>,
+        Vec<Vec<(f64, f64, f64, f64)>>,
+    )> {
+        let solution: GeneralSolution = self
+            .inner
+            .general_solution(&x0_from(&x0)?)
+            .map_err(LinearErr)?;
+        let amp = &solution.amplitudes;
+        let rows: Vec<Vec<Complex64>> = (0..N_STATES)
+            .map(|i| (0..N_STATES).map(|k| amp[(i, k)]).collect())
+            .collect();
+        let terms = (0..N_STATES)
+            .map(|i| {
+                Ok(solution
+                    .terms(i)
+                    .map_err(LinearErr)?
+                    .iter()
+                    .map(|t| (t.sigma, t.omega, t.a, t.b))
+                    .collect())
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok((PyArray2::from_vec2(py, &rows)?, terms))
+    }
+
+    /// The modal solution for x0 evaluated at times t: shape (7, len(t)).
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        x0: Vec<f64>,
+        t: Vec<f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let solution = self
+            .inner
+            .general_solution(&x0_from(&x0)?)
+            .map_err(LinearErr)?;
+        let x = py.detach(|| solution.evaluate_many(&t));
+        matrix(py, N_STATES, t.len(), |i, j| x[j][i])
+    }
+
+    /// The response by the matrix exponential at times t: shape (7, len(t)).
+    fn response<'py>(
+        &self,
+        py: Python<'py>,
+        t: Vec<f64>,
+        x0: Vec<f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let x0 = x0_from(&x0)?;
+        let x = py
+            .detach(|| self.inner.response(&t, &x0))
+            .map_err(LinearErr)?;
+        matrix(py, N_STATES, t.len(), |i, j| x[j][i])
+    }
+}
+
+/// A linear-analysis error on its way to Python.
+pub struct LinearErr(pub LinearError);
+
+impl From<LinearErr> for PyErr {
+    fn from(e: LinearErr) -> Self {
+        fn is_param(e: &LinearError) -> bool {
+            match e {
+                LinearError::Param(_) | LinearError::Defective { .. } => true,
+                LinearError::AtPoint { source, .. } => is_param(source),
+                _ => false,
+            }
+        }
+        if is_param(&e.0) {
+            error::parameter_error(e.0.to_string())
+        } else {
+            error::simulation_error(e.0.to_string())
+        }
+    }
+}
+
+/// The linear analysis of `system`.
+#[pyfunction]
+pub fn linear_analysis(system: &CoreSystem) -> PyResult<LinearCore> {
+    let inner = LinearAnalysis::new(&system.inner).map_err(LinearErr)?;
+    Ok(LinearCore { inner })
+}
+
+/// The exact Jacobian (21, 21) of the right-hand side at `y`.
+#[pyfunction]
+pub fn jacobian<'py>(
+    py: Python<'py>,
+    system: &CoreSystem,
+    y: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let state: State<f64> = crate::state_from(&y)?;
+    let j = py.detach(|| model::jacobian(&system.inner, &state));
+    matrix(py, N_DYNAMIC, N_DYNAMIC, |r, c| j[(r, c)])
+}
+
+const SYMBOLS: [&str; 15] = [
+    "CNa1", "CT1", "rA", "Bm", "Bi", "r1g", "rD1", "r21", "CI1", "CNa3", "CT3", "r4T", "r3T",
+    "rD3", "CI3",
+];
+
+fn sweep_points(
+    columns: &[PyReadonlyArray1<'_, f64>],
+    froude_is_ratio: bool,
+    convention: I1Convention,
+) -> PyResult<Vec<SweepPoint>> {
+    let cols = columns
+        .iter()
+        .map(|c| c.as_slice())
+        .collect::<Result<Vec<_>, _>>()?;
+    if cols.len() != SYMBOLS.len() + 1 {
+        return Err(error::parameter_error(format!(
+            "expected {} columns (the paper symbols and Fr), got {}",
+            SYMBOLS.len() + 1,
+            cols.len()
+        )));
+    }
+    let n = cols[0].len();
+    if cols.iter().any(|c| c.len() != n) {
+        return Err(error::parameter_error(
+            "all columns must have the same length",
+        ));
+    }
+    Ok((0..n)
+        .map(|i| {
+            let v = |k: usize| cols[k][i];
+            let fr = v(15);
+            SweepPoint {
+                ratios: Ratios {
+                    ct1: v(1),
+                    ct3: v(10),
+                    r_a: v(2),
+                    bm: v(3),
+                    bi: v(4),
+                    r1g: v(5),
+                    rd1: v(6),
+                    r21: v(7),
+                    ci1: v(8),
+                    r4t: v(11),
+                    r3t: v(12),
+                    rd3: v(13),
+                    ci3: v(14),
+                    froude: if froude_is_ratio {
+                        Froude::Ratio(fr)
+                    } else {
+                        Froude::Value(fr)
+                    },
+                    i1_convention: convention,
+                },
+                cn_alpha1: v(0),
+                cn_alpha3: v(9),
+            }
+        })
+        .collect())
+}
+
+fn convention(name: &str) -> PyResult<I1Convention> {
+    match name {
+        "paper" => Ok(I1Convention::Paper),
+        "consistent" => Ok(I1Convention::Consistent),
+        other => Err(error::parameter_error(format!(
+            "i1_convention = {other:?} is out of range; it must be \"paper\" or \"consistent\""
+        ))),
+    }
+}
+
+/// Run `f` over the points in chunks, checking for Ctrl-C between them.
+fn chunked<T: Send + Copy>(
+    py: Python<'_>,
+    points: &[SweepPoint],
+    f: impl Fn(&[SweepPoint]) -> Result<linear::Batch<T>, LinearError> + Sync,
+) -> PyResult<Vec<T>> {
+    let mut out = Vec::with_capacity(points.len());
+    for (c, chunk) in points.chunks(SIGNAL_CHUNK).enumerate() {
+        py.check_signals()?;
+        let batch = py.detach(|| f(chunk)).map_err(LinearErr)?;
+        if let Some((i, e)) = batch.errors.into_iter().next() {
+            return Err(LinearErr(LinearError::AtPoint {
+                index: c * SIGNAL_CHUNK + i,
+                source: Box::new(e),
+            })
+            .into());
+        }
+        out.extend(batch.values);
+    }
+    Ok(out)
+}
+
+/// λp at every point of a sweep. `columns` are the 15 paper symbols in the order of
+/// `SWEEP_SYMBOLS`, then Fr (or Fr/Fr_m when `froude_is_ratio`), flattened and equal in length.
+#[pyfunction]
+#[pyo3(signature = (columns, froude_is_ratio, i1_convention, n_threads))]
+pub fn lambda_p_batch<'py>(
+    py: Python<'py>,
+    columns: Vec<PyReadonlyArray1<'py, f64>>,
+    froude_is_ratio: bool,
+    i1_convention: &str,
+    n_threads: Option<usize>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let points = sweep_points(&columns, froude_is_ratio, convention(i1_convention)?)?;
+    let values = chunked(py, &points, |c| linear::lambda_p_batch(c, n_threads))?;
+    Ok(PyArray1::from_vec(py, values))
+}
+
+/// The 7 sorted roots at every point of a sweep, shape (n, 7); arguments as `lambda_p_batch`.
+#[pyfunction]
+#[pyo3(signature = (columns, froude_is_ratio, i1_convention, n_threads))]
+pub fn roots_batch<'py>(
+    py: Python<'py>,
+    columns: Vec<PyReadonlyArray1<'py, f64>>,
+    froude_is_ratio: bool,
+    i1_convention: &str,
+    n_threads: Option<usize>,
+) -> PyResult<Bound<'py, PyArray2<Complex64>>> {
+    let points = sweep_points(&columns, froude_is_ratio, convention(i1_convention)?)?;
+    let values = chunked(py, &points, |c| linear::roots_batch(c, n_threads))?;
+    let rows: Vec<Vec<Complex64>> = values.iter().map(|r| r.to_vec()).collect();
+    if rows.is_empty() {
+        return Ok(PyArray2::zeros(py, [0, N_STATES], false));
+    }
+    Ok(PyArray2::from_vec2(py, &rows)?)
+}
+
+/// The order of the sweep columns.
+pub fn sweep_symbols() -> Vec<&'static str> {
+    SYMBOLS.to_vec()
+}

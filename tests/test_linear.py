@@ -1,0 +1,214 @@
+"""The Rust linear engine: the paper's results, the reference, sweeps and bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import parastab as ps
+from parastab.reference import linear as ref
+from parastab.reference import model as ref_model
+
+SAMPLE = ps.paper_sample(CNa1=1.0)
+X0_PITCHED = np.array([-1.0, 1.0, 0.0, -1.0, 1.0, 0.0, 1.0])  # 1° everywhere, Eq. 35
+
+
+def test_eq34_roots() -> None:
+    roots = ps.linear_analysis(SAMPLE).roots
+    # model.md §6 item 1, quoted to 3–4 figures; Fr = 19.7 itself is fitted to about 1%,
+    # so each part is allowed half a unit in its last digit plus 1% of its value.
+    expected = [-0.00004 + 1.744j, -0.0134 + 0.208j, -0.0048 + 0.0589j, -0.0026]
+    for k, z in zip((0, 2, 4, 6), expected, strict=True):
+        got = complex(roots[k])
+        assert got.real == pytest.approx(z.real, abs=0.5e-4 + 0.01 * abs(z.real))
+        assert got.imag == pytest.approx(z.imag, abs=0.5e-3 + 0.01 * abs(z.imag))
+    assert np.all(roots[1::2][:3] == np.conj(roots[0::2][:3]))
+
+
+def test_eq35_coefficients() -> None:
+    sol = ps.linear_analysis(SAMPLE).general_solution(X0_PITCHED)
+    th1 = [(t.A, t.B) for t in sol.terms("th1")]
+    th3 = [(t.A, t.B) for t in sol.terms("th3")]
+    # model.md §6 item 2, printed to 3 decimals: allow one unit in the last digit.
+    want1 = [(-0.014, 0.000), (0.940, 0.042), (0.067, 0.065), (0.006, 0.0)]
+    want3 = [(0.000, 0.000), (-0.879, -0.166), (1.873, 0.539), (0.006, 0.0)]
+    np.testing.assert_allclose(th1, want1, atol=1e-3)
+    np.testing.assert_allclose(th3, want3, atol=1e-3)
+    # and they agree with the reference to rounding of the eigen-decomposition
+    r = ref.linear_analysis(SAMPLE).general_solution(X0_PITCHED)
+    np.testing.assert_allclose(th1, [(t.A, t.B) for t in r.terms("th1")], atol=1e-10)
+    np.testing.assert_allclose(sol.evaluate([0.0])[:, 0], X0_PITCHED, atol=1e-12)
+
+
+def test_baseline_divergence_and_trends() -> None:
+    # model.md §6 items 3 and 4.
+    assert ps.linear_analysis(ps.paper_sample()).lambda_p == pytest.approx(0.038, abs=5e-4)
+    assert ps.lambda_p(CNa1=0.3) == pytest.approx(-0.00006, abs=5e-6)
+    assert ps.lambda_p(r1g=0.01) == pytest.approx(-0.0001, abs=2e-5)
+    assert ps.lambda_p(r1g=0.1) == pytest.approx(0.056, abs=5e-4)
+    # Monotone over the ranges of Figs. 5–8 (the reference tests say where they turn).
+    sweeps = {
+        "CNa1": (np.linspace(0.05, 0.55, 21), -1),
+        "CT1": (np.linspace(0.5, 1.3, 21), -1),
+        "r1g": (np.linspace(0.005, 0.2, 21), +1),
+        "r21": (np.linspace(1.0, 10.0, 21), +1),
+        "Fr": (np.linspace(8.0, 60.0, 21), -1),
+    }
+    for name, (values, sign) in sweeps.items():
+        lp = ps.lambda_p(**{name: values})
+        assert np.all(sign * np.diff(lp) > 0), name
+        np.testing.assert_allclose(
+            lp,
+            [ref.linear_analysis(ps.paper_sample(**{name: v})).lambda_p for v in values],
+            rtol=0,
+            atol=1e-12,
+        )
+
+
+def test_jacobian_spectrum_at_reference() -> None:
+    # model.md §6 item 5: the 7 roots twice, −G15, and six zeros.
+    lin = ps.linear_analysis(SAMPLE)
+    eig = np.linalg.eigvals(ps.jacobian(SAMPLE, ps.reference_state(SAMPLE)))
+    expected = np.concatenate([lin.roots, lin.roots, [lin.axial_root], np.zeros(6)])
+    # Match greedily; eigenvalues of a 21×21 with norm ~10 are good to ~1e-13, the zeros
+    # and the double roots (pitch and yaw planes) to ~sqrt(eps)·|λ| at worst.
+    remaining = list(eig)
+    for z in expected:
+        k = int(np.argmin([abs(w - z) for w in remaining]))
+        assert abs(remaining.pop(k) - z) < 1e-7, z
+
+
+def test_exact_jacobian_matches_finite_differences() -> None:
+    s = ps.paper_sample("cubic")
+    y = ps.pitched_state(s, 7.0)
+    y[[1, 7, 10]] = [0.05, 0.02, -0.01]
+    exact = ps.jacobian(s, y)
+    fd = ref_model.jacobian(s, y)
+    # The reference's Richardson-extrapolated central differences are good to ~1e-9.
+    np.testing.assert_allclose(exact, fd, rtol=0, atol=1e-7 * max(1.0, np.abs(fd).max()))
+
+
+def test_linear_response_matches_nonlinear_at_one_degree() -> None:
+    cubic = ps.paper_sample("cubic")  # same slopes as SAMPLE at α = 0
+    t = np.linspace(0.0, 800.0, 801)
+    run = ps.simulate(
+        cubic, (0.0, 800.0), ps.pitched_state(cubic, 1.0), rtol=1e-10, atol=1e-12, t_eval=t
+    )
+    linear = ps.linear_analysis(SAMPLE).response(t, np.radians(X0_PITCHED))
+    th3 = ps.STATE_NAMES.index("th3")
+    gap = np.degrees(np.max(np.abs(run.y[th3] - linear[4])))
+    # model.md §6 item 6 says about 0.05°; the issue's bound is 0.06° (the gap is a cubic
+    # effect, 0.0513° at 1°).
+    assert gap < 0.06
+
+
+relative = st.floats(0.5, 2.0)
+
+
+@given(
+    st.fixed_dictionaries(
+        {
+            "CNa1": st.floats(0.05, 2.0),
+            "CT1": st.floats(0.4, 2.0),
+            "r1g": st.floats(0.01, 0.3),
+            "r21": st.floats(0.5, 10.0),
+            "Fr": st.floats(5.0, 60.0),
+            "r4T": st.floats(-0.6, 0.6),
+            "CNa3": st.floats(0.1, 2.0),
+            "rA": st.floats(0.2, 3.0),
+            "Bm": st.floats(0.0, 1.0),
+        }
+    )
+)
+def test_roots_match_reference(symbols: dict[str, float]) -> None:
+    s = ps.paper_sample(**symbols)
+    lin, r = ps.linear_analysis(s), ref.linear_analysis(s)
+    np.testing.assert_allclose(lin.G, r.G, rtol=1e-14)
+    np.testing.assert_allclose(lin.polynomial, r.polynomial, rtol=1e-12, atol=1e-15)
+    eig = np.linalg.eigvals(lin.state_matrix)
+    radius = np.max(np.abs(eig))
+    # Both solve a well-scaled degree-7 problem; 1e-10 of the spectral radius is what the
+    # eigenvalues of the 7×7 state matrix are good to here.
+    for z in lin.roots:
+        assert np.min(np.abs(eig - z)) < 1e-10 * radius
+    p = np.polyval(lin.polynomial, lin.roots)
+    scale = np.polyval(np.abs(lin.polynomial), np.abs(lin.roots))
+    assert np.all(np.abs(p) <= 1e-12 * scale)
+    oscillatory = lin.roots.imag != 0
+    assert np.all(lin.roots[oscillatory][1::2] == np.conj(lin.roots[oscillatory][0::2]))
+    assert lin.lambda_p == np.max(lin.roots.real)
+
+
+def test_sweeps_broadcast_and_agree() -> None:
+    cna = np.linspace(0.1, 1.0, 7)
+    r1g = np.array([[0.02], [0.05], [0.08]])
+    lp = ps.lambda_p(CNa1=cna, r1g=r1g)
+    assert lp.shape == (3, 7)
+    for i in range(3):
+        for j in range(7):
+            single = ps.linear_analysis(ps.paper_sample(CNa1=cna[j], r1g=r1g[i, 0])).lambda_p
+            assert lp[i, j] == pytest.approx(single, abs=1e-13)
+    roots = ps.roots_batch(CNa1=cna, r1g=r1g)
+    assert roots.shape == (3, 7, 7)
+    np.testing.assert_allclose(roots.real.max(axis=-1), lp, atol=1e-12)
+    big = np.linspace(0.1, 1.0, 3001)
+    np.testing.assert_array_equal(
+        ps.lambda_p(CNa1=big, n_threads=1), ps.lambda_p(CNa1=big, n_threads=2)
+    )
+    assert ps.lambda_p().shape == ()
+    assert ps.lambda_p(Fr_ratio=[2.0, 3.0]).shape == (2,)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"CNa1": [0.1, math.nan]}, r"CNa1\[1\] = nan is not finite"),
+        ({"r1g": [0.1, 1.2]}, r"point 1: r1g = 1.2 is out of range"),
+        ({"rD1": -1.0}, "rD1 = -1.0 is out of range"),
+        ({"CNa1": [1, 2], "r1g": [0.1, 0.2, 0.3]}, "do not broadcast"),
+        ({"Cna1": 1.0}, "unknown paper symbol"),
+        ({"Fr": 10.0, "Fr_ratio": 2.0}, "at most one"),
+        ({"n_threads": 0}, "n_threads = 0"),
+        ({"i1_convention": "exact"}, "i1_convention"),
+    ],
+)
+def test_sweep_bad_input(kwargs: dict[str, object], message: str) -> None:
+    with pytest.raises(ps.ParameterError, match=message):
+        ps.lambda_p(**kwargs)  # type: ignore[arg-type]
+
+
+def test_linear_bad_input() -> None:
+    lin = ps.linear_analysis(SAMPLE)
+    with pytest.raises(ps.ParameterError, match=r"shape \(6,\)"):
+        lin.general_solution(np.zeros(6))
+    with pytest.raises(ps.ParameterError, match=r"x0\[0\] \(u1\) = NaN"):
+        lin.response([0.0], [math.nan, 0, 0, 0, 0, 0, 0])
+    with pytest.raises(ps.ParameterError, match="state = 'theta'"):
+        lin.general_solution(X0_PITCHED).terms("theta")
+    with pytest.raises(ps.ParameterError, match="finite times"):
+        lin.response([math.inf], X0_PITCHED)
+    with pytest.raises(ps.ParameterError, match=r"shape \(20,\)"):
+        ps.jacobian(SAMPLE, np.zeros(20))
+
+
+def test_modes_and_damp() -> None:
+    lin = ps.linear_analysis(SAMPLE)
+    wn, zeta, poles = lin.damp()
+    np.testing.assert_array_equal(poles, lin.roots)
+    np.testing.assert_allclose(wn, np.abs(lin.roots), rtol=1e-15)
+    np.testing.assert_allclose(zeta, -lin.roots.real / np.abs(lin.roots), rtol=1e-14)
+    m = lin.modes
+    assert list(m.columns) == [
+        "root",
+        "natural_frequency",
+        "damping_ratio",
+        "period",
+        "time_to_half",
+        "time_to_double",
+    ]
+    assert m["period"].iloc[0] == pytest.approx(2 * math.pi / 1.743498, rel=1e-6)
+    assert math.isinf(m["period"].iloc[6]) and math.isinf(m["time_to_double"].iloc[0])
