@@ -45,7 +45,8 @@ fn bench_rhs(c: &mut Criterion) {
     let system = fig9();
     let y = pitched_state(5f64.to_radians());
     c.bench_function("rhs/fig9_5deg", |b| {
-        b.iter(|| model::rhs(black_box(&system), black_box(&y)))
+        let prepared = model::Model::new(&system);
+        b.iter(|| prepared.rhs(black_box(&y)))
     });
 }
 

@@ -11,15 +11,21 @@ and the polynomial. The answers must agree before the ratio is reported.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
 
-import numpy as np
+# A 7×7 eigenproblem gains nothing from BLAS threads, and idle OpenBLAS threads spin for a
+# while after each call, stealing the cores from the rayon threads measured next.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-import parastab as ps
-from parastab.reference import linear as ref
-from parastab.reference import params as ref_params
+import numpy as np  # noqa: E402
+
+import parastab as ps  # noqa: E402
+from parastab.reference import linear as ref  # noqa: E402
+from parastab.reference import params as ref_params  # noqa: E402
 
 AGREE = 1e-9  # λp of both within rounding of a well-conditioned 7×7 eigenproblem
 
@@ -43,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
         system = ref_params.paper_sample(**{k: float(v[i]) for k, v in sweep.items()})
         matrices[i] = ref.state_matrix(ref.g_coefficients(system))
 
-    rust = ps.lambda_p(**sweep)
+    rust = ps.lambda_p(**sweep)  # also warms up the pools and the caches
     numpy_lp = np.linalg.eigvals(matrices).real.max(axis=1)
     gap = float(np.max(np.abs(rust - numpy_lp)))
     print(f"agreement: max |lambda_p rust - numpy| = {gap:.2e} (limit {AGREE:g}) over {n} points")

@@ -160,6 +160,7 @@ def test_sweeps_broadcast_and_agree() -> None:
         ps.lambda_p(CNa1=big, n_threads=1), ps.lambda_p(CNa1=big, n_threads=2)
     )
     assert ps.lambda_p().shape == ()
+    assert ps.lambda_p(CNa1=[]).shape == (0,) and ps.roots_batch(r1g=[]).shape == (0, 7)
     assert ps.lambda_p(Fr_ratio=[2.0, 3.0]).shape == (2,)
 
 

@@ -47,3 +47,10 @@ def test_reference_never_imports_the_extension() -> None:
             for name in names:
                 if name.startswith("parastab"):
                     assert name in PURE, f"{path.name} imports {name}"
+
+
+def test_readme_tour_runs() -> None:
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"## A tour\n\n```python\n(.*?)```", text, re.S)
+    assert block, "README has a tour in one python block"
+    exec(compile(block.group(1), "README.md", "exec"), {})

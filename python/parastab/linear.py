@@ -204,6 +204,7 @@ _SYMBOLS: tuple[str, ...] = tuple(_core.SWEEP_SYMBOLS)
 
 
 def _sweep_columns(arrays: dict[str, ArrayLike]) -> tuple[list[FloatArray], bool, tuple[int, ...]]:
+    """The 16 sweep columns, flattened: length n, or length 1 for a constant."""
     unknown = sorted(set(arrays) - {*_SYMBOLS, "Fr", "Fr_ratio"})
     if unknown:
         raise ParameterError(
@@ -212,29 +213,36 @@ def _sweep_columns(arrays: dict[str, ArrayLike]) -> tuple[list[FloatArray], bool
     if "Fr" in arrays and "Fr_ratio" in arrays:
         raise ParameterError("give at most one of Fr and Fr_ratio")
     froude_key = "Fr_ratio" if "Fr_ratio" in arrays else "Fr"
-    values: dict[str, Any] = dict(_sample.PAPER_SAMPLE_RATIOS)
-    values[froude_key] = _sample.PAPER_SAMPLE_FR  # replaced below when given
+    values: dict[str, FloatArray] = {
+        name: np.asarray(v, dtype=np.float64) for name, v in _sample.PAPER_SAMPLE_RATIOS.items()
+    }
+    values[froude_key] = np.asarray(_sample.PAPER_SAMPLE_FR)  # replaced below when given
     for name, value in arrays.items():
         try:
-            values[name] = np.asarray(value, dtype=np.float64)
+            arr = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):
             raise ParameterError(f"{name} must be an array of real numbers") from None
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            index = [int(i) for i in np.unravel_index(bad[0], arr.shape)]
+            raise ParameterError(
+                f"{name}{index} = {float(arr.flat[bad[0]])!r} is not finite; "
+                "every value must be a finite real number"
+            )
+        values[name] = arr
     names = [*_SYMBOLS, froude_key]
     try:
-        broadcast = np.broadcast_arrays(*(np.asarray(values[n], dtype=np.float64) for n in names))
+        shape = np.broadcast_shapes(*(values[n].shape for n in names))
     except ValueError:
         shapes = {n: np.shape(arrays[n]) for n in arrays}
         raise ParameterError(f"the arrays do not broadcast together: shapes {shapes}") from None
-    for name, column in zip(names, broadcast, strict=True):
-        bad = np.flatnonzero(~np.isfinite(column))
-        if bad.size:
-            index = [int(i) for i in np.unravel_index(bad[0], column.shape)]
-            raise ParameterError(
-                f"{name}{index} = {float(column.flat[bad[0]])!r} is not finite; "
-                "every value must be a finite real number"
-            )
-    shape = broadcast[0].shape
-    columns = [np.ascontiguousarray(c.reshape(-1)) for c in broadcast]
+    # Constants travel as one value; only the varying columns are materialised.
+    columns = [
+        values[n].reshape(1)
+        if values[n].size == 1
+        else np.ascontiguousarray(np.broadcast_to(values[n], shape).reshape(-1))
+        for n in names
+    ]
     return columns, froude_key == "Fr_ratio", shape
 
 
@@ -267,6 +275,8 @@ def lambda_p(
     (2, 10)
     """
     columns, is_ratio, shape = _sweep_columns(arrays)
+    if 0 in shape:
+        return np.empty(shape)
     out = _core.lambda_p_batch(
         columns, is_ratio, _check_convention(i1_convention), _threads(n_threads)
     )
@@ -278,6 +288,8 @@ def roots_batch(
 ) -> ComplexArray:
     """The 7 sorted roots over a sweep of paper symbols, shape (..., 7); see :func:`lambda_p`."""
     columns, is_ratio, shape = _sweep_columns(arrays)
+    if 0 in shape:
+        return np.empty((*shape, 7), dtype=np.complex128)
     out = _core.roots_batch(
         columns, is_ratio, _check_convention(i1_convention), _threads(n_threads)
     )

@@ -250,7 +250,9 @@ def _air_load(
     s2 = u * u + v * v
     w2 = w * w
     c2 = s2 + w2
-    s = math.hypot(u, v)
+    # √(u² + v²), not hypot: where u² + v² underflows (|u| < 1e-154) the lateral direction
+    # is taken as undefined and the lateral load as zero, as in the Rust core.
+    s = math.sqrt(s2)
     alpha = math.atan2(s, w)
     if w > 0.0 and s2 < _SERIES_SWITCH * w2:
         # α/s from the series of atan(x)/x, x = s/w: no 0/0 at s = 0.

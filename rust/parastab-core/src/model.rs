@@ -4,8 +4,11 @@
 //! Generic over the scalar: `f64` for integration, dual numbers for exact Jacobians, SIMD
 //! lanes for ensembles. Branches are written as lane selects so one source serves all.
 
-use nalgebra::{convert, Matrix3, RealField, SMatrix, SVector, SimdRealField, Vector3};
+use nalgebra::{
+    convert, Matrix3, RealField, SMatrix, SVector, SimdComplexField, SimdRealField, Vector3,
+};
 use num_dual::Dual64;
+use simba::simd::WideF64x4;
 
 use crate::aero::AeroModel;
 use crate::params::System;
@@ -31,8 +34,60 @@ pub const EULER: [usize; 3] = [12, 15, 18];
 /// Below this (s/w)², α/s comes from its series; the first omitted term is then < 1e-24.
 const SERIES_SWITCH: f64 = 1e-8;
 
+/// The scalar types the model runs on: real lanes with a joint sine and cosine.
+///
+/// f64 uses libm's `sincos`, which shares one argument reduction and costs half of
+/// `sin` and `cos` apart (the Euler angles make it the largest cost of [`rhs`]), and
+/// libm's `atan2`, about twice as fast as the system library's here.
+pub trait ModelScalar: SimdRealField + Copy
+where
+    Self::Element: RealField + Copy,
+{
+    /// (sin x, cos x).
+    fn sin_cos(self) -> (Self, Self);
+    /// atan2(self, x), in [−π, π].
+    fn atan2(self, x: Self) -> Self;
+}
+
+impl ModelScalar for f64 {
+    #[inline]
+    fn sin_cos(self) -> (f64, f64) {
+        libm::sincos(self)
+    }
+    #[inline]
+    fn atan2(self, x: f64) -> f64 {
+        libm::atan2(self, x)
+    }
+}
+
+impl ModelScalar for Dual64 {
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        SimdComplexField::simd_sin_cos(self)
+    }
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        SimdRealField::simd_atan2(self, x)
+    }
+}
+
+impl ModelScalar for WideF64x4 {
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        SimdComplexField::simd_sin_cos(self)
+    }
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        SimdRealField::simd_atan2(self, x)
+    }
+}
+
 /// Direction cosines B (body to Earth axes) from Euler angles ψ, θ, φ (Eq. 2, corrected).
-pub fn direction_cosines<T: SimdRealField + Copy>(psi: T, theta: T, phi: T) -> Matrix3<T> {
+pub fn direction_cosines<T>(psi: T, theta: T, phi: T) -> Matrix3<T>
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
     Attitude::new(psi, theta, phi).b
 }
 
@@ -45,11 +100,15 @@ struct Attitude<T: SimdRealField> {
     cf: T,
 }
 
-impl<T: SimdRealField + Copy> Attitude<T> {
+impl<T> Attitude<T>
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
     fn new(psi: T, theta: T, phi: T) -> Self {
-        let (sp, cp) = psi.simd_sin_cos();
-        let (st, ct) = theta.simd_sin_cos();
-        let (sf, cf) = phi.simd_sin_cos();
+        let (sp, cp) = ModelScalar::sin_cos(psi);
+        let (st, ct) = ModelScalar::sin_cos(theta);
+        let (sf, cf) = ModelScalar::sin_cos(phi);
         let b = cosines(sp, cp, st, ct, sf, cf);
         Self { b, st, ct, sf, cf }
     }
@@ -89,7 +148,7 @@ fn cosines<T: SimdRealField + Copy>(sp: T, cp: T, st: T, ct: T, sf: T, cf: T) ->
 /// finite and smooth there.
 pub fn aero_force_shifted<T>(model: &AeroModel, ct0: f64, u: T, v: T, w: T) -> Vector3<T>
 where
-    T: SimdRealField + Copy,
+    T: ModelScalar,
     T::Element: RealField + Copy,
 {
     let zero = T::zero();
@@ -98,15 +157,16 @@ where
     let c2 = s2 + w * w;
     let w2 = w * w;
     let series = w.simd_gt(zero) & s2.simd_lt(convert::<f64, T>(SERIES_SWITCH) * w2);
-    // hypot, not √s²: s² underflows for |u| < 1e-154 while the direction u/s is still known.
-    let s = u.simd_hypot(v);
+    // Where s² underflows (|u| < 1e-154) the direction u/s is taken as undefined and the
+    // lateral force as zero; √s² costs a third of hypot.
+    let s = s2.simd_sqrt();
     let lateral = s.simd_gt(zero);
     // atan(x)/x = 1 − x²/3 + x⁴/5 − …, with x = s/w; needs no square root.
     let x2 = s2 / w.select(series, one).simd_powi(2);
     let third: T = convert(1.0 / 3.0);
     let fifth: T = convert(0.2);
     let ratio_series = (one - x2 * (third - x2 * fifth)) / w;
-    let alpha_general = s.simd_atan2(w);
+    let alpha_general = ModelScalar::atan2(s, w);
     let pi: T = convert(std::f64::consts::PI);
     let alpha_axis = zero.select(w.simd_ge(zero), pi);
     // On the axis α is a constant, so dual numbers never see the square root's pole.
@@ -162,96 +222,147 @@ fn omega_cross<T: SimdRealField + Copy>(p: T, q: T, a: &Vector3<T>) -> Vector3<T
 /// a valid system. The reference implementation groups its terms the same way.
 pub fn rhs<T>(system: &System, y: &State<T>) -> Derivative<T>
 where
-    T: SimdRealField + Copy,
+    T: ModelScalar,
     T::Element: RealField + Copy,
 {
-    let d = &system.params;
-    let c = |x: f64| -> T { convert(x) };
-    let (r1, r2, r3, r4, ra) = (c(d.r1), c(d.r2), c(d.r3), c(d.r4), c(d.r_a));
-    let m1 = c(d.k1 * d.r1);
-    let j1 = c(d.i1 * d.r1 * d.r1);
-    let m3 = c(d.k3 * d.r3 * d.r_a);
-    let j3 = c(d.i3 * d.r3.powi(3) * d.r_a);
-    let w1g = c(d.r1g * d.ct0);
-    let w3g = c(d.r3g * d.ct0);
-    let (ct1_0, ct3_0) = (system.parachute.ct0(), system.payload.ct0());
-    let f0 = ct1_0 - d.r1g * d.ct0;
-    let imbalance = c((d.r1g + d.r3g) * d.ct0 - (ct1_0 + d.r_a * ct3_0));
-    let (f0, one) = (c(f0), T::one());
+    Model::new(system).rhs(y)
+}
 
-    let (u1, v1, w1, u3, v3, w3) = (y[0], y[1], y[2], y[3], y[4], y[5]);
-    let (p1, q1, p2, q2, p3, q3) = (y[6], y[7], y[8], y[9], y[10], y[11]);
-    let att = [
-        Attitude::new(y[12], y[13], y[14]),
-        Attitude::new(y[15], y[16], y[17]),
-        Attitude::new(y[18], y[19], y[20]),
-    ];
-    let (b1, b2, b3) = (&att[0].b, &att[1].b, &att[2].b);
-    let riser_axis = b2.column(2).into_owned();
-    let br = b1.tr_mul(&riser_axis); // Eq. 5
-    let bs = b3.tr_mul(&riser_axis); // Eq. 7
+/// A system prepared for repeated evaluation: the per-system constants of [`rhs`] computed
+/// once. Integrators hold one of these.
+#[derive(Debug, Clone, Copy)]
+pub struct Model<'a> {
+    system: &'a System,
+    r: [f64; 5],
+    inv_mass: [f64; 2],
+    inv_inertia: [f64; 2],
+    inv_r2: f64,
+    weight: [f64; 2],
+    ct0: [f64; 2],
+    f0: f64,
+    imbalance: f64,
+}
 
-    let fa1 = aero_force_shifted(&system.parachute, ct1_0, u1, v1, w1);
-    // The payload's air velocity is taken at its centre of pressure, +r4 along z3.
-    let fa3 = aero_force_shifted(&system.payload, ct3_0, u3 + r4 * q3, v3 - r4 * p3, w3) * ra;
-
-    // Accelerations with φ = 0 (suffix _0) and per unit φ (suffix _f).
-    let load1 = Vector3::new(
-        fa1.x + w1g * b1[(2, 0)] + f0 * br.x,
-        fa1.y + w1g * b1[(2, 1)] + f0 * br.y,
-        fa1.z + w1g * (b1[(2, 2)] - one) + f0 * (br.z - one),
-    );
-    let acc1_0 = load1 / m1 + Vector3::new(-q1 * w1, p1 * w1, q1 * u1 - p1 * v1);
-    let acc1_f = br / m1;
-    let (dp1_0, dq1_0) = (-f0 * br.y / j1, f0 * br.x / j1);
-    let (dp1_f, dq1_f) = (-br.y / j1, br.x / j1);
-    let load3 = Vector3::new(
-        fa3.x + w3g * b3[(2, 0)] - f0 * bs.x,
-        fa3.y + w3g * b3[(2, 1)] - f0 * bs.y,
-        fa3.z + w3g * (b3[(2, 2)] - one) - f0 * (bs.z - one) + imbalance,
-    );
-    let acc3_0 = load3 / m3 + Vector3::new(-q3 * w3, p3 * w3, q3 * u3 - p3 * v3);
-    let acc3_f = -bs / m3;
-    let dp3_0 = (-r3 * f0 * bs.y - r4 * fa3.y) / j3;
-    let dq3_0 = (r3 * f0 * bs.x + r4 * fa3.x) / j3;
-    let (dp3_f, dq3_f) = (-r3 * bs.y / j3, r3 * bs.x / j3);
-
-    // Riser-end accelerations: d/dt of a1 = (u1 + r1 q1, v1 − r1 p1, w1) and of a3.
-    let a1 = Vector3::new(u1 + r1 * q1, v1 - r1 * p1, w1);
-    let a3 = Vector3::new(u3 - r3 * q3, v3 + r3 * p3, w3);
-    let zero = T::zero();
-    let end1_0 = acc1_0 + Vector3::new(r1 * dq1_0, -r1 * dp1_0, zero) + omega_cross(p1, q1, &a1);
-    let end1_f = acc1_f + Vector3::new(r1 * dq1_f, -r1 * dp1_f, zero);
-    let end3_0 = acc3_0 + Vector3::new(-r3 * dq3_0, r3 * dp3_0, zero) + omega_cross(p3, q3, &a3);
-    let end3_f = acc3_f + Vector3::new(-r3 * dq3_f, r3 * dp3_f, zero);
-
-    // B²(r2 q2', −r2 p2', −r2(p2²+q2²)) = B³ end3 − B¹ end1, in riser axes.
-    let known = b2.tr_mul(&(b3 * end3_0 - b1 * end1_0));
-    let per_f = b2.tr_mul(&(b3 * end3_f - b1 * end1_f));
-    let phi = -(known.z + r2 * (p2 * p2 + q2 * q2)) / per_f.z;
-    let dq2 = (known.x + per_f.x * phi) / r2;
-    let dp2 = -(known.y + per_f.y * phi) / r2;
-
-    let mut dy = State::<T>::zeros();
-    dy.fixed_rows_mut::<3>(0)
-        .copy_from(&(acc1_0 + acc1_f * phi));
-    dy.fixed_rows_mut::<3>(3)
-        .copy_from(&(acc3_0 + acc3_f * phi));
-    dy[6] = dp1_0 + dp1_f * phi;
-    dy[7] = dq1_0 + dq1_f * phi;
-    dy[8] = dp2;
-    dy[9] = dq2;
-    dy[10] = dp3_0 + dp3_f * phi;
-    dy[11] = dq3_0 + dq3_f * phi;
-    for (j, (p, q)) in [(p1, q1), (p2, q2), (p3, q3)].into_iter().enumerate() {
-        let k = EULER[j];
-        (dy[k], dy[k + 1], dy[k + 2]) = att[j].euler_rates(p, q);
+impl<'a> Model<'a> {
+    /// Prepare `system`.
+    pub fn new(system: &'a System) -> Self {
+        let d = &system.params;
+        let ct0 = [system.parachute.ct0(), system.payload.ct0()];
+        Self {
+            system,
+            r: [d.r1, d.r2, d.r3, d.r4, d.r_a],
+            // Reciprocals: multiplications are cheaper than divisions.
+            inv_mass: [1.0 / (d.k1 * d.r1), 1.0 / (d.k3 * d.r3 * d.r_a)],
+            inv_inertia: [
+                1.0 / (d.i1 * d.r1 * d.r1),
+                1.0 / (d.i3 * d.r3.powi(3) * d.r_a),
+            ],
+            inv_r2: 1.0 / d.r2,
+            weight: [d.r1g * d.ct0, d.r3g * d.ct0],
+            ct0,
+            f0: ct0[0] - d.r1g * d.ct0,
+            imbalance: (d.r1g + d.r3g) * d.ct0 - (ct0[0] + d.r_a * ct0[1]),
+        }
     }
-    let velocity = b1 * Vector3::new(u1, v1, w1); // Eq. 1
-    dy.fixed_rows_mut::<3>(N_DYNAMIC).copy_from(&velocity);
-    Derivative {
-        dy,
-        riser_force: f0 + phi,
+
+    /// The system it evaluates.
+    pub fn system(&self) -> &'a System {
+        self.system
+    }
+
+    /// [`rhs`] at `y`.
+    pub fn rhs<T>(&self, y: &State<T>) -> Derivative<T>
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
+        let system = self.system;
+        let c = |x: f64| -> T { convert(x) };
+        let [r1, r2, r3, r4, ra] = self.r.map(c);
+        let [inv_m1, inv_m3] = self.inv_mass.map(c);
+        let [inv_j1, inv_j3] = self.inv_inertia.map(c);
+        let inv_r2 = c(self.inv_r2);
+        let [w1g, w3g] = self.weight.map(c);
+        let [ct1_0, ct3_0] = self.ct0;
+        let imbalance = c(self.imbalance);
+        let (f0, one) = (c(self.f0), T::one());
+
+        let (u1, v1, w1, u3, v3, w3) = (y[0], y[1], y[2], y[3], y[4], y[5]);
+        let (p1, q1, p2, q2, p3, q3) = (y[6], y[7], y[8], y[9], y[10], y[11]);
+        let att = [
+            Attitude::new(y[12], y[13], y[14]),
+            Attitude::new(y[15], y[16], y[17]),
+            Attitude::new(y[18], y[19], y[20]),
+        ];
+        let (b1, b2, b3) = (&att[0].b, &att[1].b, &att[2].b);
+        let riser_axis = b2.column(2).into_owned();
+        let br = b1.tr_mul(&riser_axis); // Eq. 5
+        let bs = b3.tr_mul(&riser_axis); // Eq. 7
+
+        let fa1 = aero_force_shifted(&system.parachute, ct1_0, u1, v1, w1);
+        // The payload's air velocity is taken at its centre of pressure, +r4 along z3.
+        let fa3 = aero_force_shifted(&system.payload, ct3_0, u3 + r4 * q3, v3 - r4 * p3, w3) * ra;
+
+        // Accelerations with φ = 0 (suffix _0) and per unit φ (suffix _f).
+        let load1 = Vector3::new(
+            fa1.x + w1g * b1[(2, 0)] + f0 * br.x,
+            fa1.y + w1g * b1[(2, 1)] + f0 * br.y,
+            fa1.z + w1g * (b1[(2, 2)] - one) + f0 * (br.z - one),
+        );
+        let acc1_0 = load1 * inv_m1 + Vector3::new(-q1 * w1, p1 * w1, q1 * u1 - p1 * v1);
+        let acc1_f = br * inv_m1;
+        let (dp1_0, dq1_0) = (-f0 * br.y * inv_j1, f0 * br.x * inv_j1);
+        let (dp1_f, dq1_f) = (-br.y * inv_j1, br.x * inv_j1);
+        let load3 = Vector3::new(
+            fa3.x + w3g * b3[(2, 0)] - f0 * bs.x,
+            fa3.y + w3g * b3[(2, 1)] - f0 * bs.y,
+            fa3.z + w3g * (b3[(2, 2)] - one) - f0 * (bs.z - one) + imbalance,
+        );
+        let acc3_0 = load3 * inv_m3 + Vector3::new(-q3 * w3, p3 * w3, q3 * u3 - p3 * v3);
+        let acc3_f = -bs * inv_m3;
+        let dp3_0 = (-r3 * f0 * bs.y - r4 * fa3.y) * inv_j3;
+        let dq3_0 = (r3 * f0 * bs.x + r4 * fa3.x) * inv_j3;
+        let (dp3_f, dq3_f) = (-r3 * bs.y * inv_j3, r3 * bs.x * inv_j3);
+
+        // Riser-end accelerations: d/dt of a1 = (u1 + r1 q1, v1 − r1 p1, w1) and of a3.
+        let a1 = Vector3::new(u1 + r1 * q1, v1 - r1 * p1, w1);
+        let a3 = Vector3::new(u3 - r3 * q3, v3 + r3 * p3, w3);
+        let zero = T::zero();
+        let end1_0 =
+            acc1_0 + Vector3::new(r1 * dq1_0, -r1 * dp1_0, zero) + omega_cross(p1, q1, &a1);
+        let end1_f = acc1_f + Vector3::new(r1 * dq1_f, -r1 * dp1_f, zero);
+        let end3_0 =
+            acc3_0 + Vector3::new(-r3 * dq3_0, r3 * dp3_0, zero) + omega_cross(p3, q3, &a3);
+        let end3_f = acc3_f + Vector3::new(-r3 * dq3_f, r3 * dp3_f, zero);
+
+        // B²(r2 q2', −r2 p2', −r2(p2²+q2²)) = B³ end3 − B¹ end1, in riser axes.
+        let known = b2.tr_mul(&(b3 * end3_0 - b1 * end1_0));
+        let per_f = b2.tr_mul(&(b3 * end3_f - b1 * end1_f));
+        let phi = -(known.z + r2 * (p2 * p2 + q2 * q2)) / per_f.z;
+        let dq2 = (known.x + per_f.x * phi) * inv_r2;
+        let dp2 = -(known.y + per_f.y * phi) * inv_r2;
+
+        let mut dy = State::<T>::zeros();
+        dy.fixed_rows_mut::<3>(0)
+            .copy_from(&(acc1_0 + acc1_f * phi));
+        dy.fixed_rows_mut::<3>(3)
+            .copy_from(&(acc3_0 + acc3_f * phi));
+        dy[6] = dp1_0 + dp1_f * phi;
+        dy[7] = dq1_0 + dq1_f * phi;
+        dy[8] = dp2;
+        dy[9] = dq2;
+        dy[10] = dp3_0 + dp3_f * phi;
+        dy[11] = dq3_0 + dq3_f * phi;
+        for (j, (p, q)) in [(p1, q1), (p2, q2), (p3, q3)].into_iter().enumerate() {
+            let k = EULER[j];
+            (dy[k], dy[k + 1], dy[k + 2]) = att[j].euler_rates(p, q);
+        }
+        let velocity = b1 * Vector3::new(u1, v1, w1); // Eq. 1
+        dy.fixed_rows_mut::<3>(N_DYNAMIC).copy_from(&velocity);
+        Derivative {
+            dy,
+            riser_force: f0 + phi,
+        }
     }
 }
 
@@ -386,6 +497,43 @@ mod tests {
         assert!(jacobian(&s, &reference_state())
             .iter()
             .all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn simd_lanes_match_scalar_evaluations() {
+        use nalgebra::SimdValue;
+        let s = cubic();
+        let lanes: [State<f64>; 4] = [
+            pitched_state(0.1),
+            reference_state(),
+            State::from_fn(|i, _| {
+                0.1 * (i as f64).sin() + if i == 2 || i == 5 { 0.9 } else { 0.0 }
+            }),
+            State::from_fn(|i, _| {
+                if i == 2 || i == 5 {
+                    -0.7
+                } else {
+                    0.05 * (i as f64).cos()
+                }
+            }),
+        ];
+        let packed = State::<WideF64x4>::from_fn(|i, _| {
+            WideF64x4::from([lanes[0][i], lanes[1][i], lanes[2][i], lanes[3][i]])
+        });
+        let d = rhs(&s, &packed);
+        for (k, y) in lanes.iter().enumerate() {
+            let scalar = rhs(&s, y);
+            let scale = scalar.dy.amax().max(1.0);
+            for i in 0..N_STATES {
+                // wide's sin, cos and atan2 differ from libm's by a few ulps.
+                let lane = d.dy[i].extract(k);
+                assert!(
+                    (lane - scalar.dy[i]).abs() < 1e-13 * scale,
+                    "lane {k}, state {i}"
+                );
+            }
+            assert!((d.riser_force.extract(k) - scalar.riser_force).abs() < 1e-13);
+        }
     }
 
     #[test]

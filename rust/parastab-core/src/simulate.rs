@@ -7,20 +7,20 @@ use crate::integrate::{
     solve_with_observer, DenseSolution, Direction, Event, IntegrateError, OdeProblem, Options,
     Output, Stats, Status,
 };
-use crate::model::{self, direction_cosines, State, EULER, N_STATES};
+use crate::model::{self, direction_cosines, Model, State, EULER, N_STATES};
 use crate::params::System;
 
 /// The two-body model as an ODE problem for the integrator.
 #[derive(Debug, Clone, Copy)]
 pub struct Trajectory<'a> {
-    /// The system being integrated.
-    pub system: &'a System,
+    /// The prepared model.
+    pub model: Model<'a>,
 }
 
 impl OdeProblem<N_STATES> for Trajectory<'_> {
     #[inline]
     fn rhs(&mut self, _t: f64, y: &State<f64>, dy: &mut State<f64>) {
-        *dy = model::rhs(self.system, y).dy;
+        *dy = self.model.rhs(y).dy;
     }
 }
 
@@ -262,7 +262,9 @@ pub fn simulate(
 
     let keep_steps = matches!(options.integrator.output, Output::Steps);
     let mut steps: Vec<(f64, State<f64>)> = Vec::new();
-    let mut problem = Trajectory { system };
+    let mut problem = Trajectory {
+        model: Model::new(system),
+    };
     let result = solve_with_observer(
         &mut problem,
         t_span,

@@ -215,15 +215,22 @@ fn sweep_points(
             cols.len()
         )));
     }
-    let n = cols[0].len();
-    if cols.iter().any(|c| c.len() != n) {
+    // Each column has the batch's length, or length 1 for a constant.
+    let n = cols.iter().map(|c| c.len()).max().unwrap_or(0);
+    if cols.iter().any(|c| c.len() != n && c.len() != 1) {
         return Err(error::parameter_error(
-            "all columns must have the same length",
+            "every column must have the batch's length or length 1",
         ));
     }
     Ok((0..n)
         .map(|i| {
-            let v = |k: usize| cols[k][i];
+            let v = |k: usize| {
+                if cols[k].len() == 1 {
+                    cols[k][0]
+                } else {
+                    cols[k][i]
+                }
+            };
             let fr = v(15);
             SweepPoint {
                 ratios: Ratios {
@@ -287,7 +294,8 @@ fn chunked<T: Send + Copy>(
 }
 
 /// λp at every point of a sweep. `columns` are the 15 paper symbols in the order of
-/// `SWEEP_SYMBOLS`, then Fr (or Fr/Fr_m when `froude_is_ratio`), flattened and equal in length.
+/// `SWEEP_SYMBOLS`, then Fr (or Fr/Fr_m when `froude_is_ratio`), flattened: each of the
+/// batch's length, or of length 1 for a constant.
 #[pyfunction]
 #[pyo3(signature = (columns, froude_is_ratio, i1_convention, n_threads))]
 pub fn lambda_p_batch<'py>(
