@@ -42,14 +42,15 @@ _RTOL_MIN: Final = 100.0 * np.finfo(np.float64).eps
 _ANGLE_STATES: Final = tuple(range(STATE_NAMES.index("psi1"), STATE_NAMES.index("phi3") + 1))
 _PITCH_STATES: Final = tuple(STATE_NAMES.index(n) for n in ("th1", "th2", "th3"))
 
-EULER_GUARD_DEG: Final = 89.9
-"""``simulate`` stops, with status −1, when a pitch angle θj reaches ±this (model.md §7)."""
+EULER_GUARD_DEG: Final = 89.0
+"""``simulate`` stops, with status 1, when a pitch angle θj reaches ±this (model.md §7),
+as the Rust core does by default."""
 
 _EULER_GUARD_COS: Final = math.cos(math.radians(EULER_GUARD_DEG))
 
 
 class _EulerGuard:
-    """min_j cos θj − cos(89.9°): falls through 0 just before the singularity of Eq. 3.
+    """min_j cos θj − cos(EULER_GUARD_DEG): falls through 0 just before the singularity of Eq. 3.
 
     Signed, not |cos θj|, so that a step that jumps across 90° still changes its sign.
     """
@@ -81,8 +82,8 @@ class SimulationResult:
     nfev, njev, nlu : int
         Right-hand-side evaluations, Jacobian evaluations, LU decompositions.
     status : int
-        0 reached the end, 1 a terminal event, −1 the integrator failed or a pitch angle
-        reached ±``EULER_GUARD_DEG`` (the Euler singularity, model.md §7).
+        0 reached the end, 1 a terminal event or a pitch angle at ±``EULER_GUARD_DEG``
+        (the Euler singularity, model.md §7), −1 the integrator failed.
     message : str
         solve_ivp's explanation of ``status``.
     success : bool
@@ -352,7 +353,6 @@ def simulate(
     y_events = all_y_events[:-1] if event_list else None
     status, message, success = int(res.status), str(res.message), bool(res.success)
     if status == 1 and all_t_events[-1].size:
-        status, success = -1, False
         message = (
             f"a pitch angle reached ±{EULER_GUARD_DEG}° at t* = {float(all_t_events[-1][0])!r}; "
             "the Euler-angle states are singular at 90° (model.md §7)"

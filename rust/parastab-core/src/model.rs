@@ -60,27 +60,23 @@ impl ModelScalar for f64 {
     }
 }
 
-impl ModelScalar for Dual64 {
-    #[inline]
-    fn sin_cos(self) -> (Self, Self) {
-        SimdComplexField::simd_sin_cos(self)
-    }
-    #[inline]
-    fn atan2(self, x: Self) -> Self {
-        SimdRealField::simd_atan2(self, x)
-    }
+/// Scalars whose sine, cosine and atan2 come from simba: dual numbers, SIMD lanes.
+macro_rules! simba_model_scalar {
+    ($($t:ty),*) => {$(
+        impl ModelScalar for $t {
+            #[inline]
+            fn sin_cos(self) -> (Self, Self) {
+                SimdComplexField::simd_sin_cos(self)
+            }
+            #[inline]
+            fn atan2(self, x: Self) -> Self {
+                SimdRealField::simd_atan2(self, x)
+            }
+        }
+    )*};
 }
 
-impl ModelScalar for WideF64x4 {
-    #[inline]
-    fn sin_cos(self) -> (Self, Self) {
-        SimdComplexField::simd_sin_cos(self)
-    }
-    #[inline]
-    fn atan2(self, x: Self) -> Self {
-        SimdRealField::simd_atan2(self, x)
-    }
-}
+simba_model_scalar!(Dual64, WideF64x4);
 
 /// Direction cosines B (body to Earth axes) from Euler angles ψ, θ, φ (Eq. 2, corrected).
 pub fn direction_cosines<T>(psi: T, theta: T, phi: T) -> Matrix3<T>
