@@ -133,7 +133,7 @@ def test_builtin_events() -> None:
         ({"t_eval": [5.0, 1.0]}, "t_eval"),
         ({"t_eval": [0.0, 200.0]}, "t_eval"),
         ({"max_steps": 0}, "max_steps"),
-        ({"events": ["divergence"]}, "Event"),
+        ({"events": ["divergence"]}, "neither"),
     ],
 )
 def test_bad_input(kwargs: dict[str, object], message: str) -> None:
@@ -151,3 +151,26 @@ def test_bad_events() -> None:
         ps.events.angle("w3", 10)
     with pytest.raises(ps.ParameterError, match="altitude = -1"):
         ps.events.ground(-1)
+
+
+def test_python_callable_events_like_solve_ivp() -> None:
+    y0 = ps.pitched_state(FIG9, 10.0)
+
+    def payload_pitch(t: float, y: np.ndarray) -> float:
+        return abs(y[TH3]) - math.radians(85.0)
+
+    payload_pitch.terminal = True  # type: ignore[attr-defined]
+    payload_pitch.direction = 1  # type: ignore[attr-defined]
+    slack = ps.events.riser_slack()
+    r = ps.simulate(FIG9, (0.0, 200.0), y0, events=[slack, payload_pitch], rtol=1e-8)
+    builtin = ps.simulate(FIG9, (0.0, 200.0), y0, events=[ps.events.angle("th3", 85.0)], rtol=1e-8)
+    # The callable and the built-in locate the same crossing on the same dense output.
+    assert r.status == 1 and r.message == "A termination event occurred."
+    assert r.t_events[1][0] == pytest.approx(builtin.t_events[0][0], abs=1e-9)
+    assert len(r.t_events) == 2 and r.y_events[1].shape == (1, 24)
+
+    def broken(t: float, y: np.ndarray) -> float:
+        raise ZeroDivisionError("user bug")
+
+    with pytest.raises(ZeroDivisionError, match="user bug"):
+        ps.simulate(FIG9, (0.0, 5.0), y0, events=[broken])

@@ -64,6 +64,7 @@ def simulate(
     t_eval: Sequence[float] | None,
     dense_output: bool,
     events: Sequence[tuple[str, float, int, bool, int]],
+    callables: Sequence[tuple[object, bool, int]],
     max_step: float,
     first_step: float | None,
     max_steps: int,

@@ -88,7 +88,7 @@ def simulate(
     atol: float = 1e-9,
     t_eval: ArrayLike | None = None,
     dense_output: bool = False,
-    events: Sequence[Event] = (),
+    events: Sequence[Event | Callable[[float, FloatArray], float]] = (),
     max_step: float = math.inf,
     first_step: float | None = None,
     max_steps: int = 100_000,
@@ -112,8 +112,11 @@ def simulate(
         Strictly increasing output times within ``t_span``; default: every step.
     dense_output : bool
         Keep the continuous solution as ``result.sol``.
-    events : sequence of Event
-        From ``parastab.events``: divergence, angle, riser_slack, ground.
+    events : sequence of Event or callable
+        Built-in events from ``parastab.events`` (divergence, angle, riser_slack, ground),
+        located in Rust, or solve_ivp-style functions ``g(t, y) -> float`` with optional
+        ``terminal`` (bool) and ``direction`` attributes, which are called back with the
+        GIL held and so cost more.
     max_step, first_step, max_steps
         Step limits: largest step, first step (default automatic), most steps.
     euler_guard_deg : float, default 89
@@ -138,9 +141,17 @@ def simulate(
         if arr.ndim != 1:
             raise ParameterError(f"t_eval has shape {arr.shape}; it must be 1-D")
         times = arr.tolist()
-    for e in events:
-        if not isinstance(e, Event):
-            raise ParameterError(f"events must hold parastab.events.Event objects, got {e!r}")
+    builtin: list[int] = []
+    custom: list[int] = []
+    for i, e in enumerate(events):
+        if isinstance(e, Event):
+            builtin.append(i)
+        elif callable(e):
+            custom.append(i)
+        else:
+            raise ParameterError(
+                f"events[{i}] = {e!r} is neither a parastab.events.Event nor a callable"
+            )
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
         raise ParameterError(f"max_steps = {max_steps!r} is out of range; it must be an int >= 1")
     out: dict[str, Any] = _core.simulate(
@@ -152,10 +163,27 @@ def simulate(
         float(atol),
         times,
         bool(dense_output),
-        [e.as_core() for e in events],
+        [events[i].as_core() for i in builtin],  # type: ignore[union-attr]
+        [_callable_event(events[i]) for i in custom],
         float(max_step),
         None if first_step is None else float(first_step),
         max_steps,
         math.radians(check_finite("euler_guard_deg", euler_guard_deg)),
     )
+    # The core lists the built-in events first; put them back in the caller's order.
+    order = builtin + custom
+    for key in ("t_events", "y_events"):
+        found = out[key]
+        out[key] = [found[order.index(i)] for i in range(len(events))]
     return SimulationResult(**out)
+
+
+def _callable_event(function: object) -> tuple[object, bool, int]:
+    """solve_ivp's convention: optional ``terminal`` and ``direction`` attributes."""
+    terminal = getattr(function, "terminal", False)
+    direction = getattr(function, "direction", 0.0)
+    try:
+        sign = int(np.sign(float(direction)))
+    except (TypeError, ValueError):
+        raise ParameterError(f"event direction = {direction!r} must be a real number") from None
+    return function, bool(terminal), sign

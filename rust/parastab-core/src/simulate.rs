@@ -118,7 +118,7 @@ impl Outcome {
             Self::Completed => {
                 "The solver successfully reached the end of the integration interval.".into()
             }
-            Self::Event { index } => format!("A termination event occurred (event {index})."),
+            Self::Event { .. } => "A termination event occurred.".into(),
             Self::EulerGuard { body, theta } => format!(
                 "Stopped: |theta{body}| reached {:.2} degrees, at the Euler-angle guard; the \
                  attitude equations (Eq. 3) are singular at 90 degrees.",
@@ -222,6 +222,23 @@ pub fn simulate(
     options: &SimOptions,
     events: &[EventSpec],
 ) -> Result<SimResult, ParamError> {
+    simulate_with(system, t_span, y0, options, events, Vec::new())
+}
+
+/// [`simulate`] with extra event functions of the caller's (for example Python callables),
+/// located after the built-in `events`; results list the built-ins first, then these.
+///
+/// # Errors
+///
+/// As [`simulate`].
+pub fn simulate_with<'a>(
+    system: &'a System,
+    t_span: (f64, f64),
+    y0: &State<f64>,
+    options: &SimOptions,
+    events: &[EventSpec],
+    extra: Vec<Event<'a, N_STATES>>,
+) -> Result<SimResult, ParamError> {
     for (i, v) in y0.iter().enumerate() {
         finite(&format!("y0[{i}] ({})", model::STATE_NAMES[i]), *v)?;
     }
@@ -251,6 +268,7 @@ pub fn simulate(
             }
         })
         .collect();
+    integrator_events.extend(extra);
     let n_user = integrator_events.len();
     for k in EULER {
         integrator_events.push(

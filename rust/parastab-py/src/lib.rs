@@ -6,7 +6,9 @@
 use std::collections::HashMap;
 
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
-use parastab_core::integrate::{DenseSolution, Direction, IntegrateError, Options, Output};
+use std::sync::Mutex;
+
+use parastab_core::integrate::{DenseSolution, Direction, Event, IntegrateError, Options, Output};
 use parastab_core::model::{self, State, N_STATES, STATE_NAMES};
 use parastab_core::simulate::{self as sim, EventKind, EventSpec, Outcome, SimOptions};
 use parastab_core::{AeroModel, Dimensionless, Froude, I1Convention, Physical, Ratios, System};
@@ -329,7 +331,7 @@ fn event_spec(
 
 /// Integrate the model; returns solve_ivp's fields as a dict (see `parastab.simulate`).
 #[pyfunction]
-#[pyo3(signature = (system, t0, tf, y0, rtol, atol, t_eval, dense_output, events, max_step, first_step, max_steps, euler_guard))]
+#[pyo3(signature = (system, t0, tf, y0, rtol, atol, t_eval, dense_output, events, callables, max_step, first_step, max_steps, euler_guard))]
 fn simulate<'py>(
     py: Python<'py>,
     system: &CoreSystem,
@@ -341,6 +343,7 @@ fn simulate<'py>(
     t_eval: Option<Vec<f64>>,
     dense_output: bool,
     events: Vec<(String, f64, i64, bool, i32)>,
+    callables: Vec<(Py<PyAny>, bool, i32)>,
     max_step: f64,
     first_step: Option<f64>,
     max_steps: usize,
@@ -374,9 +377,46 @@ fn simulate<'py>(
         euler_guard,
     };
     let inner = &system.inner;
-    let result = py
-        .detach(|| sim::simulate(inner, (t0, tf), &y0, &options, &specs))
-        .map_err(CoreError)?;
+    // A Python event function runs with the GIL retaken; its first error stops being
+    // evaluated (NaN is never a crossing) and is raised once the integration returns.
+    let failure: Mutex<Option<PyErr>> = Mutex::new(None);
+    let result = py.detach(|| {
+        let extra = callables
+            .iter()
+            .map(|(function, terminal, direction)| {
+                let failure = &failure;
+                let event = Event::new(move |t: f64, y: &State<f64>| -> f64 {
+                    Python::attach(|py| {
+                        let Ok(mut first) = failure.lock() else {
+                            return f64::NAN;
+                        };
+                        if first.is_some() {
+                            return f64::NAN;
+                        }
+                        let state = PyArray1::from_slice(py, y.as_slice());
+                        match function.call1(py, (t, state)).and_then(|v| v.extract(py)) {
+                            Ok(value) => value,
+                            Err(e) => {
+                                *first = Some(e);
+                                f64::NAN
+                            }
+                        }
+                    })
+                })
+                .direction(Direction::from_sign(*direction));
+                if *terminal {
+                    event.terminal()
+                } else {
+                    event
+                }
+            })
+            .collect();
+        sim::simulate_with(inner, (t0, tf), &y0, &options, &specs, extra)
+    });
+    if let Some(e) = failure.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    let result = result.map_err(CoreError)?;
     if let Outcome::Failed(IntegrateError::InvalidInput(e)) = result.outcome {
         return Err(CoreError(e).into());
     }

@@ -199,66 +199,82 @@ const SYMBOLS: [&str; 15] = [
     "rD3", "CI3",
 ];
 
-fn sweep_points(
-    columns: &[PyReadonlyArray1<'_, f64>],
+/// The sweep's columns, read in place: each of the batch's length, or 1 for a constant.
+/// Points are built on the fly in the worker threads, so no array of points is stored.
+struct Columns<'a> {
+    cols: Vec<&'a [f64]>,
+    n: usize,
     froude_is_ratio: bool,
     convention: I1Convention,
-) -> PyResult<Vec<SweepPoint>> {
-    let cols = columns
-        .iter()
-        .map(|c| c.as_slice())
-        .collect::<Result<Vec<_>, _>>()?;
-    if cols.len() != SYMBOLS.len() + 1 {
-        return Err(error::parameter_error(format!(
-            "expected {} columns (the paper symbols and Fr), got {}",
-            SYMBOLS.len() + 1,
-            cols.len()
-        )));
-    }
-    // Each column has the batch's length, or length 1 for a constant.
-    let n = cols.iter().map(|c| c.len()).max().unwrap_or(0);
-    if cols.iter().any(|c| c.len() != n && c.len() != 1) {
-        return Err(error::parameter_error(
-            "every column must have the batch's length or length 1",
-        ));
-    }
-    Ok((0..n)
-        .map(|i| {
-            let v = |k: usize| {
-                if cols[k].len() == 1 {
-                    cols[k][0]
-                } else {
-                    cols[k][i]
-                }
-            };
-            let fr = v(15);
-            SweepPoint {
-                ratios: Ratios {
-                    ct1: v(1),
-                    ct3: v(10),
-                    r_a: v(2),
-                    bm: v(3),
-                    bi: v(4),
-                    r1g: v(5),
-                    rd1: v(6),
-                    r21: v(7),
-                    ci1: v(8),
-                    r4t: v(11),
-                    r3t: v(12),
-                    rd3: v(13),
-                    ci3: v(14),
-                    froude: if froude_is_ratio {
-                        Froude::Ratio(fr)
-                    } else {
-                        Froude::Value(fr)
-                    },
-                    i1_convention: convention,
-                },
-                cn_alpha1: v(0),
-                cn_alpha3: v(9),
-            }
+}
+
+impl<'a> Columns<'a> {
+    fn new(
+        columns: &'a [PyReadonlyArray1<'_, f64>],
+        froude_is_ratio: bool,
+        convention: I1Convention,
+    ) -> PyResult<Self> {
+        let cols = columns
+            .iter()
+            .map(|c| c.as_slice())
+            .collect::<Result<Vec<_>, _>>()?;
+        if cols.len() != SYMBOLS.len() + 1 {
+            return Err(error::parameter_error(format!(
+                "expected {} columns (the paper symbols and Fr), got {}",
+                SYMBOLS.len() + 1,
+                cols.len()
+            )));
+        }
+        let n = cols.iter().map(|c| c.len()).max().unwrap_or(0);
+        if cols.iter().any(|c| c.len() != n && c.len() != 1) {
+            return Err(error::parameter_error(
+                "every column must have the batch's length or length 1",
+            ));
+        }
+        Ok(Self {
+            cols,
+            n,
+            froude_is_ratio,
+            convention,
         })
-        .collect())
+    }
+
+    fn point(&self, i: usize) -> SweepPoint {
+        let v = |k: usize| {
+            let c = self.cols[k];
+            if c.len() == 1 {
+                c[0]
+            } else {
+                c[i]
+            }
+        };
+        let fr = v(15);
+        SweepPoint {
+            ratios: Ratios {
+                ct1: v(1),
+                ct3: v(10),
+                r_a: v(2),
+                bm: v(3),
+                bi: v(4),
+                r1g: v(5),
+                rd1: v(6),
+                r21: v(7),
+                ci1: v(8),
+                r4t: v(11),
+                r3t: v(12),
+                rd3: v(13),
+                ci3: v(14),
+                froude: if self.froude_is_ratio {
+                    Froude::Ratio(fr)
+                } else {
+                    Froude::Value(fr)
+                },
+                i1_convention: self.convention,
+            },
+            cn_alpha1: v(0),
+            cn_alpha3: v(9),
+        }
+    }
 }
 
 fn convention(name: &str) -> PyResult<I1Convention> {
@@ -271,19 +287,24 @@ fn convention(name: &str) -> PyResult<I1Convention> {
     }
 }
 
-/// Run `f` over the points in chunks, checking for Ctrl-C between them.
-fn chunked<T: Send + Copy>(
+/// `f` at every point, in parallel, in chunks with a check for Ctrl-C between them.
+fn chunked<T: Send + Sync + Copy>(
     py: Python<'_>,
-    points: &[SweepPoint],
-    f: impl Fn(&[SweepPoint]) -> Result<linear::Batch<T>, LinearError> + Sync,
+    columns: &Columns<'_>,
+    n_threads: Option<usize>,
+    fill: T,
+    f: impl Fn(&SweepPoint) -> Result<T, LinearError> + Sync,
 ) -> PyResult<Vec<T>> {
-    let mut out = Vec::with_capacity(points.len());
-    for (c, chunk) in points.chunks(SIGNAL_CHUNK).enumerate() {
+    let mut out = Vec::with_capacity(columns.n);
+    for start in (0..columns.n).step_by(SIGNAL_CHUNK) {
         py.check_signals()?;
-        let batch = py.detach(|| f(chunk)).map_err(LinearErr)?;
+        let len = SIGNAL_CHUNK.min(columns.n - start);
+        let batch = py
+            .detach(|| linear::batch(len, n_threads, fill, |k| f(&columns.point(start + k))))
+            .map_err(LinearErr)?;
         if let Some((i, e)) = batch.errors.into_iter().next() {
             return Err(LinearErr(LinearError::AtPoint {
-                index: c * SIGNAL_CHUNK + i,
+                index: start + i,
                 source: Box::new(e),
             })
             .into());
@@ -305,8 +326,8 @@ pub fn lambda_p_batch<'py>(
     i1_convention: &str,
     n_threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let points = sweep_points(&columns, froude_is_ratio, convention(i1_convention)?)?;
-    let values = chunked(py, &points, |c| linear::lambda_p_batch(c, n_threads))?;
+    let columns = Columns::new(&columns, froude_is_ratio, convention(i1_convention)?)?;
+    let values = chunked(py, &columns, n_threads, f64::NAN, SweepPoint::lambda_p)?;
     Ok(PyArray1::from_vec(py, values))
 }
 
@@ -320,8 +341,9 @@ pub fn roots_batch<'py>(
     i1_convention: &str,
     n_threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray2<Complex64>>> {
-    let points = sweep_points(&columns, froude_is_ratio, convention(i1_convention)?)?;
-    let values = chunked(py, &points, |c| linear::roots_batch(c, n_threads))?;
+    let columns = Columns::new(&columns, froude_is_ratio, convention(i1_convention)?)?;
+    let nan = [Complex64::new(f64::NAN, f64::NAN); N_STATES];
+    let values = chunked(py, &columns, n_threads, nan, SweepPoint::roots)?;
     let rows: Vec<Vec<Complex64>> = values.iter().map(|r| r.to_vec()).collect();
     if rows.is_empty() {
         return Ok(PyArray2::zeros(py, [0, N_STATES], false));
