@@ -1,1 +1,41 @@
-"""Pure-Python reference implementation (temporary stub)."""
+"""The pure-Python reference implementation of parastab (numpy and scipy only).
+
+It never imports the Rust extension. Its elimination of the riser constraint differs
+from the core's (all 13 unknowns at once), so the tests can pair the two one to one:
+``params`` ↔ ``params.rs``, ``aero`` ↔ ``aero.rs``, ``model`` ↔ ``model.rs``,
+``integrate`` ↔ ``simulate.rs`` (through ``scipy.integrate.solve_ivp``) and ``linear`` ↔
+``linear.rs``. Correctness beats speed here; the benchmarks use it as their baseline.
+"""
+
+from __future__ import annotations
+
+from .integrate import SimulationResult, angle_event, simulate
+from .linear import LINEAR_STATE_NAMES, LinearAnalysis, linear_analysis
+from .model import (
+    STATE_NAMES,
+    constraint_residual,
+    jacobian,
+    pitched_state,
+    reference_state,
+    rhs,
+    riser_force,
+)
+from .params import ReferenceSystem, paper_sample
+
+__all__ = [
+    "LINEAR_STATE_NAMES",
+    "STATE_NAMES",
+    "LinearAnalysis",
+    "ReferenceSystem",
+    "SimulationResult",
+    "angle_event",
+    "constraint_residual",
+    "jacobian",
+    "linear_analysis",
+    "paper_sample",
+    "pitched_state",
+    "reference_state",
+    "rhs",
+    "riser_force",
+    "simulate",
+]
