@@ -174,6 +174,10 @@ def test_sweeps_broadcast_and_agree() -> None:
         ({"Cna1": 1.0}, "unknown paper symbol"),
         ({"Fr": 10.0, "Fr_ratio": 2.0}, "at most one"),
         ({"n_threads": 0}, "n_threads = 0"),
+        (
+            {"n_threads": 10**6},
+            r"n_threads = 1000000 is out of range; it must be an int in \[1, 256\]",
+        ),
         ({"i1_convention": "exact"}, "i1_convention"),
     ],
 )

@@ -33,6 +33,9 @@ __all__ = [
 #: The states of the pitch-plane equations (Eq. 29), in the order of ``state_matrix``.
 LINEAR_STATE_NAMES: tuple[str, ...] = ("u1", "th1", "q1", "u3", "th3", "q3", "th2")
 
+#: The largest thread pool a sweep may ask for.
+MAX_THREADS = 256
+
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
@@ -307,6 +310,12 @@ def _check_convention(value: object) -> str:
 def _threads(n_threads: object) -> int | None:
     if n_threads is None:
         return None
-    if isinstance(n_threads, bool) or not isinstance(n_threads, int) or n_threads < 1:
-        raise ParameterError(f"n_threads = {n_threads!r} is out of range; it must be an int >= 1")
+    if (
+        isinstance(n_threads, bool)
+        or not isinstance(n_threads, int)
+        or not 1 <= n_threads <= MAX_THREADS
+    ):
+        raise ParameterError(
+            f"n_threads = {n_threads!r} is out of range; it must be an int in [1, {MAX_THREADS}]"
+        )
     return n_threads
