@@ -13,6 +13,7 @@ from __future__ import annotations
 from . import aero, events
 from ._core import __version__
 from ._errors import ParameterError, SimulationError
+from .batch import simulate_batch
 from .linear import (
     LINEAR_STATE_NAMES,
     GeneralSolution,
@@ -59,4 +60,5 @@ __all__ = [
     "riser_force",
     "roots_batch",
     "simulate",
+    "simulate_batch",
 ]

@@ -23,6 +23,7 @@ __all__ = [
     "rhs",
     "roots_batch",
     "simulate",
+    "simulate_batch",
 ]
 __version__: str
 STATE_NAMES: list[str]
@@ -108,3 +109,15 @@ def roots_batch(
     i1_convention: str,
     n_threads: int | None,
 ) -> NDArray[np.complex128]: ...
+def simulate_batch(
+    systems: Sequence[CoreSystem],
+    y0: NDArray[np.float64],
+    t0: float,
+    tf: float,
+    rtol: float,
+    atol: float,
+    max_steps: int,
+    divergence: float,
+    euler_guard: float,
+    n_threads: int | None,
+) -> dict[str, Any]: ...

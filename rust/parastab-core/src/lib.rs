@@ -16,6 +16,7 @@
 //! Journal of Aircraft 8(8), 603–609, 1971.
 
 pub mod aero;
+pub mod batch;
 pub mod error;
 pub mod integrate;
 pub mod linear;

@@ -879,7 +879,7 @@ pub fn linear_analysis(system: &System) -> Result<LinearAnalysis, LinearError> {
 // Batches.
 
 /// The thread count for `n_threads` (all available cores if `None`).
-fn thread_count(n_threads: Option<usize>) -> Result<usize, LinearError> {
+pub(crate) fn thread_count(n_threads: Option<usize>) -> Result<usize, LinearError> {
     match n_threads {
         Some(0) => Err(ParamError::OutOfRange {
             name: "n_threads".to_owned(),
@@ -894,7 +894,10 @@ fn thread_count(n_threads: Option<usize>) -> Result<usize, LinearError> {
 
 /// Run `work` on a local rayon pool of `threads` threads (never the global pool), or on
 /// the calling thread if `threads` is 1.
-fn run_on_pool<R: Send>(threads: usize, work: impl FnOnce() -> R + Send) -> Result<R, LinearError> {
+pub(crate) fn run_on_pool<R: Send>(
+    threads: usize,
+    work: impl FnOnce() -> R + Send,
+) -> Result<R, LinearError> {
     if threads == 1 {
         return Ok(work());
     }

@@ -15,6 +15,7 @@ use parastab_core::{AeroModel, Dimensionless, Froude, I1Convention, Physical, Ra
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+mod batch;
 mod error;
 mod linear;
 
@@ -474,6 +475,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<DenseOutput>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<linear::LinearCore>()?;
+    m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(linear::linear_analysis, m)?)?;
     m.add_function(wrap_pyfunction!(linear::jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(linear::lambda_p_batch, m)?)?;

@@ -1,0 +1,139 @@
+"""Batches of nonlinear runs, summarised in Rust: the engine of dispersion studies."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import _core
+from ._errors import ParameterError, check_finite
+from .linear import _threads
+from .simulate import _span
+from .system import System
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["simulate_batch"]
+
+
+def simulate_batch(
+    systems: System | Sequence[System],
+    t_span: tuple[float, float],
+    y0: ArrayLike,
+    *,
+    rtol: float = 1e-6,
+    atol: float = 1e-9,
+    max_steps: int = 100_000,
+    divergence_deg: float = 60.0,
+    euler_guard_deg: float = 89.0,
+    n_threads: int | None = None,
+) -> pd.DataFrame:
+    """Integrate many runs in parallel and keep one summary row per run.
+
+    Parameters
+    ----------
+    systems : System or sequence of System
+        One system for every run, or one per run.
+    t_span : (float, float)
+        The span of every run, t* = C0 t / L.
+    y0 : array_like, shape (24,) or (n, 24)
+        One initial state for every run, or one per run.
+    rtol, atol, max_steps
+        Integrator settings, as in :func:`parastab.simulate`.
+    divergence_deg : float, default 60
+        A run whose payload pitch |θ3| reaches this has diverged, and stops there.
+    euler_guard_deg : float, default 89
+        Any |θj| reaching this stops the run before the Euler singularity.
+    n_threads : int, optional
+        Threads of the local pool; default all cores. Results do not depend on it.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run: ``status`` (0 completed, 1 stopped by divergence or the guard,
+        −1 failed), ``diverged``, ``t_divergence`` (NaN if not), ``max_abs_th1`` and
+        ``max_abs_th3`` (radians, over the accepted steps), ``final_th1..3``, ``t_final``,
+        ``min_riser_force``, ``slack`` (the riser force went negative) and ``nfev``.
+
+    Notes
+    -----
+    Only summaries are kept, so memory does not grow with the length of the runs. Ctrl-C
+    stops the batch between chunks of 64 runs.
+    """
+    import pandas as pd
+
+    chosen: list[System] = [systems] if isinstance(systems, System) else list(systems)
+    for i, s in enumerate(chosen):
+        if not isinstance(s, System):
+            raise ParameterError(f"systems[{i}] is a {type(s).__name__}, not a parastab.System")
+    try:
+        states = np.array(y0, dtype=np.float64, ndmin=2)
+    except (TypeError, ValueError):
+        raise ParameterError("y0 must be an array of shape (24,) or (n, 24)") from None
+    if states.ndim != 2 or states.shape[1] != 24:
+        raise ParameterError(f"y0 has shape {np.shape(y0)}; it must be (24,) or (n, 24)")
+    n = states.shape[0] if len(chosen) == 1 else len(chosen)
+    if states.shape[0] not in (1, n):
+        raise ParameterError(
+            f"{len(chosen)} systems and {states.shape[0]} initial states do not match; "
+            "give one of either, or the same number of both"
+        )
+    bad = np.argwhere(~np.isfinite(states))
+    if bad.size:
+        i, k = (int(v) for v in bad[0])
+        raise ParameterError(f"y0[{i}, {k}] = {float(states[i, k])!r} is not finite")
+    if not float(rtol) > 0 or not math.isfinite(float(rtol)):
+        raise ParameterError(f"rtol = {rtol!r} is out of range; it must be finite and > 0")
+    if not float(atol) >= 0 or not math.isfinite(float(atol)):
+        raise ParameterError(f"atol = {atol!r} is out of range; it must be finite and >= 0")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+        raise ParameterError(f"max_steps = {max_steps!r} is out of range; it must be an int >= 1")
+    divergence = check_finite("divergence_deg", divergence_deg)
+    guard = check_finite("euler_guard_deg", euler_guard_deg)
+    if not 0 < divergence < 90 or not 0 < guard < 90:
+        raise ParameterError(
+            f"divergence_deg = {divergence_deg!r} and euler_guard_deg = {euler_guard_deg!r} "
+            "must lie in (0, 90)"
+        )
+    guarded = np.abs(states[:, [13, 16, 19]]) >= math.radians(guard)
+    if guarded.any():
+        i = int(np.argwhere(guarded)[0][0])
+        raise ParameterError(f"y0[{i}] starts with a pitch at or past euler_guard_deg = {guard}")
+    t0, t1 = _span(t_span)
+    cores = [s._core for s in chosen] * (n if len(chosen) == 1 else 1)
+    y = np.ascontiguousarray(np.broadcast_to(states, (n, 24)))
+    out = _core.simulate_batch(
+        cores,
+        y,
+        t0,
+        t1,
+        float(rtol),
+        float(atol),
+        max_steps,
+        math.radians(divergence),
+        math.radians(guard),
+        _threads(n_threads),
+    )
+    final = out.pop("final_theta")
+    frame: pd.DataFrame = pd.DataFrame(
+        {
+            "status": out["status"],
+            "diverged": out["diverged"],
+            "t_divergence": out["t_divergence"],
+            "max_abs_th1": out["max_theta1"],
+            "max_abs_th3": out["max_theta3"],
+            "final_th1": final[:, 0],
+            "final_th2": final[:, 1],
+            "final_th3": final[:, 2],
+            "t_final": out["t_final"],
+            "min_riser_force": out["min_riser_force"],
+            "slack": out["slack"],
+            "nfev": out["nfev"],
+        }
+    )
+    return frame

@@ -1,0 +1,221 @@
+//! Batches of nonlinear runs, summarised: the engine of Monte Carlo dispersion studies.
+//!
+//! Each run is integrated on its own, with nothing shared but read-only inputs, so the
+//! summaries do not depend on the number of threads. Only the summary is kept, so memory
+//! does not grow with the length of the runs.
+
+use rayon::prelude::*;
+
+use crate::integrate::{solve_with_observer, Direction, Event, Options, Output, Status};
+use crate::linear::{run_on_pool, thread_count, LinearError};
+use crate::model::{Model, State, EULER};
+use crate::params::System;
+use crate::simulate::{Trajectory, DEFAULT_EULER_GUARD};
+
+/// Runs per parallel task: long enough to amortise scheduling, short enough to balance.
+const RUNS_PER_TASK: usize = 4;
+
+const TH1: usize = EULER[0] + 1;
+const TH3: usize = EULER[2] + 1;
+
+/// What one run of a batch reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    /// 0 reached the end, 1 stopped by divergence or the Euler guard, −1 failed.
+    pub status: i32,
+    /// Whether the payload pitch |θ3| passed the divergence threshold.
+    pub diverged: bool,
+    /// When it did; NaN if it did not.
+    pub t_divergence: f64,
+    /// Largest |θ1| over the accepted steps, radians.
+    pub max_theta1: f64,
+    /// Largest |θ3| over the accepted steps, radians.
+    pub max_theta3: f64,
+    /// θ1, θ2, θ3 at the end of the run, radians.
+    pub final_theta: [f64; 3],
+    /// Time at the end of the run.
+    pub t_final: f64,
+    /// Smallest riser force over the accepted steps.
+    pub min_riser_force: f64,
+    /// Whether the riser force went negative (a real riser would go slack).
+    pub slack: bool,
+    /// Right-hand-side evaluations.
+    pub nfev: usize,
+}
+
+/// Settings shared by every run of a batch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatchOptions {
+    /// The time span of every run.
+    pub t_span: (f64, f64),
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// Most steps per run.
+    pub max_steps: usize,
+    /// |θ3| at which a run counts as diverged and stops, radians.
+    pub divergence: f64,
+    /// |θj| at which a run stops before the Euler singularity, radians.
+    pub euler_guard: f64,
+}
+
+impl Default for BatchOptions {
+    fn default() -> Self {
+        Self {
+            t_span: (0.0, 800.0),
+            rtol: 1e-6,
+            atol: 1e-9,
+            max_steps: 100_000,
+            divergence: 60f64.to_radians(),
+            euler_guard: DEFAULT_EULER_GUARD,
+        }
+    }
+}
+
+/// Integrate one run and summarise it.
+pub fn summarise(system: &System, y0: &State<f64>, options: &BatchOptions) -> RunSummary {
+    let model = Model::new(system);
+    let mut problem = Trajectory { model };
+    let integrator = Options {
+        rtol: options.rtol,
+        atol: options.atol,
+        max_steps: options.max_steps,
+        output: Output::Final,
+        ..Options::default()
+    };
+    let divergence = options.divergence;
+    let guard = options.euler_guard;
+    let mut events = vec![
+        Event::new(move |_t, y: &State<f64>| y[TH3].abs() - divergence)
+            .direction(Direction::Rising)
+            .terminal(),
+    ];
+    for k in EULER {
+        events.push(
+            Event::new(move |_t, y: &State<f64>| y[k + 1].abs() - guard)
+                .direction(Direction::Rising)
+                .terminal(),
+        );
+    }
+    let mut max_theta1 = 0.0_f64;
+    let mut max_theta3 = 0.0_f64;
+    let mut min_force = f64::INFINITY;
+    let mut last = (options.t_span.0, *y0);
+    let result = solve_with_observer(
+        &mut problem,
+        options.t_span,
+        *y0,
+        &integrator,
+        &mut events,
+        |p: &mut Trajectory<'_>, t: f64, y: &State<f64>| {
+            max_theta1 = max_theta1.max(y[TH1].abs());
+            max_theta3 = max_theta3.max(y[TH3].abs());
+            min_force = min_force.min(p.model.rhs(y).riser_force);
+            last = (t, *y);
+        },
+    );
+    let (status, t_divergence, nfev) = match &result {
+        Ok(sol) => match sol.status {
+            Status::Success => (0, f64::NAN, sol.stats.nfev),
+            Status::TerminalEvent { event: 0 } => (1, sol.t_final, sol.stats.nfev),
+            Status::TerminalEvent { .. } => (1, f64::NAN, sol.stats.nfev),
+        },
+        Err(_) => (-1, f64::NAN, 0),
+    };
+    let (t_final, y_final) = last;
+    RunSummary {
+        status,
+        diverged: t_divergence.is_finite(),
+        t_divergence,
+        max_theta1,
+        max_theta3,
+        final_theta: [
+            y_final[EULER[0] + 1],
+            y_final[EULER[1] + 1],
+            y_final[EULER[2] + 1],
+        ],
+        t_final,
+        min_riser_force: min_force,
+        slack: min_force < 0.0,
+        nfev,
+    }
+}
+
+/// Summaries of `runs` (system, initial state), in order, on a local pool of `n_threads`
+/// threads (`None`: all cores). The results do not depend on the thread count.
+///
+/// # Errors
+///
+/// [`LinearError::Param`] for `n_threads = Some(0)`, [`LinearError::ThreadPool`] if the
+/// pool cannot be built. A run that fails reports status −1 instead.
+pub fn simulate_batch(
+    runs: &[(&System, State<f64>)],
+    options: &BatchOptions,
+    n_threads: Option<usize>,
+) -> Result<Vec<RunSummary>, LinearError> {
+    let threads = thread_count(n_threads)?;
+    let threads = threads.min(runs.len().max(1));
+    run_on_pool(threads, || {
+        runs.par_iter()
+            .with_min_len(RUNS_PER_TASK)
+            .map(|(system, y0)| summarise(system, y0, options))
+            .collect()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aero::AeroModel;
+    use crate::model::pitched_state;
+    use crate::params::{Froude, I1Convention, Ratios};
+
+    fn fig9() -> System {
+        let ratios = Ratios {
+            ct1: 1.0,
+            ct3: 0.5,
+            r_a: 1.0,
+            bm: 0.5,
+            bi: 0.2,
+            r1g: 0.05,
+            rd1: 0.5,
+            r21: 5.0,
+            ci1: 0.17,
+            r4t: 0.4,
+            r3t: 0.5,
+            rd3: 0.33,
+            ci3: 0.1,
+            froude: Froude::Value(19.7),
+            i1_convention: I1Convention::Paper,
+        };
+        System::new(
+            ratios.dimensionless().unwrap(),
+            AeroModel::polynomial(&[1.0, 2.5], &[1.0, -0.8]).unwrap(),
+            AeroModel::polynomial(&[1.0, 2.0], &[0.5, -0.4]).unwrap(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn five_degrees_holds_and_ten_diverges() {
+        let s = fig9();
+        let runs = [
+            (&s, pitched_state(5f64.to_radians())),
+            (&s, pitched_state(10f64.to_radians())),
+        ];
+        let out = simulate_batch(&runs, &BatchOptions::default(), Some(2)).unwrap();
+        // model.md §6 item 6: 5° peaks near 12°; 10° diverges before t* ≈ 25.
+        assert_eq!(out[0].status, 0);
+        assert!(!out[0].diverged && (11.0..13.0).contains(&out[0].max_theta3.to_degrees()));
+        assert!(out[1].diverged && out[1].t_divergence < 25.0);
+        assert!((out[1].final_theta[2].abs().to_degrees() - 60.0).abs() < 1e-6);
+        let serial = simulate_batch(&runs, &BatchOptions::default(), Some(1)).unwrap();
+        // Bit for bit (NaN included): the runs share nothing.
+        assert_eq!(
+            format!("{out:?}"),
+            format!("{serial:?}"),
+            "independent of thread count"
+        );
+    }
+}

@@ -1,0 +1,110 @@
+//! Bindings of the batch of nonlinear runs: conversion, detaching, Ctrl-C, error mapping.
+
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use parastab_core::batch::{self, BatchOptions, RunSummary};
+use parastab_core::model::{State, N_STATES};
+use parastab_core::System;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::error;
+use crate::linear::LinearErr;
+use crate::CoreSystem;
+
+/// Runs per detached chunk: a fraction of a second on two cores, so Ctrl-C is prompt.
+const SIGNAL_CHUNK: usize = 64;
+
+/// Summaries of runs i = 0..n of `systems[i]` from `y0[i]` (shape (n, 24)), as a dict of
+/// arrays (see `parastab.simulate_batch`).
+#[pyfunction]
+#[pyo3(signature = (systems, y0, t0, tf, rtol, atol, max_steps, divergence, euler_guard, n_threads))]
+pub fn simulate_batch<'py>(
+    py: Python<'py>,
+    systems: Vec<PyRef<'py, CoreSystem>>,
+    y0: PyReadonlyArray2<'py, f64>,
+    t0: f64,
+    tf: f64,
+    rtol: f64,
+    atol: f64,
+    max_steps: usize,
+    divergence: f64,
+    euler_guard: f64,
+    n_threads: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let shape = y0.shape().to_vec();
+    if shape[1] != N_STATES || shape[0] != systems.len() {
+        return Err(error::parameter_error(format!(
+            "y0 has shape ({}, {}); it must be (len(systems), {N_STATES}) = ({}, {N_STATES})",
+            shape[0],
+            shape[1],
+            systems.len()
+        )));
+    }
+    let y0 = y0.as_array();
+    let owned: Vec<System> = systems.iter().map(|s| s.inner.clone()).collect();
+    let states: Vec<State<f64>> = (0..owned.len())
+        .map(|i| State::from_fn(|k, _| y0[(i, k)]))
+        .collect();
+    let options = BatchOptions {
+        t_span: (t0, tf),
+        rtol,
+        atol,
+        max_steps,
+        divergence,
+        euler_guard,
+    };
+    let mut summaries: Vec<RunSummary> = Vec::with_capacity(owned.len());
+    for start in (0..owned.len()).step_by(SIGNAL_CHUNK) {
+        py.check_signals()?;
+        let end = (start + SIGNAL_CHUNK).min(owned.len());
+        let runs: Vec<(&System, State<f64>)> =
+            (start..end).map(|i| (&owned[i], states[i])).collect();
+        let chunk = py
+            .detach(|| batch::simulate_batch(&runs, &options, n_threads))
+            .map_err(LinearErr)?;
+        summaries.extend(chunk);
+    }
+    let out = PyDict::new(py);
+    let column = |f: &dyn Fn(&RunSummary) -> f64| summaries.iter().map(f).collect::<Vec<f64>>();
+    out.set_item(
+        "status",
+        PyArray1::from_vec(py, summaries.iter().map(|s| s.status).collect()),
+    )?;
+    out.set_item(
+        "diverged",
+        PyArray1::from_vec(py, summaries.iter().map(|s| s.diverged).collect()),
+    )?;
+    out.set_item(
+        "t_divergence",
+        PyArray1::from_vec(py, column(&|s| s.t_divergence)),
+    )?;
+    out.set_item(
+        "max_theta1",
+        PyArray1::from_vec(py, column(&|s| s.max_theta1)),
+    )?;
+    out.set_item(
+        "max_theta3",
+        PyArray1::from_vec(py, column(&|s| s.max_theta3)),
+    )?;
+    let finals: Vec<Vec<f64>> = summaries.iter().map(|s| s.final_theta.to_vec()).collect();
+    let finals = if finals.is_empty() {
+        PyArray2::zeros(py, [0, 3], false)
+    } else {
+        PyArray2::from_vec2(py, &finals)?
+    };
+    out.set_item("final_theta", finals)?;
+    out.set_item("t_final", PyArray1::from_vec(py, column(&|s| s.t_final)))?;
+    out.set_item(
+        "min_riser_force",
+        PyArray1::from_vec(py, column(&|s| s.min_riser_force)),
+    )?;
+    out.set_item(
+        "slack",
+        PyArray1::from_vec(py, summaries.iter().map(|s| s.slack).collect()),
+    )?;
+    out.set_item(
+        "nfev",
+        PyArray1::from_vec(py, summaries.iter().map(|s| s.nfev as u64).collect()),
+    )?;
+    Ok(out)
+}

@@ -1,0 +1,80 @@
+"""Batches of nonlinear runs: each summary is what a single simulate reports."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import parastab as ps
+
+FIG9 = ps.paper_sample("cubic")
+TH = [ps.STATE_NAMES.index(n) for n in ("th1", "th2", "th3")]
+
+
+def test_summaries_match_single_runs() -> None:
+    pitches = [1.0, 5.0, 8.0, 10.0, 12.0]
+    systems = [FIG9, FIG9.replace(CNa1=1.2), FIG9, FIG9.replace(r1g=0.08), FIG9]
+    y0 = np.array([ps.pitched_state(s, d) for s, d in zip(systems, pitches, strict=True)])
+    df = ps.simulate_batch(systems, (0.0, 300.0), y0, rtol=1e-8, atol=1e-10)
+    assert len(df) == 5
+    for i, (s, d) in enumerate(zip(systems, pitches, strict=True)):
+        one = ps.simulate(
+            s,
+            (0.0, 300.0),
+            ps.pitched_state(s, d),
+            rtol=1e-8,
+            atol=1e-10,
+            events=[ps.events.angle("th3", 60.0)],
+        )
+        row = df.iloc[i]
+        # Same integrator, same steps: the summaries are the single run's, exactly.
+        assert row.diverged == (len(one.t_events[0]) > 0)
+        if row.diverged:
+            assert row.t_divergence == one.t_events[0][0]
+            assert row.status == 1
+        else:
+            assert math.isnan(row.t_divergence) and row.status == one.status
+        assert row.max_abs_th3 == np.max(np.abs(one.y[TH[2]]))
+        assert row.max_abs_th1 == np.max(np.abs(one.y[TH[0]]))
+        np.testing.assert_array_equal([row.final_th1, row.final_th2, row.final_th3], one.y[TH, -1])
+        assert row.min_riser_force == np.min(one.riser_force)
+        assert row.slack == (np.min(one.riser_force) < 0)
+        assert row.nfev == one.nfev
+    # model.md §6 item 6: 5° holds, 10° diverges.
+    assert not df.diverged[1 - 1] and df.diverged[3]
+
+
+def test_results_do_not_depend_on_threads() -> None:
+    y0 = np.array([ps.pitched_state(FIG9, d) for d in np.linspace(0.5, 11.0, 12)])
+    one = ps.simulate_batch(FIG9, (0.0, 100.0), y0, n_threads=1)
+    two = ps.simulate_batch(FIG9, (0.0, 100.0), y0, n_threads=2)
+    pd.testing.assert_frame_equal(one, two)
+    assert ps.simulate_batch(FIG9, (0.0, 1.0), np.empty((0, 24))).empty
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"y0": np.zeros((3, 23))}, r"shape \(3, 23\)"),
+        ({"y0": np.full(24, math.nan)}, r"y0\[0, 0\] = nan"),
+        ({"systems": [FIG9, FIG9], "y0": np.zeros((3, 24))}, "do not match"),
+        ({"systems": ["sample"]}, "not a parastab.System"),
+        ({"rtol": 0.0}, "rtol = 0.0"),
+        ({"divergence_deg": 95.0}, "divergence_deg = 95.0"),
+        ({"t_span": (5.0, 1.0)}, "tf > t0"),
+        ({"n_threads": 0}, "n_threads = 0"),
+        ({"y0": ps.pitched_state(FIG9, 89.5)}, "euler_guard_deg"),
+    ],
+)
+def test_bad_input(kwargs: dict[str, object], message: str) -> None:
+    args: dict[str, object] = {
+        "systems": FIG9,
+        "t_span": (0.0, 10.0),
+        "y0": ps.reference_state(FIG9),
+    }
+    args.update(kwargs)
+    with pytest.raises(ps.ParameterError, match=message):
+        ps.simulate_batch(**args)  # type: ignore[arg-type]
