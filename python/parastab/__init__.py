@@ -10,7 +10,7 @@ result is checked against.
 
 from __future__ import annotations
 
-from . import aero, events
+from . import aero, dist, events
 from ._core import __version__
 from ._errors import ParameterError, SimulationError
 from .batch import simulate_batch
@@ -32,6 +32,7 @@ from .model import (
     rhs,
     riser_force,
 )
+from .montecarlo import MonteCarloResult, monte_carlo
 from .simulate import SimulationResult, simulate
 from .system import I1Convention, System, paper_sample
 
@@ -42,6 +43,7 @@ __all__ = [
     "I1Convention",
     "LinearAnalysis",
     "ModeTerm",
+    "MonteCarloResult",
     "ParameterError",
     "SimulationError",
     "SimulationResult",
@@ -49,10 +51,12 @@ __all__ = [
     "__version__",
     "aero",
     "constraint_residual",
+    "dist",
     "events",
     "jacobian",
     "lambda_p",
     "linear_analysis",
+    "monte_carlo",
     "paper_sample",
     "pitched_state",
     "reference_state",

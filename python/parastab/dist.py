@@ -1,0 +1,61 @@
+"""Distributions of the dispersed inputs of :func:`parastab.monte_carlo`.
+
+Each maps unit samples u in (0, 1) to values by its inverse CDF, so random, Latin
+hypercube and Sobol sampling all go through the same ``ppf``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import stats
+
+from ._errors import ParameterError, check_finite, check_positive
+
+__all__ = ["Distribution", "Normal", "Uniform"]
+
+
+class Distribution(Protocol):
+    """What a dispersion needs: the inverse CDF."""
+
+    def ppf(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Values at the unit samples ``u``."""
+        ...
+
+
+@dataclass(frozen=True)
+class Normal:
+    """Normal with ``mean`` and standard deviation ``std`` (> 0)."""
+
+    mean: float
+    std: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mean", check_finite("mean", self.mean))
+        object.__setattr__(self, "std", check_positive("std", self.std))
+
+    def ppf(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Values at the unit samples ``u``."""
+        return np.asarray(stats.norm.ppf(u, loc=self.mean, scale=self.std), dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class Uniform:
+    """Uniform on [low, high], high > low."""
+
+    low: float
+    high: float
+
+    def __post_init__(self) -> None:
+        low, high = check_finite("low", self.low), check_finite("high", self.high)
+        if not high > low:
+            raise ParameterError(f"high = {high!r} is out of range; it must be > low = {low!r}")
+        object.__setattr__(self, "low", low)
+        object.__setattr__(self, "high", high)
+
+    def ppf(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Values at the unit samples ``u``."""
+        return self.low + (self.high - self.low) * np.asarray(u, dtype=np.float64)

@@ -1,0 +1,243 @@
+"""Monte Carlo dispersion studies: the probability that the system diverges.
+
+Samples are drawn in Python (random, Latin hypercube or Sobol, through scipy.stats.qmc),
+and the runs go to :func:`parastab.simulate_batch` in chunks, in Rust, in parallel.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import stats
+from scipy.stats import qmc
+
+from ._errors import ParameterError
+from .batch import simulate_batch
+from .dist import Distribution
+from .model import pitched_state
+from .system import System
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["INITIAL_CONDITIONS", "MonteCarloResult", "monte_carlo", "wilson_interval"]
+
+#: Dispersible initial conditions, beside the system's own inputs.
+INITIAL_CONDITIONS = ("initial_pitch_deg",)
+
+_AERO_SYMBOLS = ("CNa1", "CT1", "CNa3", "CT3")
+
+Sampling = Literal["random", "lhs", "sobol"]
+
+
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float, float]:
+    """(p, lo, hi): the proportion and its Wilson score interval."""
+    if n <= 0:
+        return (math.nan, math.nan, math.nan)
+    z = float(stats.norm.ppf(0.5 + confidence / 2))
+    p = successes / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (p, max(0.0, centre - half), min(1.0, centre + half))
+
+
+@dataclass(frozen=True)
+class MonteCarloResult:
+    """The outcome of :func:`monte_carlo`.
+
+    Attributes
+    ----------
+    summary : pandas.DataFrame
+        One row per finished sample: ``sample``, its dispersed inputs, then the columns of
+        :func:`parastab.simulate_batch`.
+    seed : int
+    sampling : {"random", "lhs", "sobol"}
+    interrupted : bool
+        True if Ctrl-C stopped the study; ``summary`` holds the samples finished by then.
+    """
+
+    summary: pd.DataFrame
+    seed: int
+    sampling: str
+    interrupted: bool
+
+    def probability_of_divergence(self, confidence: float = 0.95) -> tuple[float, float, float]:
+        """(p, lo, hi): the fraction of samples that diverged, with its Wilson interval."""
+        diverged = int(self.summary["diverged"].sum())
+        return wilson_interval(diverged, len(self.summary), confidence)
+
+    def quantiles(self, q: tuple[float, ...] = (0.5, 0.9, 0.99)) -> pd.DataFrame:
+        """Quantiles of the largest parachute and payload pitch, in degrees."""
+        angles = np.degrees(self.summary[["max_abs_th1", "max_abs_th3"]])
+        table: pd.DataFrame = angles.quantile(list(q)).rename(
+            columns={"max_abs_th1": "max_abs_th1_deg", "max_abs_th3": "max_abs_th3_deg"}
+        )
+        return table
+
+    def to_parquet(self, path: str | Path) -> None:
+        """Write the summary to Parquet (needs pyarrow or fastparquet)."""
+        self.summary.to_parquet(path)
+
+    def to_json(self, path: str | Path) -> None:
+        """Write the summary to JSON, one record per sample."""
+        self.summary.to_json(path, orient="records", indent=1)
+
+
+def _unit_samples(sampling: str, n: int, d: int, seed: int) -> NDArray[np.float64]:
+    if sampling == "random":
+        # Every sample has its own stream, so any chunking or worker gives the same draws.
+        return np.array([np.random.default_rng([seed, i]).random(d) for i in range(n)])
+    if sampling == "lhs":
+        return np.asarray(qmc.LatinHypercube(d=d, seed=seed).random(n), dtype=np.float64)
+    if sampling == "sobol":
+        m = max(0, math.ceil(math.log2(max(n, 1))))
+        sobol = qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(m)
+        return np.asarray(sobol[:n], dtype=np.float64)
+    raise ParameterError(
+        f"sampling = {sampling!r} is out of range; it must be 'random', 'lhs' or 'sobol'"
+    )
+
+
+def _sample_system(system: System, values: Mapping[str, float], index: int) -> System:
+    changes = {k: v for k, v in values.items() if k not in INITIAL_CONDITIONS}
+    if not changes:
+        return system
+    try:
+        return system.replace(**changes)
+    except ParameterError as exc:
+        raise ParameterError(f"sample {index}: {exc}") from None
+
+
+def monte_carlo(
+    system: System,
+    n: int,
+    dispersions: Mapping[str, Distribution],
+    *,
+    seed: int,
+    t_span: tuple[float, float] = (0.0, 800.0),
+    sampling: Sampling = "random",
+    divergence_deg: float = 60.0,
+    initial_pitch_deg: float = 0.0,
+    rtol: float = 1e-6,
+    atol: float = 1e-9,
+    n_threads: int | None = None,
+    backend: Literal["local"] = "local",
+    progress: bool = True,
+    chunk_size: int = 512,
+) -> MonteCarloResult:
+    """Disperse inputs, run the nonlinear model for each sample, and summarise.
+
+    Parameters
+    ----------
+    system : System
+        The nominal system.
+    n : int
+        Number of samples.
+    dispersions : mapping of name to distribution
+        Any input of the system's entry point (paper symbols for ``paper_sample`` and
+        ``from_ratios``), the aerodynamic symbols CNa1, CT1, CNa3, CT3, and
+        ``initial_pitch_deg`` (the whole system pitched, velocity vertical), each to a
+        ``parastab.dist`` distribution.
+    seed : int
+        The study's seed. Results are identical for any ``n_threads``.
+    t_span, divergence_deg, rtol, atol
+        As in :func:`parastab.simulate_batch`.
+    sampling : {"random", "lhs", "sobol"}
+        Independent draws, a Latin hypercube, or a scrambled Sobol sequence.
+    initial_pitch_deg : float
+        The pitch of every sample unless dispersed.
+    n_threads : int, optional
+        Threads of the local pool.
+    backend : {"local"}
+        Where the runs execute. Only the local backend exists so far.
+    progress : bool
+        Show a tqdm progress bar.
+    chunk_size : int
+        Samples per call into Rust; memory holds one chunk's systems at a time.
+
+    Returns
+    -------
+    MonteCarloResult
+        Ctrl-C stops the study between chunks and keeps the finished samples.
+    """
+    import pandas as pd
+    from tqdm.auto import tqdm
+
+    if not isinstance(system, System):
+        raise ParameterError(f"system must be a parastab.System, got {type(system).__name__}")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ParameterError(f"n = {n!r} is out of range; it must be an int >= 1")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError(f"seed = {seed!r} is out of range; it must be an int >= 0")
+    if backend != "local":
+        raise ParameterError(f"backend = {backend!r} is out of range; only 'local' exists so far")
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+        raise ParameterError(f"chunk_size = {chunk_size!r} is out of range; it must be >= 1")
+    allowed = {
+        k for k, v in system.inputs.items() if isinstance(v, float) and not isinstance(v, bool)
+    }
+    allowed |= {*_AERO_SYMBOLS, *INITIAL_CONDITIONS}
+    names = list(dispersions)
+    unknown = sorted(set(names) - allowed)
+    if unknown:
+        raise ParameterError(
+            f"cannot disperse {unknown}; this {system.kind} system accepts {sorted(allowed)}"
+        )
+    for name in names:
+        if not callable(getattr(dispersions[name], "ppf", None)):
+            raise ParameterError(f"dispersions[{name!r}] has no ppf; use parastab.dist")
+
+    units = _unit_samples(sampling, n, len(names), seed)
+    columns = {name: dispersions[name].ppf(units[:, j]) for j, name in enumerate(names)}
+    pitch = np.broadcast_to(
+        columns.get("initial_pitch_deg", np.float64(initial_pitch_deg)), (n,)
+    ).astype(np.float64)
+
+    frames: list[pd.DataFrame] = []
+    interrupted = False
+    bar = tqdm(total=n, disable=not progress, desc="monte carlo", unit="run")
+    try:
+        for start in range(0, n, chunk_size):
+            stop = min(n, start + chunk_size)
+            systems = [
+                _sample_system(system, {k: float(v[i]) for k, v in columns.items()}, i)
+                for i in range(start, stop)
+            ]
+            y0 = np.array(
+                [
+                    pitched_state(s, float(pitch[i]))
+                    for s, i in zip(systems, range(start, stop), strict=True)
+                ]
+            )
+            frame = simulate_batch(
+                systems,
+                t_span,
+                y0,
+                rtol=rtol,
+                atol=atol,
+                divergence_deg=divergence_deg,
+                n_threads=n_threads,
+            )
+            inputs = pd.DataFrame({k: v[start:stop] for k, v in columns.items()})
+            inputs.insert(0, "sample", np.arange(start, stop))
+            frames.append(pd.concat([inputs, frame], axis=1))
+            bar.update(stop - start)
+    except KeyboardInterrupt:
+        interrupted = True
+        warnings.warn(
+            f"interrupted: keeping the {sum(len(f) for f in frames)} samples finished",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    finally:
+        bar.close()
+    summary = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    return MonteCarloResult(summary, seed, sampling, interrupted)

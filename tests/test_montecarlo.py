@@ -1,0 +1,118 @@
+"""Monte Carlo: reproducible samples, the divergence probability and its interval."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+import parastab as ps
+from parastab.montecarlo import wilson_interval
+
+FIG9 = ps.paper_sample("cubic")
+DISPERSIONS = {"CNa1": ps.dist.Normal(1.0, 0.1), "initial_pitch_deg": ps.dist.Uniform(0.0, 12.0)}
+
+
+def run(**kwargs: object) -> ps.MonteCarloResult:
+    args: dict[str, object] = {
+        "seed": 7,
+        "t_span": (0.0, 150.0),
+        "progress": False,
+        "chunk_size": 8,
+    }
+    args.update(kwargs)
+    return ps.monte_carlo(FIG9, 24, DISPERSIONS, **args)  # type: ignore[arg-type]
+
+
+def test_reproducible_for_any_thread_count_and_chunking() -> None:
+    a = run(n_threads=1)
+    b = run(n_threads=2, chunk_size=5)
+    pd.testing.assert_frame_equal(a.summary, b.summary)
+    assert len(a.summary) == 24 and not a.interrupted
+    assert list(a.summary.columns[:3]) == ["sample", "CNa1", "initial_pitch_deg"]
+
+
+def test_each_row_is_its_own_simulation() -> None:
+    mc = run()
+    row = mc.summary.iloc[5]
+    s = FIG9.replace(CNa1=float(row.CNa1))
+    one = ps.simulate_batch(s, (0.0, 150.0), ps.pitched_state(s, float(row.initial_pitch_deg)))
+    pd.testing.assert_series_equal(one.iloc[0], row[one.columns], check_names=False)
+
+
+@pytest.mark.parametrize("sampling", ["random", "lhs", "sobol"])
+def test_sampling_follows_the_distributions(sampling: str) -> None:
+    mc = ps.monte_carlo(
+        FIG9,
+        64,
+        DISPERSIONS,
+        seed=3,
+        t_span=(0.0, 1.0),
+        sampling=sampling,
+        progress=False,  # type: ignore[arg-type]
+    )
+    pitch = mc.summary["initial_pitch_deg"]
+    assert pitch.between(0.0, 12.0).all()
+    # Kolmogorov–Smirnov at 64 samples: a p-value below 1e-3 would mean the wrong law.
+    assert stats.kstest(pitch / 12.0, "uniform").pvalue > 1e-3
+    assert stats.kstest(mc.summary["CNa1"], "norm", args=(1.0, 0.1)).pvalue > 1e-3
+    if sampling == "lhs":  # one sample per stratum of 1/64
+        np.testing.assert_array_equal(np.sort(np.floor(pitch / 12.0 * 64)), np.arange(64))
+
+
+def test_probability_of_divergence_and_outputs(tmp_path: object) -> None:
+    mc = run()
+    p, lo, hi = mc.probability_of_divergence()
+    k = int(mc.summary["diverged"].sum())
+    assert p == k / 24 and 0 <= lo <= p <= hi <= 1
+    # Larger pitches diverge (Fig. 9): 10° does, 5° does not.
+    div = mc.summary.set_index("initial_pitch_deg")["diverged"]
+    assert not div[div.index < 4.0].any() and div[div.index > 9.0].all()
+    q = mc.quantiles((0.5, 0.9))
+    assert list(q.columns) == ["max_abs_th1_deg", "max_abs_th3_deg"]
+    path = tmp_path / "mc.json"  # type: ignore[operator]
+    mc.to_json(path)
+    assert len(json.loads(path.read_text())) == 24
+
+
+def test_wilson_interval() -> None:
+    # Textbook value: 0 of 10 gives [0, 0.2775] at 95%.
+    p, lo, hi = wilson_interval(0, 10)
+    assert p == 0 and lo == 0 and hi == pytest.approx(0.27753, abs=1e-5)
+    p, lo, hi = wilson_interval(50, 100)
+    assert (lo, hi) == pytest.approx((0.4038, 0.5962), abs=1e-4)
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"dispersions": {"CNa2": ps.dist.Normal(1, 0.1)}}, r"cannot disperse \['CNa2'\]"),
+        ({"dispersions": {"r1g": ps.dist.Normal(0.05, 1.0)}}, r"sample \d+: r1g"),
+        ({"dispersions": {"r1g": 0.05}}, "has no ppf"),
+        ({"n": 0}, "n = 0"),
+        ({"seed": -1}, "seed = -1"),
+        ({"sampling": "grid"}, "sampling = 'grid'"),
+        ({"backend": "dask"}, "backend = 'dask'"),
+    ],
+)
+def test_bad_input(kwargs: dict[str, object], message: str) -> None:
+    args: dict[str, object] = {
+        "system": FIG9,
+        "n": 4,
+        "dispersions": DISPERSIONS,
+        "seed": 1,
+        "t_span": (0.0, 1.0),
+        "progress": False,
+    }
+    args.update(kwargs)
+    with pytest.raises(ps.ParameterError, match=message):
+        ps.monte_carlo(**args)  # type: ignore[arg-type]
+    with pytest.raises(ps.ParameterError, match=r"std = 0\.0"):
+        ps.dist.Normal(1.0, 0.0)
+    with pytest.raises(ps.ParameterError, match=r"high = 1\.0"):
+        ps.dist.Uniform(2.0, 1.0)
