@@ -14,6 +14,7 @@ from . import aero, dist, events
 from ._core import __version__
 from ._errors import ParameterError, SimulationError
 from .batch import simulate_batch
+from .boundary import lambda_p_map, stability_boundary
 from .linear import (
     LINEAR_STATE_NAMES,
     GeneralSolution,
@@ -55,6 +56,7 @@ __all__ = [
     "events",
     "jacobian",
     "lambda_p",
+    "lambda_p_map",
     "linear_analysis",
     "monte_carlo",
     "paper_sample",
@@ -65,4 +67,5 @@ __all__ = [
     "roots_batch",
     "simulate",
     "simulate_batch",
+    "stability_boundary",
 ]
