@@ -63,7 +63,7 @@ def simulate_batch(
     Notes
     -----
     Only summaries are kept, so memory does not grow with the length of the runs. Ctrl-C
-    stops the batch between chunks of 64 runs.
+    stops the batch between chunks of 256 runs.
     """
     import pandas as pd
 

@@ -12,8 +12,8 @@ use crate::model::{Model, State, EULER};
 use crate::params::System;
 use crate::simulate::{Trajectory, DEFAULT_EULER_GUARD};
 
-/// Runs per parallel task: long enough to amortise scheduling, short enough to balance.
-const RUNS_PER_TASK: usize = 4;
+/// Runs per parallel task: one, since a run costs milliseconds and runs differ widely.
+const RUNS_PER_TASK: usize = 1;
 
 const TH1: usize = EULER[0] + 1;
 const TH3: usize = EULER[2] + 1;

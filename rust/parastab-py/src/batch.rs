@@ -11,8 +11,8 @@ use crate::error;
 use crate::linear::LinearErr;
 use crate::CoreSystem;
 
-/// Runs per detached chunk: a fraction of a second on two cores, so Ctrl-C is prompt.
-const SIGNAL_CHUNK: usize = 64;
+/// Runs per detached chunk: about half a second on two cores, so Ctrl-C is prompt.
+const SIGNAL_CHUNK: usize = 256;
 
 /// Summaries of runs i = 0..n of `systems[i]` from `y0[i]` (shape (n, 24)), as a dict of
 /// arrays (see `parastab.simulate_batch`).
