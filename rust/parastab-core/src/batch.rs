@@ -167,35 +167,9 @@ pub fn simulate_batch(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::aero::AeroModel;
     use crate::model::pitched_state;
-    use crate::params::{Froude, I1Convention, Ratios};
 
-    fn fig9() -> System {
-        let ratios = Ratios {
-            ct1: 1.0,
-            ct3: 0.5,
-            r_a: 1.0,
-            bm: 0.5,
-            bi: 0.2,
-            r1g: 0.05,
-            rd1: 0.5,
-            r21: 5.0,
-            ci1: 0.17,
-            r4t: 0.4,
-            r3t: 0.5,
-            rd3: 0.33,
-            ci3: 0.1,
-            froude: Froude::Value(19.7),
-            i1_convention: I1Convention::Paper,
-        };
-        System::new(
-            ratios.dimensionless().unwrap(),
-            AeroModel::polynomial(&[1.0, 2.5], &[1.0, -0.8]).unwrap(),
-            AeroModel::polynomial(&[1.0, 2.0], &[0.5, -0.4]).unwrap(),
-        )
-        .unwrap()
-    }
+    use crate::samples::fig9;
 
     #[test]
     fn five_degrees_holds_and_ten_diverges() {

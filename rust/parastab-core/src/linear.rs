@@ -1144,28 +1144,11 @@ pub fn collect_points<T>(results: Vec<Result<T, LinearError>>) -> Result<Vec<T>,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::{Froude, I1Convention};
 
     /// The paper's sample (Eqs. 32–33) with C_Nα1 = `cn1` and Fr = 19.7.
     fn sample(cn1: f64) -> SweepPoint {
         SweepPoint {
-            ratios: Ratios {
-                ct1: 1.0,
-                ct3: 0.5,
-                r_a: 1.0,
-                bm: 0.5,
-                bi: 0.2,
-                r1g: 0.05,
-                rd1: 0.5,
-                r21: 5.0,
-                ci1: 0.17,
-                r4t: 0.4,
-                r3t: 0.5,
-                rd3: 0.33,
-                ci3: 0.1,
-                froude: Froude::Value(19.7),
-                i1_convention: I1Convention::Paper,
-            },
+            ratios: crate::samples::paper_ratios(),
             cn_alpha1: cn1,
             cn_alpha3: 1.0,
         }

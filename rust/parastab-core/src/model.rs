@@ -432,34 +432,9 @@ pub fn pitched_state(theta: f64) -> State<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::{Froude, I1Convention, Ratios};
-
-    fn sample(aero: (AeroModel, AeroModel)) -> System {
-        let ratios = Ratios {
-            ct1: aero.0.ct0(),
-            ct3: aero.1.ct0(),
-            r_a: 1.0,
-            bm: 0.5,
-            bi: 0.2,
-            r1g: 0.05,
-            rd1: 0.5,
-            r21: 5.0,
-            ci1: 0.17,
-            r4t: 0.4,
-            r3t: 0.5,
-            rd3: 0.33,
-            ci3: 0.1,
-            froude: Froude::Value(19.7),
-            i1_convention: I1Convention::Paper,
-        };
-        System::new(ratios.dimensionless().unwrap(), aero.0, aero.1).unwrap()
-    }
 
     fn cubic() -> System {
-        sample((
-            AeroModel::polynomial(&[1.0, 2.5], &[1.0, -0.8]).unwrap(),
-            AeroModel::polynomial(&[1.0, 2.0], &[0.5, -0.4]).unwrap(),
-        ))
+        crate::samples::fig9()
     }
 
     #[test]

@@ -345,23 +345,7 @@ mod tests {
     use super::*;
 
     fn sample() -> Ratios {
-        Ratios {
-            ct1: 1.0,
-            ct3: 0.5,
-            r_a: 1.0,
-            bm: 0.5,
-            bi: 0.2,
-            r1g: 0.05,
-            rd1: 0.5,
-            r21: 5.0,
-            ci1: 0.17,
-            r4t: 0.4,
-            r3t: 0.5,
-            rd3: 0.33,
-            ci3: 0.1,
-            froude: Froude::Value(19.7),
-            i1_convention: I1Convention::Paper,
-        }
+        crate::samples::paper_ratios()
     }
 
     #[test]

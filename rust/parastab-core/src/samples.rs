@@ -1,6 +1,7 @@
 //! Sample problems with known answers, shared by the tests and the benches.
 //!
-//! Each implements [`OdeProblem`] and, where one exists, gives its exact solution.
+//! Each ODE implements [`OdeProblem`] and, where one exists, gives its exact solution;
+//! the paper's sample systems are here too.
 //!
 //! # References
 //!
@@ -9,7 +10,9 @@
 
 use nalgebra::SVector;
 
+use crate::aero::AeroModel;
 use crate::integrate::OdeProblem;
+use crate::params::{Froude, I1Convention, Ratios, System};
 
 /// Exponential decay y' = −λ y, with y(t) = y0 e^(−λ t).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,4 +107,50 @@ impl OdeProblem<4> for Arenstorf {
         dy[2] = y[0] + 2.0 * y[3] - mu1 * (y[0] + mu) / d1 - mu * (y[0] - mu1) / d2;
         dy[3] = y[1] - 2.0 * y[2] - mu1 * y[1] / d1 - mu * y[1] / d2;
     }
+}
+
+/// Wolf's sample system (Eqs. 32–33) as ratios, with Fr = 19.7 (model.md §4) and the
+/// printed i1 formula.
+pub fn paper_ratios() -> Ratios {
+    Ratios {
+        ct1: 1.0,
+        ct3: 0.5,
+        r_a: 1.0,
+        bm: 0.5,
+        bi: 0.2,
+        r1g: 0.05,
+        rd1: 0.5,
+        r21: 5.0,
+        ci1: 0.17,
+        r4t: 0.4,
+        r3t: 0.5,
+        rd3: 0.33,
+        ci3: 0.1,
+        froude: Froude::Value(19.7),
+        i1_convention: I1Convention::Paper,
+    }
+}
+
+/// The sample with linear coefficients (Eq. 28) and C_Nα1 = `cn_alpha1`: 0.1 is the
+/// paper's baseline, 1.0 its modified parachute (Eq. 34).
+pub fn paper_sample(cn_alpha1: f64) -> System {
+    let ratios = paper_ratios();
+    System::new(
+        ratios.dimensionless().expect("the paper's sample is valid"),
+        AeroModel::linear(cn_alpha1, ratios.ct1).expect("finite"),
+        AeroModel::linear(1.0, ratios.ct3).expect("finite"),
+    )
+    .expect("the paper's sample is valid")
+}
+
+/// The Fig. 9 system: the sample with the Eq. 36 coefficients (C_Nα1 = 1.0).
+pub fn fig9() -> System {
+    System::new(
+        paper_ratios()
+            .dimensionless()
+            .expect("the paper's sample is valid"),
+        AeroModel::polynomial(&[1.0, 2.5], &[1.0, -0.8]).expect("finite"),
+        AeroModel::polynomial(&[1.0, 2.0], &[0.5, -0.4]).expect("finite"),
+    )
+    .expect("the paper's sample is valid")
 }
