@@ -163,7 +163,7 @@ pub fn payload_position(system: &System, y: &State<f64>) -> Vector3<f64> {
 }
 
 fn event_function<'a>(
-    system: &'a System,
+    model: Model<'a>,
     kind: EventKind,
 ) -> impl FnMut(f64, &SVector<f64, N_STATES>) -> f64 + 'a {
     move |_t, y| match kind {
@@ -172,8 +172,8 @@ fn event_function<'a>(
             let total = (y[19].cos() * y[20].cos()).clamp(-1.0, 1.0).acos();
             EULER.iter().map(|&k| y[k + 1].abs()).fold(total, f64::max) - limit
         }
-        EventKind::RiserSlack => model::rhs(system, y).riser_force,
-        EventKind::Ground { altitude } => payload_position(system, y).z - altitude,
+        EventKind::RiserSlack => model.rhs(y).riser_force,
+        EventKind::Ground { altitude } => payload_position(model.system(), y).z - altitude,
     }
 }
 
@@ -257,10 +257,12 @@ pub fn simulate_with<'a>(
     }
     events.iter().try_for_each(check_event)?;
 
+    // Prepared once: the riser-slack event and the outputs evaluate the model too.
+    let prepared = Model::new(system);
     let mut integrator_events: Vec<Event<'_, N_STATES>> = events
         .iter()
         .map(|spec| {
-            let e = Event::new(event_function(system, spec.kind)).direction(spec.direction);
+            let e = Event::new(event_function(prepared, spec.kind)).direction(spec.direction);
             if spec.terminal {
                 e.terminal()
             } else {
@@ -280,9 +282,7 @@ pub fn simulate_with<'a>(
 
     let keep_steps = matches!(options.integrator.output, Output::Steps);
     let mut steps: Vec<(f64, State<f64>)> = Vec::new();
-    let mut problem = Trajectory {
-        model: Model::new(system),
-    };
+    let mut problem = Trajectory { model: prepared };
     let result = solve_with_observer(
         &mut problem,
         t_span,
@@ -322,10 +322,7 @@ pub fn simulate_with<'a>(
             )
         }
     };
-    let riser_force = y
-        .iter()
-        .map(|s| model::rhs(system, s).riser_force)
-        .collect();
+    let riser_force = y.iter().map(|s| prepared.rhs(s).riser_force).collect();
     let constraint_residual = y
         .iter()
         .map(|s| model::constraint_residual(system, s).amax())
