@@ -18,7 +18,7 @@ def test_summaries_match_single_runs() -> None:
     pitches = [1.0, 5.0, 8.0, 10.0, 12.0]
     systems = [FIG9, FIG9.replace(CNa1=1.2), FIG9, FIG9.replace(r1g=0.08), FIG9]
     y0 = np.array([ps.pitched_state(s, d) for s, d in zip(systems, pitches, strict=True)])
-    df = ps.simulate_batch(systems, (0.0, 300.0), y0, rtol=1e-8, atol=1e-10)
+    df = ps.simulate_batch(systems, (0.0, 300.0), y0, rtol=1e-8, atol=1e-10, simd=False)
     assert len(df) == 5
     for i, (s, d) in enumerate(zip(systems, pitches, strict=True)):
         one = ps.simulate(
@@ -46,12 +46,27 @@ def test_summaries_match_single_runs() -> None:
     # model.md §6 item 6: 5° holds, 10° diverges.
     assert not df.diverged[1 - 1] and df.diverged[3]
 
+    # The SIMD lanes integrate the same ODE with the same controller; only the rounding of
+    # sin, cos and atan2 differs (~1e-13 in f). At rtol 1e-8 over t* = 300 that moves the
+    # summaries by ~1e-9, so 1e-6 relative (with 1e-8 absolute near zero) is a safe bound
+    # that still catches any real difference, which would show at the 1e-8 tolerance scale.
+    lanes = ps.simulate_batch(systems, (0.0, 300.0), y0, rtol=1e-8, atol=1e-10, simd=True)
+    pd.testing.assert_series_equal(lanes.status, df.status)
+    pd.testing.assert_series_equal(lanes.diverged, df.diverged)
+    for column in df.columns.drop(["status", "diverged", "slack", "nfev"]):
+        np.testing.assert_allclose(lanes[column], df[column], rtol=1e-6, atol=1e-8, err_msg=column)
+    np.testing.assert_allclose(lanes.nfev, df.nfev, rtol=0.03)
 
-def test_results_do_not_depend_on_threads() -> None:
+
+@pytest.mark.parametrize("simd", [True, False])
+def test_results_do_not_depend_on_threads_or_companions(simd: bool) -> None:
     y0 = np.array([ps.pitched_state(FIG9, d) for d in np.linspace(0.5, 11.0, 12)])
-    one = ps.simulate_batch(FIG9, (0.0, 100.0), y0, n_threads=1)
-    two = ps.simulate_batch(FIG9, (0.0, 100.0), y0, n_threads=2)
+    one = ps.simulate_batch(FIG9, (0.0, 100.0), y0, n_threads=1, simd=simd)
+    two = ps.simulate_batch(FIG9, (0.0, 100.0), y0, n_threads=2, simd=simd)
     pd.testing.assert_frame_equal(one, two)
+    # A run's lanes companions change with the batch; its result must not.
+    alone = ps.simulate_batch(FIG9, (0.0, 100.0), y0[5], simd=simd)
+    pd.testing.assert_series_equal(alone.iloc[0], one.iloc[5], check_names=False)
     assert ps.simulate_batch(FIG9, (0.0, 1.0), np.empty((0, 24))).empty
 
 

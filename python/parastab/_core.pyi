@@ -120,4 +120,5 @@ def simulate_batch(
     divergence: float,
     euler_guard: float,
     n_threads: int | None,
+    simd: bool = True,
 ) -> dict[str, Any]: ...

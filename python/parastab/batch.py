@@ -32,6 +32,7 @@ def simulate_batch(
     divergence_deg: float = 60.0,
     euler_guard_deg: float = 89.0,
     n_threads: int | None = None,
+    simd: bool = True,
 ) -> pd.DataFrame:
     """Integrate many runs in parallel and keep one summary row per run.
 
@@ -51,6 +52,12 @@ def simulate_batch(
         Any |θj| reaching this stops the run before the Euler singularity.
     n_threads : int, optional
         Threads of the local pool; default all cores. Results do not depend on it.
+    simd : bool, default True
+        Integrate four runs at a time in SIMD lanes, each with its own step size, error
+        test and events; about 2.5 times the throughput of one run at a time. A run's
+        result does not depend on its companions. ``False`` uses the scalar integrator of
+        :func:`parastab.simulate`; the two differ by rounding only (libm's and the lanes'
+        sine, cosine and atan2), far inside the tolerance.
 
     Returns
     -------
@@ -118,6 +125,7 @@ def simulate_batch(
         math.radians(divergence),
         math.radians(guard),
         _threads(n_threads),
+        bool(simd),
     )
     final = out.pop("final_theta")
     frame: pd.DataFrame = pd.DataFrame(

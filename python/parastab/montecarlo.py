@@ -132,6 +132,7 @@ def monte_carlo(
     backend: Literal["local"] = "local",
     progress: bool = True,
     chunk_size: int = 512,
+    simd: bool = True,
 ) -> MonteCarloResult:
     """Disperse inputs, run the nonlinear model for each sample, and summarise.
 
@@ -162,6 +163,8 @@ def monte_carlo(
         Show a tqdm progress bar.
     chunk_size : int
         Samples per call into Rust; memory holds one chunk's systems at a time.
+    simd : bool, default True
+        Run four samples at a time in SIMD lanes (see :func:`parastab.simulate_batch`).
 
     Returns
     -------
@@ -225,6 +228,7 @@ def monte_carlo(
                 atol=atol,
                 divergence_deg=divergence_deg,
                 n_threads=n_threads,
+                simd=simd,
             )
             inputs = pd.DataFrame({k: v[start:stop] for k, v in columns.items()})
             inputs.insert(0, "sample", np.arange(start, stop))

@@ -6,6 +6,8 @@
 
 use rayon::prelude::*;
 
+use crate::ensemble::summarise_lanes;
+use crate::error::ParamError;
 use crate::integrate::{solve_with_observer, Direction, Event, Options, Output, Status};
 use crate::linear::{run_on_pool, thread_count, LinearError};
 use crate::model::{Model, State, EULER};
@@ -14,6 +16,10 @@ use crate::simulate::{Trajectory, DEFAULT_EULER_GUARD};
 
 /// Runs per parallel task: one, since a run costs milliseconds and runs differ widely.
 const RUNS_PER_TASK: usize = 1;
+
+/// Runs per parallel task in SIMD lanes: enough that lanes refill from a queue and seldom
+/// idle at its end, few enough that threads share the work evenly.
+const RUNS_PER_LANE_TASK: usize = 32;
 
 const TH1: usize = EULER[0] + 1;
 const TH3: usize = EULER[2] + 1;
@@ -58,6 +64,72 @@ pub struct BatchOptions {
     pub divergence: f64,
     /// |θj| at which a run stops before the Euler singularity, radians.
     pub euler_guard: f64,
+    /// Integrate four runs at a time in SIMD lanes ([`crate::ensemble`]); otherwise one
+    /// at a time with the scalar integrator.
+    pub simd: bool,
+}
+
+impl BatchOptions {
+    /// Check every setting, naming the first one out of range.
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError`] for a non-finite or reversed span, rtol ≤ 0, atol < 0, max_steps = 0,
+    /// or thresholds outside (0, π/2).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let (t0, tf) = self.t_span;
+        for (name, value) in [("t_span[0]", t0), ("t_span[1]", tf)] {
+            if !value.is_finite() {
+                return Err(ParamError::NotFinite {
+                    name: name.to_owned(),
+                    value,
+                });
+            }
+        }
+        let range = |name: &str, value: f64, ok: bool, range: &str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(ParamError::OutOfRange {
+                    name: name.to_owned(),
+                    value,
+                    range: range.to_owned(),
+                })
+            }
+        };
+        range("t_span[1]", tf, tf > t0, "> t_span[0]")?;
+        range(
+            "rtol",
+            self.rtol,
+            self.rtol > 0.0 && self.rtol.is_finite(),
+            "finite and > 0",
+        )?;
+        range(
+            "atol",
+            self.atol,
+            self.atol >= 0.0 && self.atol.is_finite(),
+            "finite and >= 0",
+        )?;
+        range(
+            "max_steps",
+            self.max_steps as f64,
+            self.max_steps > 0,
+            ">= 1",
+        )?;
+        let quarter = std::f64::consts::FRAC_PI_2;
+        range(
+            "divergence",
+            self.divergence,
+            self.divergence > 0.0 && self.divergence < quarter,
+            "(0, π/2) radians",
+        )?;
+        range(
+            "euler_guard",
+            self.euler_guard,
+            self.euler_guard > 0.0 && self.euler_guard < quarter,
+            "(0, π/2) radians",
+        )
+    }
 }
 
 impl Default for BatchOptions {
@@ -69,6 +141,7 @@ impl Default for BatchOptions {
             max_steps: 100_000,
             divergence: 60f64.to_radians(),
             euler_guard: DEFAULT_EULER_GUARD,
+            simd: true,
         }
     }
 }
@@ -147,20 +220,28 @@ pub fn summarise(system: &System, y0: &State<f64>, options: &BatchOptions) -> Ru
 ///
 /// # Errors
 ///
-/// [`LinearError::Param`] for `n_threads = Some(0)`, [`LinearError::ThreadPool`] if the
-/// pool cannot be built. A run that fails reports status −1 instead.
+/// [`LinearError::Param`] for invalid `options` or `n_threads = Some(0)`,
+/// [`LinearError::ThreadPool`] if the pool cannot be built. A run that fails reports
+/// status −1 instead.
 pub fn simulate_batch(
     runs: &[(&System, State<f64>)],
     options: &BatchOptions,
     n_threads: Option<usize>,
 ) -> Result<Vec<RunSummary>, LinearError> {
+    options.validate()?;
     let threads = thread_count(n_threads)?;
     let threads = threads.min(runs.len().max(1));
     run_on_pool(threads, || {
-        runs.par_iter()
-            .with_min_len(RUNS_PER_TASK)
-            .map(|(system, y0)| summarise(system, y0, options))
-            .collect()
+        if options.simd {
+            runs.par_chunks(RUNS_PER_LANE_TASK)
+                .flat_map_iter(|chunk| summarise_lanes(chunk, options))
+                .collect()
+        } else {
+            runs.par_iter()
+                .with_min_len(RUNS_PER_TASK)
+                .map(|(system, y0)| summarise(system, y0, options))
+                .collect()
+        }
     })
 }
 

@@ -46,52 +46,52 @@ use crate::error::ParamError;
 // The Dormand–Prince 5(4) tableau (Hairer I, Table II.5.2), named as in `dopri5.f`: nodes
 // cᵢ, stage weights aᵢⱼ (the 7th row is also the 5th-order solution, which makes the method
 // FSAL), error weights eᵢ = bᵢ − b̂ᵢ, and Shampine's dense-output weights dᵢ.
-const C2: f64 = 0.2;
-const C3: f64 = 0.3;
-const C4: f64 = 0.8;
-const C5: f64 = 8.0 / 9.0;
-const A21: f64 = 0.2;
-const A31: f64 = 3.0 / 40.0;
-const A32: f64 = 9.0 / 40.0;
-const A41: f64 = 44.0 / 45.0;
-const A42: f64 = -56.0 / 15.0;
-const A43: f64 = 32.0 / 9.0;
-const A51: f64 = 19372.0 / 6561.0;
-const A52: f64 = -25360.0 / 2187.0;
-const A53: f64 = 64448.0 / 6561.0;
-const A54: f64 = -212.0 / 729.0;
-const A61: f64 = 9017.0 / 3168.0;
-const A62: f64 = -355.0 / 33.0;
-const A63: f64 = 46732.0 / 5247.0;
-const A64: f64 = 49.0 / 176.0;
-const A65: f64 = -5103.0 / 18656.0;
-const A71: f64 = 35.0 / 384.0;
-const A73: f64 = 500.0 / 1113.0;
-const A74: f64 = 125.0 / 192.0;
-const A75: f64 = -2187.0 / 6784.0;
-const A76: f64 = 11.0 / 84.0;
-const E1: f64 = 71.0 / 57600.0;
-const E3: f64 = -71.0 / 16695.0;
-const E4: f64 = 71.0 / 1920.0;
-const E5: f64 = -17253.0 / 339200.0;
-const E6: f64 = 22.0 / 525.0;
-const E7: f64 = -1.0 / 40.0;
-const D1: f64 = -12715105075.0 / 11282082432.0;
-const D3: f64 = 87487479700.0 / 32700410799.0;
-const D4: f64 = -10690763975.0 / 1880347072.0;
-const D5: f64 = 701980252875.0 / 199316789632.0;
-const D6: f64 = -1453857185.0 / 822651844.0;
-const D7: f64 = 69997945.0 / 29380423.0;
+pub(crate) const C2: f64 = 0.2;
+pub(crate) const C3: f64 = 0.3;
+pub(crate) const C4: f64 = 0.8;
+pub(crate) const C5: f64 = 8.0 / 9.0;
+pub(crate) const A21: f64 = 0.2;
+pub(crate) const A31: f64 = 3.0 / 40.0;
+pub(crate) const A32: f64 = 9.0 / 40.0;
+pub(crate) const A41: f64 = 44.0 / 45.0;
+pub(crate) const A42: f64 = -56.0 / 15.0;
+pub(crate) const A43: f64 = 32.0 / 9.0;
+pub(crate) const A51: f64 = 19372.0 / 6561.0;
+pub(crate) const A52: f64 = -25360.0 / 2187.0;
+pub(crate) const A53: f64 = 64448.0 / 6561.0;
+pub(crate) const A54: f64 = -212.0 / 729.0;
+pub(crate) const A61: f64 = 9017.0 / 3168.0;
+pub(crate) const A62: f64 = -355.0 / 33.0;
+pub(crate) const A63: f64 = 46732.0 / 5247.0;
+pub(crate) const A64: f64 = 49.0 / 176.0;
+pub(crate) const A65: f64 = -5103.0 / 18656.0;
+pub(crate) const A71: f64 = 35.0 / 384.0;
+pub(crate) const A73: f64 = 500.0 / 1113.0;
+pub(crate) const A74: f64 = 125.0 / 192.0;
+pub(crate) const A75: f64 = -2187.0 / 6784.0;
+pub(crate) const A76: f64 = 11.0 / 84.0;
+pub(crate) const E1: f64 = 71.0 / 57600.0;
+pub(crate) const E3: f64 = -71.0 / 16695.0;
+pub(crate) const E4: f64 = 71.0 / 1920.0;
+pub(crate) const E5: f64 = -17253.0 / 339200.0;
+pub(crate) const E6: f64 = 22.0 / 525.0;
+pub(crate) const E7: f64 = -1.0 / 40.0;
+pub(crate) const D1: f64 = -12715105075.0 / 11282082432.0;
+pub(crate) const D3: f64 = 87487479700.0 / 32700410799.0;
+pub(crate) const D4: f64 = -10690763975.0 / 1880347072.0;
+pub(crate) const D5: f64 = 701980252875.0 / 199316789632.0;
+pub(crate) const D6: f64 = -1453857185.0 / 822651844.0;
+pub(crate) const D7: f64 = 69997945.0 / 29380423.0;
 
 /// Unit roundoff of `dopri5.f` (`UROUND`), used only by the step-size underflow test.
-const UROUND: f64 = 2.3e-16;
+pub(crate) const UROUND: f64 = 2.3e-16;
 
 /// Order of the propagated solution, for `hinit`.
-const ORDER: i32 = 5;
+pub(crate) const ORDER: i32 = 5;
 
 /// Consecutive trial steps with non-finite values tolerated, each 1/fac_min shorter, before
 /// the solver blames the problem rather than the step: 0.2³⁰ ≈ 1e-21.
-const MAX_NONFINITE_RETRIES: u32 = 30;
+pub(crate) const MAX_NONFINITE_RETRIES: u32 = 30;
 
 /// Brent iterations allowed; it needs about 10 for a smooth root to a few ulps.
 const MAX_ROOT_ITERATIONS: usize = 200;
@@ -263,7 +263,7 @@ impl Direction {
     ///
     /// A root must lie in (t_old, t_new]: a zero at the step's start was the previous step's
     /// (or is the initial state, which never counts).
-    fn crosses(self, g_old: f64, g_new: f64) -> bool {
+    pub(crate) fn crosses(self, g_old: f64, g_new: f64) -> bool {
         let rising = g_old < 0.0 && g_new >= 0.0;
         let falling = g_old > 0.0 && g_new <= 0.0;
         match self {
@@ -368,14 +368,14 @@ pub struct Stats {
 /// y(t) ≈ c0 + s (c1 + s1 (c2 + s (c3 + s1 c4))), where c0 = y_old, c1 = y_new − y_old,
 /// c2 = h f_old − c1, c3 = c1 − h f_new − c2 and c4 = h Σ dᵢ kᵢ (Hairer I, §II.6).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct DenseStep<const N: usize> {
+pub(crate) struct DenseStep<const N: usize> {
     t_old: f64,
     h: f64,
     c: [SVector<f64, N>; 5],
 }
 
 impl<const N: usize> DenseStep<N> {
-    fn new(
+    pub(crate) fn new(
         t_old: f64,
         h: f64,
         y_old: &SVector<f64, N>,
@@ -413,7 +413,7 @@ impl<const N: usize> DenseStep<N> {
     }
 
     #[inline]
-    fn eval(&self, t: f64) -> SVector<f64, N> {
+    pub(crate) fn eval(&self, t: f64) -> SVector<f64, N> {
         let s = (t - self.t_old) / self.h;
         let s1 = 1.0 - s;
         let [c0, c1, c2, c3, c4] = self.c.each_ref().map(array);
@@ -887,14 +887,14 @@ where
 ///
 /// k1 = f(t, y) is the caller's (FSAL); k2..k7 are the other stages, k7 = f(t + h, y_new).
 #[derive(Debug, Clone, Copy)]
-struct Stages<const N: usize> {
-    k2: SVector<f64, N>,
-    k3: SVector<f64, N>,
-    k4: SVector<f64, N>,
-    k5: SVector<f64, N>,
-    k6: SVector<f64, N>,
-    k7: SVector<f64, N>,
-    y_new: SVector<f64, N>,
+pub(crate) struct Stages<const N: usize> {
+    pub(crate) k2: SVector<f64, N>,
+    pub(crate) k3: SVector<f64, N>,
+    pub(crate) k4: SVector<f64, N>,
+    pub(crate) k5: SVector<f64, N>,
+    pub(crate) k6: SVector<f64, N>,
+    pub(crate) k7: SVector<f64, N>,
+    pub(crate) y_new: SVector<f64, N>,
 }
 
 impl<const N: usize> Default for Stages<N> {
@@ -1052,7 +1052,7 @@ fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
 /// An explicit Euler step of h0 = 0.01 ‖y0‖/‖f0‖ estimates the second derivative; then
 /// h = min(100 h0, (0.01 / max(‖f0‖, ‖y''‖))^(1/5), hmax). The norms are weighted by
 /// atol + rtol |y0| and, as in the Fortran, not divided by N. Costs one evaluation.
-fn initial_step<P: OdeProblem<N>, const N: usize>(
+pub(crate) fn initial_step<P: OdeProblem<N>, const N: usize>(
     problem: &mut P,
     t: f64,
     y: &SVector<f64, N>,
@@ -1108,7 +1108,7 @@ fn initial_step<P: OdeProblem<N>, const N: usize>(
 ///
 /// Brent (1973), ch. 4; G. E. Forsythe, M. A. Malcolm, C. B. Moler, *Computer Methods for
 /// Mathematical Computations*, Prentice-Hall, 1977, `zeroin`.
-fn brent(mut f: impl FnMut(f64) -> f64, a: f64, fa: f64, b: f64, fb: f64) -> f64 {
+pub(crate) fn brent(mut f: impl FnMut(f64) -> f64, a: f64, fa: f64, b: f64, fb: f64) -> f64 {
     let xtol = 4.0 * f64::EPSILON * a.abs().max(b.abs());
     let (mut a, mut fa, mut b, mut fb) = (a, fa, b, fb);
     let (mut c, mut fc) = (a, fa);

@@ -17,6 +17,7 @@
 
 pub mod aero;
 pub mod batch;
+pub mod ensemble;
 pub mod error;
 pub mod integrate;
 pub mod linear;

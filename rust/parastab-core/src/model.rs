@@ -76,7 +76,21 @@ macro_rules! simba_model_scalar {
     )*};
 }
 
-simba_model_scalar!(Dual64, WideF64x4);
+simba_model_scalar!(Dual64);
+
+/// Lanes use `wide`'s vectorised sine, cosine and atan2 (simba's atan2 goes lane by lane
+/// through the system library).
+impl ModelScalar for WideF64x4 {
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.0.sin_cos();
+        (Self(s), Self(c))
+    }
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        Self(self.0.atan2(x.0))
+    }
+}
 
 /// Direction cosines B (body to Earth axes) from Euler angles ψ, θ, φ (Eq. 2, corrected).
 pub fn direction_cosines<T>(psi: T, theta: T, phi: T) -> Matrix3<T>
@@ -147,6 +161,36 @@ where
     T: ModelScalar,
     T::Element: RealField + Copy,
 {
+    aero_force_with(model, convert(ct0), u, v, w)
+}
+
+/// The coefficients of one body's aerodynamic model, in the scalar of evaluation.
+pub(crate) trait Aerodynamics<T> {
+    /// (C_N(α)/α, C_T(α)), given α and α².
+    fn coefficients(&self, alpha: T, alpha2: T) -> (T, T);
+}
+
+impl<T> Aerodynamics<T> for AeroModel
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
+    #[inline]
+    fn coefficients(&self, alpha: T, alpha2: T) -> (T, T) {
+        (
+            self.cn_over_alpha_generic(alpha, alpha2),
+            self.ct_generic(alpha, alpha2),
+        )
+    }
+}
+
+/// [`aero_force_shifted`] for any [`Aerodynamics`], C_T(0) given in the same scalar.
+pub(crate) fn aero_force_with<T, A>(model: &A, ct0: T, u: T, v: T, w: T) -> Vector3<T>
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+    A: Aerodynamics<T> + ?Sized,
+{
     let zero = T::zero();
     let one = T::one();
     let s2 = u * u + v * v;
@@ -170,7 +214,7 @@ where
         .select(series, alpha_general)
         .select(lateral, alpha_axis);
     let alpha2 = (s2 * ratio_series * ratio_series).select(series, alpha * alpha);
-    let cn_over_alpha = model.cn_over_alpha_generic(alpha, alpha2);
+    let (cn_over_alpha, ct) = model.coefficients(alpha, alpha2);
     // Near the axis (C_N/α)(α/s) c² multiplies (u, v); elsewhere C_N c² multiplies the unit
     // direction (u/s, v/s), which stays right as α → π with C_N(π) ≠ 0.
     let s_safe = s.select(lateral, one);
@@ -178,8 +222,7 @@ where
         series,
         (cn_over_alpha * alpha * c2 / s_safe).select(lateral, zero),
     );
-    let ct0: T = convert(ct0);
-    let dct = model.ct_generic(alpha, alpha2) - ct0;
+    let dct = ct - ct0;
     let axial = -(dct * c2 + ct0 * (s2 + (w - one) * (w + one)));
     Vector3::new(-per_speed * u, -per_speed * v, axial)
 }
@@ -224,28 +267,25 @@ where
     Model::new(system).rhs(y)
 }
 
-/// A system prepared for repeated evaluation: the per-system constants of [`rhs`] computed
-/// once. Integrators hold one of these.
-#[derive(Debug, Clone, Copy)]
-pub struct Model<'a> {
-    system: &'a System,
-    r: [f64; 5],
-    inv_mass: [f64; 2],
-    inv_inertia: [f64; 2],
-    inv_r2: f64,
-    weight: [f64; 2],
-    ct0: [f64; 2],
-    f0: f64,
-    imbalance: f64,
+/// The per-system constants of [`rhs`], in the scalar of evaluation: one value, or one
+/// per SIMD lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Constants<T> {
+    r: [T; 5],
+    inv_mass: [T; 2],
+    inv_inertia: [T; 2],
+    inv_r2: T,
+    weight: [T; 2],
+    ct0: [T; 2],
+    f0: T,
+    imbalance: T,
 }
 
-impl<'a> Model<'a> {
-    /// Prepare `system`.
-    pub fn new(system: &'a System) -> Self {
+impl Constants<f64> {
+    pub(crate) fn new(system: &System) -> Self {
         let d = &system.params;
         let ct0 = [system.parachute.ct0(), system.payload.ct0()];
         Self {
-            system,
             r: [d.r1, d.r2, d.r3, d.r4, d.r_a],
             // Reciprocals: multiplications are cheaper than divisions.
             inv_mass: [1.0 / (d.k1 * d.r1), 1.0 / (d.k3 * d.r3 * d.r_a)],
@@ -260,6 +300,57 @@ impl<'a> Model<'a> {
             imbalance: (d.r1g + d.r3g) * d.ct0 - (ct0[0] + d.r_a * ct0[1]),
         }
     }
+}
+
+impl<T: Copy> Constants<T> {
+    /// Every constant through `f`.
+    pub(crate) fn map<U>(&self, f: impl Fn(T) -> U) -> Constants<U> {
+        Constants {
+            r: self.r.map(&f),
+            inv_mass: self.inv_mass.map(&f),
+            inv_inertia: self.inv_inertia.map(&f),
+            inv_r2: f(self.inv_r2),
+            weight: self.weight.map(&f),
+            ct0: self.ct0.map(&f),
+            f0: f(self.f0),
+            imbalance: f(self.imbalance),
+        }
+    }
+
+    /// `f(mine, theirs)` for every pair of corresponding constants.
+    pub(crate) fn update<U: Copy>(&mut self, other: &Constants<U>, mut f: impl FnMut(&mut T, U)) {
+        let pairs = self.r.iter_mut().zip(other.r);
+        let pairs = pairs.chain(self.inv_mass.iter_mut().zip(other.inv_mass));
+        let pairs = pairs.chain(self.inv_inertia.iter_mut().zip(other.inv_inertia));
+        let pairs = pairs.chain(self.weight.iter_mut().zip(other.weight));
+        let pairs = pairs.chain(self.ct0.iter_mut().zip(other.ct0));
+        let pairs = pairs.chain([
+            (&mut self.inv_r2, other.inv_r2),
+            (&mut self.f0, other.f0),
+            (&mut self.imbalance, other.imbalance),
+        ]);
+        for (mine, theirs) in pairs {
+            f(mine, theirs);
+        }
+    }
+}
+
+/// A system prepared for repeated evaluation: the per-system constants of [`rhs`] computed
+/// once. Integrators hold one of these.
+#[derive(Debug, Clone, Copy)]
+pub struct Model<'a> {
+    system: &'a System,
+    constants: Constants<f64>,
+}
+
+impl<'a> Model<'a> {
+    /// Prepare `system`.
+    pub fn new(system: &'a System) -> Self {
+        Self {
+            system,
+            constants: Constants::new(system),
+        }
+    }
 
     /// The system it evaluates.
     pub fn system(&self) -> &'a System {
@@ -272,93 +363,107 @@ impl<'a> Model<'a> {
         T: ModelScalar,
         T::Element: RealField + Copy,
     {
-        let system = self.system;
-        let c = |x: f64| -> T { convert(x) };
-        let [r1, r2, r3, r4, ra] = self.r.map(c);
-        let [inv_m1, inv_m3] = self.inv_mass.map(c);
-        let [inv_j1, inv_j3] = self.inv_inertia.map(c);
-        let inv_r2 = c(self.inv_r2);
-        let [w1g, w3g] = self.weight.map(c);
-        let [ct1_0, ct3_0] = self.ct0;
-        let imbalance = c(self.imbalance);
-        let (f0, one) = (c(self.f0), T::one());
+        let constants = self.constants.map(|x| -> T { convert(x) });
+        evaluate(&constants, &self.system.parachute, &self.system.payload, y)
+    }
+}
 
-        let (u1, v1, w1, u3, v3, w3) = (y[0], y[1], y[2], y[3], y[4], y[5]);
-        let (p1, q1, p2, q2, p3, q3) = (y[6], y[7], y[8], y[9], y[10], y[11]);
-        let att = [
-            Attitude::new(y[12], y[13], y[14]),
-            Attitude::new(y[15], y[16], y[17]),
-            Attitude::new(y[18], y[19], y[20]),
-        ];
-        let (b1, b2, b3) = (&att[0].b, &att[1].b, &att[2].b);
-        let riser_axis = b2.column(2).into_owned();
-        let br = b1.tr_mul(&riser_axis); // Eq. 5
-        let bs = b3.tr_mul(&riser_axis); // Eq. 7
+/// [`rhs`] from prepared constants and aerodynamic models, in any scalar: the one body of
+/// the equations that every [`Model`] and SIMD ensemble runs.
+#[inline]
+pub(crate) fn evaluate<T, A>(
+    constants: &Constants<T>,
+    parachute: &A,
+    payload: &A,
+    y: &State<T>,
+) -> Derivative<T>
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+    A: Aerodynamics<T> + ?Sized,
+{
+    let k = constants;
+    let [r1, r2, r3, r4, ra] = k.r;
+    let [inv_m1, inv_m3] = k.inv_mass;
+    let [inv_j1, inv_j3] = k.inv_inertia;
+    let inv_r2 = k.inv_r2;
+    let [w1g, w3g] = k.weight;
+    let [ct1_0, ct3_0] = k.ct0;
+    let imbalance = k.imbalance;
+    let (f0, one) = (k.f0, T::one());
+    let (u1, v1, w1, u3, v3, w3) = (y[0], y[1], y[2], y[3], y[4], y[5]);
+    let (p1, q1, p2, q2, p3, q3) = (y[6], y[7], y[8], y[9], y[10], y[11]);
+    let att = [
+        Attitude::new(y[12], y[13], y[14]),
+        Attitude::new(y[15], y[16], y[17]),
+        Attitude::new(y[18], y[19], y[20]),
+    ];
+    let (b1, b2, b3) = (&att[0].b, &att[1].b, &att[2].b);
+    let riser_axis = b2.column(2).into_owned();
+    let br = b1.tr_mul(&riser_axis); // Eq. 5
+    let bs = b3.tr_mul(&riser_axis); // Eq. 7
 
-        let fa1 = aero_force_shifted(&system.parachute, ct1_0, u1, v1, w1);
-        // The payload's air velocity is taken at its centre of pressure, +r4 along z3.
-        let fa3 = aero_force_shifted(&system.payload, ct3_0, u3 + r4 * q3, v3 - r4 * p3, w3) * ra;
+    let fa1 = aero_force_with(parachute, ct1_0, u1, v1, w1);
+    // The payload's air velocity is taken at its centre of pressure, +r4 along z3.
+    let fa3 = aero_force_with(payload, ct3_0, u3 + r4 * q3, v3 - r4 * p3, w3) * ra;
 
-        // Accelerations with φ = 0 (suffix _0) and per unit φ (suffix _f).
-        let load1 = Vector3::new(
-            fa1.x + w1g * b1[(2, 0)] + f0 * br.x,
-            fa1.y + w1g * b1[(2, 1)] + f0 * br.y,
-            fa1.z + w1g * (b1[(2, 2)] - one) + f0 * (br.z - one),
-        );
-        let acc1_0 = load1 * inv_m1 + Vector3::new(-q1 * w1, p1 * w1, q1 * u1 - p1 * v1);
-        let acc1_f = br * inv_m1;
-        let (dp1_0, dq1_0) = (-f0 * br.y * inv_j1, f0 * br.x * inv_j1);
-        let (dp1_f, dq1_f) = (-br.y * inv_j1, br.x * inv_j1);
-        let load3 = Vector3::new(
-            fa3.x + w3g * b3[(2, 0)] - f0 * bs.x,
-            fa3.y + w3g * b3[(2, 1)] - f0 * bs.y,
-            fa3.z + w3g * (b3[(2, 2)] - one) - f0 * (bs.z - one) + imbalance,
-        );
-        let acc3_0 = load3 * inv_m3 + Vector3::new(-q3 * w3, p3 * w3, q3 * u3 - p3 * v3);
-        let acc3_f = -bs * inv_m3;
-        let dp3_0 = (-r3 * f0 * bs.y - r4 * fa3.y) * inv_j3;
-        let dq3_0 = (r3 * f0 * bs.x + r4 * fa3.x) * inv_j3;
-        let (dp3_f, dq3_f) = (-r3 * bs.y * inv_j3, r3 * bs.x * inv_j3);
+    // Accelerations with φ = 0 (suffix _0) and per unit φ (suffix _f).
+    let load1 = Vector3::new(
+        fa1.x + w1g * b1[(2, 0)] + f0 * br.x,
+        fa1.y + w1g * b1[(2, 1)] + f0 * br.y,
+        fa1.z + w1g * (b1[(2, 2)] - one) + f0 * (br.z - one),
+    );
+    let acc1_0 = load1 * inv_m1 + Vector3::new(-q1 * w1, p1 * w1, q1 * u1 - p1 * v1);
+    let acc1_f = br * inv_m1;
+    let (dp1_0, dq1_0) = (-f0 * br.y * inv_j1, f0 * br.x * inv_j1);
+    let (dp1_f, dq1_f) = (-br.y * inv_j1, br.x * inv_j1);
+    let load3 = Vector3::new(
+        fa3.x + w3g * b3[(2, 0)] - f0 * bs.x,
+        fa3.y + w3g * b3[(2, 1)] - f0 * bs.y,
+        fa3.z + w3g * (b3[(2, 2)] - one) - f0 * (bs.z - one) + imbalance,
+    );
+    let acc3_0 = load3 * inv_m3 + Vector3::new(-q3 * w3, p3 * w3, q3 * u3 - p3 * v3);
+    let acc3_f = -bs * inv_m3;
+    let dp3_0 = (-r3 * f0 * bs.y - r4 * fa3.y) * inv_j3;
+    let dq3_0 = (r3 * f0 * bs.x + r4 * fa3.x) * inv_j3;
+    let (dp3_f, dq3_f) = (-r3 * bs.y * inv_j3, r3 * bs.x * inv_j3);
 
-        // Riser-end accelerations: d/dt of a1 = (u1 + r1 q1, v1 − r1 p1, w1) and of a3.
-        let a1 = Vector3::new(u1 + r1 * q1, v1 - r1 * p1, w1);
-        let a3 = Vector3::new(u3 - r3 * q3, v3 + r3 * p3, w3);
-        let zero = T::zero();
-        let end1_0 =
-            acc1_0 + Vector3::new(r1 * dq1_0, -r1 * dp1_0, zero) + omega_cross(p1, q1, &a1);
-        let end1_f = acc1_f + Vector3::new(r1 * dq1_f, -r1 * dp1_f, zero);
-        let end3_0 =
-            acc3_0 + Vector3::new(-r3 * dq3_0, r3 * dp3_0, zero) + omega_cross(p3, q3, &a3);
-        let end3_f = acc3_f + Vector3::new(-r3 * dq3_f, r3 * dp3_f, zero);
+    // Riser-end accelerations: d/dt of a1 = (u1 + r1 q1, v1 − r1 p1, w1) and of a3.
+    let a1 = Vector3::new(u1 + r1 * q1, v1 - r1 * p1, w1);
+    let a3 = Vector3::new(u3 - r3 * q3, v3 + r3 * p3, w3);
+    let zero = T::zero();
+    let end1_0 = acc1_0 + Vector3::new(r1 * dq1_0, -r1 * dp1_0, zero) + omega_cross(p1, q1, &a1);
+    let end1_f = acc1_f + Vector3::new(r1 * dq1_f, -r1 * dp1_f, zero);
+    let end3_0 = acc3_0 + Vector3::new(-r3 * dq3_0, r3 * dp3_0, zero) + omega_cross(p3, q3, &a3);
+    let end3_f = acc3_f + Vector3::new(-r3 * dq3_f, r3 * dp3_f, zero);
 
-        // B²(r2 q2', −r2 p2', −r2(p2²+q2²)) = B³ end3 − B¹ end1, in riser axes.
-        let known = b2.tr_mul(&(b3 * end3_0 - b1 * end1_0));
-        let per_f = b2.tr_mul(&(b3 * end3_f - b1 * end1_f));
-        let phi = -(known.z + r2 * (p2 * p2 + q2 * q2)) / per_f.z;
-        let dq2 = (known.x + per_f.x * phi) * inv_r2;
-        let dp2 = -(known.y + per_f.y * phi) * inv_r2;
+    // B²(r2 q2', −r2 p2', −r2(p2²+q2²)) = B³ end3 − B¹ end1, in riser axes.
+    let known = b2.tr_mul(&(b3 * end3_0 - b1 * end1_0));
+    let per_f = b2.tr_mul(&(b3 * end3_f - b1 * end1_f));
+    let phi = -(known.z + r2 * (p2 * p2 + q2 * q2)) / per_f.z;
+    let dq2 = (known.x + per_f.x * phi) * inv_r2;
+    let dp2 = -(known.y + per_f.y * phi) * inv_r2;
 
-        let mut dy = State::<T>::zeros();
-        dy.fixed_rows_mut::<3>(0)
-            .copy_from(&(acc1_0 + acc1_f * phi));
-        dy.fixed_rows_mut::<3>(3)
-            .copy_from(&(acc3_0 + acc3_f * phi));
-        dy[6] = dp1_0 + dp1_f * phi;
-        dy[7] = dq1_0 + dq1_f * phi;
-        dy[8] = dp2;
-        dy[9] = dq2;
-        dy[10] = dp3_0 + dp3_f * phi;
-        dy[11] = dq3_0 + dq3_f * phi;
-        for (j, (p, q)) in [(p1, q1), (p2, q2), (p3, q3)].into_iter().enumerate() {
-            let k = EULER[j];
-            (dy[k], dy[k + 1], dy[k + 2]) = att[j].euler_rates(p, q);
-        }
-        let velocity = b1 * Vector3::new(u1, v1, w1); // Eq. 1
-        dy.fixed_rows_mut::<3>(N_DYNAMIC).copy_from(&velocity);
-        Derivative {
-            dy,
-            riser_force: f0 + phi,
-        }
+    let mut dy = State::<T>::zeros();
+    dy.fixed_rows_mut::<3>(0)
+        .copy_from(&(acc1_0 + acc1_f * phi));
+    dy.fixed_rows_mut::<3>(3)
+        .copy_from(&(acc3_0 + acc3_f * phi));
+    dy[6] = dp1_0 + dp1_f * phi;
+    dy[7] = dq1_0 + dq1_f * phi;
+    dy[8] = dp2;
+    dy[9] = dq2;
+    dy[10] = dp3_0 + dp3_f * phi;
+    dy[11] = dq3_0 + dq3_f * phi;
+    for (j, (p, q)) in [(p1, q1), (p2, q2), (p3, q3)].into_iter().enumerate() {
+        let k = EULER[j];
+        (dy[k], dy[k + 1], dy[k + 2]) = att[j].euler_rates(p, q);
+    }
+    let velocity = b1 * Vector3::new(u1, v1, w1); // Eq. 1
+    dy.fixed_rows_mut::<3>(N_DYNAMIC).copy_from(&velocity);
+    Derivative {
+        dy,
+        riser_force: f0 + phi,
     }
 }
 

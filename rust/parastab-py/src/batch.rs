@@ -17,7 +17,7 @@ const SIGNAL_CHUNK: usize = 256;
 /// Summaries of runs i = 0..n of `systems[i]` from `y0[i]` (shape (n, 24)), as a dict of
 /// arrays (see `parastab.simulate_batch`).
 #[pyfunction]
-#[pyo3(signature = (systems, y0, t0, tf, rtol, atol, max_steps, divergence, euler_guard, n_threads))]
+#[pyo3(signature = (systems, y0, t0, tf, rtol, atol, max_steps, divergence, euler_guard, n_threads, simd = true))]
 pub fn simulate_batch<'py>(
     py: Python<'py>,
     systems: Vec<PyRef<'py, CoreSystem>>,
@@ -30,6 +30,7 @@ pub fn simulate_batch<'py>(
     divergence: f64,
     euler_guard: f64,
     n_threads: Option<usize>,
+    simd: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let shape = y0.shape().to_vec();
     if shape[1] != N_STATES || shape[0] != systems.len() {
@@ -52,7 +53,11 @@ pub fn simulate_batch<'py>(
         max_steps,
         divergence,
         euler_guard,
+        simd,
     };
+    options
+        .validate()
+        .map_err(|e| error::parameter_error(e.to_string()))?;
     let mut summaries: Vec<RunSummary> = Vec::with_capacity(owned.len());
     for start in (0..owned.len()).step_by(SIGNAL_CHUNK) {
         py.check_signals()?;
