@@ -15,6 +15,7 @@ from ._core import __version__
 from ._errors import ParameterError, SimulationError
 from .batch import simulate_batch
 from .boundary import lambda_p_map, stability_boundary
+from .case import Case, CaseFileError, load_case
 from .linear import (
     LINEAR_STATE_NAMES,
     GeneralSolution,
@@ -40,6 +41,8 @@ from .system import I1Convention, System, paper_sample
 __all__ = [
     "LINEAR_STATE_NAMES",
     "STATE_NAMES",
+    "Case",
+    "CaseFileError",
     "GeneralSolution",
     "I1Convention",
     "LinearAnalysis",
@@ -58,6 +61,7 @@ __all__ = [
     "lambda_p",
     "lambda_p_map",
     "linear_analysis",
+    "load_case",
     "monte_carlo",
     "paper_sample",
     "pitched_state",

@@ -1,0 +1,581 @@
+"""Case files: a system, its initial state and the runs to make, in TOML.
+
+A case file is what the ``parastab analyze``, ``simulate`` and ``montecarlo`` commands
+read. :func:`load_case` turns one into a :class:`Case`; every mistake in the file raises
+:class:`CaseFileError`, naming the file and the key. The format is documented in
+``docs/case-files.md``; ``examples/`` holds one file of each kind.
+"""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+import math
+import sys
+import typing
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import dist
+from . import events as ev
+from ._errors import ParameterError
+from .aero import AeroModel, Linear, Polynomial, Table
+from .model import STATE_NAMES, constraint_residual, pitched_state
+from .montecarlo import INITIAL_CONDITIONS, MonteCarloResult, Sampling, monte_carlo
+from .simulate import SimulationResult, simulate
+from .system import System
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # tomli is tomllib's original; a dependency on 3.10 only.
+    import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]
+
+__all__ = ["Case", "CaseFileError", "Integration", "MonteCarloSettings", "load_case"]
+
+#: A supplied initial state must satisfy the riser constraint (Eq. 8) to this residual:
+#: pitched_state meets it to rounding, and hand-made states that miss it by more give
+#: motions of a riser that changes length.
+CONSTRAINT_TOLERANCE = 1e-9
+
+
+class CaseFileError(ParameterError):
+    """A case file cannot be read, or says something parastab cannot accept.
+
+    The message begins with the file and, where one is to blame, the dotted key (for
+    example ``system.ratios.r1g``), then says what is wrong: an unknown key, a wrong type,
+    a value out of range, a missing key, conflicting tables or bad TOML.
+
+    Attributes
+    ----------
+    path : str
+        The case file.
+    key : str or None
+        The dotted key at fault, or None for the file as a whole.
+    detail : str
+        What is wrong, without the file and key.
+    """
+
+    def __init__(self, path: str | Path, key: str | None, detail: str) -> None:
+        self.path = str(path)
+        self.key = key
+        self.detail = detail
+        where = f"{self.path}: {key}" if key else self.path
+        super().__init__(f"{where}: {detail}")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (CaseFileError, (self.path, self.key, self.detail))
+
+
+@dataclass(frozen=True)
+class Integration:
+    """The ``[integration]`` table: how :func:`parastab.simulate` integrates.
+
+    Attributes
+    ----------
+    t_span : (float, float)
+        Start and end in t* = C0 t / L.
+    rtol, atol, max_step, max_steps, euler_guard_deg
+        As in :func:`parastab.simulate`.
+    n_output : int or None
+        Output on this many evenly spaced times; None keeps every accepted step.
+    """
+
+    t_span: tuple[float, float] = (0.0, 800.0)
+    rtol: float = 1e-6
+    atol: float = 1e-9
+    max_step: float = math.inf
+    max_steps: int = 100_000
+    n_output: int | None = None
+    euler_guard_deg: float = 89.0
+
+    @property
+    def t_eval(self) -> NDArray[np.float64] | None:
+        """The output times, or None for every accepted step."""
+        if self.n_output is None:
+            return None
+        return np.linspace(*self.t_span, self.n_output)
+
+
+@dataclass(frozen=True)
+class MonteCarloSettings:
+    """The ``[montecarlo]`` table: the arguments of :func:`parastab.monte_carlo`.
+
+    Attributes
+    ----------
+    n, seed : int
+        Number of samples and the study's seed.
+    sampling : {"random", "lhs", "sobol"}
+    divergence_deg : float
+        A sample whose payload pitch reaches this has diverged.
+    dispersions : mapping of str to distribution
+        The dispersed inputs, as ``parastab.dist`` distributions.
+    """
+
+    n: int
+    seed: int
+    sampling: Sampling
+    divergence_deg: float
+    dispersions: Mapping[str, dist.Distribution]
+
+
+@dataclass(frozen=True)
+class Case:
+    """A loaded case file. Build one with :func:`load_case`.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        The file it came from.
+    title : str
+        Its ``title``, or the file's stem.
+    system : System
+        The system of its ``[system.*]`` and ``[aero.*]`` tables.
+    initial_pitch_deg : float
+        ``initial.pitch_deg``: the whole system pitched, velocity vertical.
+    initial_state : ndarray, shape (24,)
+        The initial state, ordered as ``parastab.STATE_NAMES``.
+    integration : Integration
+        The ``[integration]`` settings.
+    events : tuple of parastab.events.Event
+        The events of the ``[events]`` table, in the order of ``event_labels``.
+    event_labels : tuple of str
+        A readable name for each event, for reports.
+    montecarlo : MonteCarloSettings or None
+        The ``[montecarlo]`` table, if the file has one.
+    """
+
+    path: Path
+    title: str
+    system: System
+    initial_pitch_deg: float
+    initial_state: NDArray[np.float64] = field(repr=False)
+    integration: Integration
+    events: tuple[ev.Event, ...]
+    event_labels: tuple[str, ...]
+    montecarlo: MonteCarloSettings | None
+
+    def simulate(self) -> SimulationResult:
+        """Run :func:`parastab.simulate` from the initial state with the case's settings."""
+        i = self.integration
+        return simulate(
+            self.system,
+            i.t_span,
+            self.initial_state,
+            rtol=i.rtol,
+            atol=i.atol,
+            t_eval=i.t_eval,
+            events=self.events,
+            max_step=i.max_step,
+            max_steps=i.max_steps,
+            euler_guard_deg=i.euler_guard_deg,
+        )
+
+    def run_monte_carlo(
+        self, *, progress: bool = True, n_threads: int | None = None
+    ) -> MonteCarloResult:
+        """Run :func:`parastab.monte_carlo` with the case's ``[montecarlo]`` settings.
+
+        The span and tolerances come from ``[integration]`` and the nominal pitch from
+        ``initial.pitch_deg``.
+
+        Raises
+        ------
+        CaseFileError
+            If the file has no ``[montecarlo]`` table.
+        """
+        mc = self.montecarlo
+        if mc is None:
+            raise CaseFileError(self.path, "montecarlo", "the case file has no [montecarlo] table")
+        i = self.integration
+        return monte_carlo(
+            self.system,
+            mc.n,
+            mc.dispersions,
+            seed=mc.seed,
+            t_span=i.t_span,
+            sampling=mc.sampling,
+            divergence_deg=mc.divergence_deg,
+            initial_pitch_deg=self.initial_pitch_deg,
+            rtol=i.rtol,
+            atol=i.atol,
+            n_threads=n_threads,
+            progress=progress,
+        )
+
+
+# --- reading TOML values with their key in every message ---------------------------------
+
+
+class _Reader:
+    """Takes values out of one table, checking names and types, naming every key."""
+
+    def __init__(self, path: Path, key: str, table: Mapping[str, Any]) -> None:
+        self.path, self.key, self.table = path, key, table
+
+    def error(self, name: str | None, detail: str) -> CaseFileError:
+        key = f"{self.key}.{name}" if name and self.key else (name or self.key or None)
+        return CaseFileError(self.path, key, detail)
+
+    def only(self, allowed: typing.Iterable[str]) -> None:
+        """Reject keys outside ``allowed``, suggesting the nearest."""
+        allowed = list(allowed)
+        for name in self.table:
+            if name not in allowed:
+                # A wrong case is the likeliest slip with symbols like r1g and CNa1.
+                folded = {a.lower(): a for a in allowed}
+                close = [folded[name.lower()]] if name.lower() in folded else []
+                close = close or difflib.get_close_matches(name, allowed, n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                where = f"[{self.key}]" if self.key else "the top level"
+                raise self.error(name, f"unknown key{hint}; {where} accepts {', '.join(allowed)}")
+
+    def _get(self, name: str, required: bool) -> Any:
+        if name not in self.table:
+            if required:
+                raise self.error(name, "is required but missing")
+            return None
+        return self.table[name]
+
+    def number(self, name: str, default: float | None = None, required: bool = False) -> Any:
+        value = self._get(name, required)
+        if value is None:
+            return default
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(name, f"must be a number, got {_shown(value)}")
+        return float(value)
+
+    def integer(self, name: str, default: int | None = None, required: bool = False) -> Any:
+        value = self._get(name, required)
+        if value is None:
+            return default
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(name, f"must be an integer, got {_shown(value)}")
+        return value
+
+    def string(self, name: str, choices: typing.Sequence[str], default: str | None = None) -> Any:
+        value = self._get(name, default is None)
+        if value is None:
+            return default
+        if not isinstance(value, str):
+            raise self.error(name, f"must be a string, got {_shown(value)}")
+        if value not in choices:
+            raise self.error(
+                name, f"= {value!r} is out of range; it must be one of {', '.join(choices)}"
+            )
+        return value
+
+    def boolean(self, name: str, default: bool) -> bool:
+        value = self._get(name, False)
+        if value is None:
+            return default
+        if not isinstance(value, bool):
+            raise self.error(name, f"must be true or false, got {_shown(value)}")
+        return value
+
+    def numbers(self, name: str, required: bool = True) -> Any:
+        value = self._get(name, required)
+        if value is None:
+            return None
+        if not isinstance(value, list) or not value:
+            raise self.error(name, f"must be a non-empty array of numbers, got {_shown(value)}")
+        for i, v in enumerate(value):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise self.error(f"{name}[{i}]", f"must be a number, got {_shown(v)}")
+        return [float(v) for v in value]
+
+    def sub(self, name: str, required: bool = False) -> _Reader | None:
+        value = self._get(name, required)
+        if value is None:
+            return None
+        if not isinstance(value, dict):
+            raise self.error(name, f"must be a table, got {_shown(value)}")
+        return _Reader(self.path, f"{self.key}.{name}" if self.key else name, value)
+
+    def build(self, make: Callable[[], Any], name: str | None = None) -> Any:
+        """Call the library; its ParameterError becomes a CaseFileError at the key it names.
+
+        The library's messages start with the parameter's name, so the key is that name when
+        it belongs to this table, else ``name``, else the table.
+        """
+        try:
+            return make()
+        except CaseFileError:
+            raise
+        except ParameterError as exc:
+            message = str(exc)
+            first = message.split(" ", 1)[0].split("[", 1)[0]
+            key = first if first in self.table else name
+            raise self.error(key, message) from None
+
+
+def _shown(value: object) -> str:
+    kinds = {bool: "a boolean", str: "a string", int: "an integer", float: "a number"}
+    kinds.update({list: "an array", dict: "a table"})
+    return f"{value!r} ({kinds.get(type(value), type(value).__name__)})"
+
+
+# --- the tables -------------------------------------------------------------------------
+
+_SYSTEM_ENTRIES: dict[str, Callable[..., System]] = {
+    "ratios": System.from_ratios,
+    "physical": System.from_physical,
+    "dimensionless": System.from_dimensionless,
+}
+#: The aerodynamic models come from [aero.*], not from the system's table.
+_AERO_ARGUMENTS = ("aero_parachute", "aero_payload")
+_STRING_ARGUMENTS = {"i1_convention": ("paper", "consistent")}
+_BOOLEAN_ARGUMENTS = {"equilibrium"}
+_SAMPLINGS: tuple[str, ...] = typing.get_args(Sampling)
+_DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("low", "high")}
+
+
+def _system(root: _Reader) -> System:
+    tables = root.sub("system", required=True)
+    assert tables is not None
+    tables.only(_SYSTEM_ENTRIES)
+    given = [kind for kind in _SYSTEM_ENTRIES if kind in tables.table]
+    if len(given) != 1:
+        detail = (
+            f"gives {' and '.join(f'system.{k}' for k in given)}; give exactly one"
+            if given
+            else "needs one of [system.ratios], [system.physical], [system.dimensionless]"
+        )
+        raise CaseFileError(root.path, "system", detail)
+    kind = given[0]
+    table = tables.sub(kind)
+    assert table is not None
+    entry = _SYSTEM_ENTRIES[kind]
+    # The entry point's own signature says which keys exist and which are required.
+    parameters = {
+        name: p
+        for name, p in inspect.signature(entry).parameters.items()
+        if name not in _AERO_ARGUMENTS
+    }
+    table.only(parameters)
+    arguments: dict[str, Any] = {}
+    for name, p in parameters.items():
+        required = p.default is inspect.Parameter.empty
+        if name in _STRING_ARGUMENTS:  # only i1_convention, which is required
+            value = table.string(name, _STRING_ARGUMENTS[name])
+        elif name in _BOOLEAN_ARGUMENTS:
+            value = table.boolean(name, p.default)
+        else:
+            value = table.number(name, required=required)
+        if name in table.table:
+            arguments[name] = value
+    aero = root.sub("aero")
+    if aero is not None:
+        aero.only(("parachute", "payload"))
+        for body in ("parachute", "payload"):
+            model = aero.sub(body)
+            if model is not None:
+                arguments[f"aero_{body}"] = _aero_model(model)
+    return table.build(lambda: entry(**arguments))  # type: ignore[no-any-return]
+
+
+def _aero_model(table: _Reader) -> AeroModel:
+    kind = table.string("model", ("linear", "polynomial", "table"))
+    if kind == "linear":
+        table.only(("model", "cn_alpha", "ct"))
+        cn_alpha, ct = table.number("cn_alpha", required=True), table.number("ct", required=True)
+        return table.build(lambda: Linear(cn_alpha, ct))  # type: ignore[no-any-return]
+    if kind == "polynomial":
+        table.only(("model", "cn", "ct"))
+        cn, ct = table.numbers("cn"), table.numbers("ct")
+        return table.build(lambda: Polynomial(cn=cn, ct=ct))  # type: ignore[no-any-return]
+    table.only(("model", "alpha", "alpha_deg", "cn", "ct"))
+    if ("alpha" in table.table) == ("alpha_deg" in table.table):
+        raise table.error(None, "give exactly one of alpha (radians) and alpha_deg (degrees)")
+    if "alpha" in table.table:
+        alpha = table.numbers("alpha")
+    else:
+        # 180° must land on π exactly for the table's end conditions; np.radians does.
+        alpha = [float(a) for a in np.radians(table.numbers("alpha_deg"))]
+    cn, ct = table.numbers("cn"), table.numbers("ct")
+    try:
+        return Table(alpha=alpha, cn=cn, ct=ct)
+    except ParameterError as exc:
+        # The library names the angles "alpha", in radians.
+        name = str(exc).split("[", 1)[0].split(" ", 1)[0]
+        if name == "alpha" and "alpha_deg" in table.table:
+            raise table.error("alpha_deg", f"{exc} (alpha in radians, from alpha_deg)") from None
+        raise table.error(name if name in table.table else None, str(exc)) from None
+
+
+def _initial(root: _Reader, system: System) -> tuple[float, NDArray[np.float64]]:
+    table = root.sub("initial") or _Reader(root.path, "initial", {})
+    table.only(("pitch_deg", "state"))
+    pitch = table.number("pitch_deg", 0.0)
+    y = table.build(lambda: pitched_state(system, pitch), "pitch_deg")
+    state = table.sub("state")
+    if state is not None:
+        state.only(STATE_NAMES)
+        for name in state.table:
+            y[STATE_NAMES.index(name)] = state.number(name)
+        residual = float(np.max(np.abs(constraint_residual(system, y))))
+        if not residual <= CONSTRAINT_TOLERANCE:
+            raise state.error(
+                None,
+                f"the initial state breaks the riser constraint (Eq. 8) by {residual:.3g}, "
+                f"more than {CONSTRAINT_TOLERANCE:g}; the velocities must match the angles "
+                "(initial.pitch_deg alone always does)",
+            )
+    return pitch, y
+
+
+def _in_range(table: _Reader, name: str, value: float, ok: bool, allowed: str) -> None:
+    if not ok:
+        raise table.error(name, f"= {value!r} is out of range; it must be {allowed}")
+
+
+def _integration(root: _Reader) -> Integration:
+    table = root.sub("integration") or _Reader(root.path, "integration", {})
+    names = ("t_start", "t_end", "rtol", "atol", "max_step", "max_steps", "n_output")
+    table.only((*names, "euler_guard_deg"))
+    d = Integration()
+    t0 = table.number("t_start", d.t_span[0])
+    t1 = table.number("t_end", d.t_span[1])
+    rtol, atol = table.number("rtol", d.rtol), table.number("atol", d.atol)
+    max_step = table.number("max_step", d.max_step)
+    max_steps, n_output = table.integer("max_steps", d.max_steps), table.integer("n_output")
+    guard = table.number("euler_guard_deg", d.euler_guard_deg)
+    _in_range(table, "t_start", t0, math.isfinite(t0), "finite")
+    _in_range(table, "t_end", t1, math.isfinite(t1) and t1 > t0, f"finite and > t_start = {t0}")
+    _in_range(table, "rtol", rtol, math.isfinite(rtol) and rtol > 0, "finite and > 0")
+    _in_range(table, "atol", atol, math.isfinite(atol) and atol >= 0, "finite and >= 0")
+    _in_range(table, "max_step", max_step, max_step > 0, "> 0")
+    _in_range(table, "max_steps", max_steps, max_steps >= 1, ">= 1")
+    if n_output is not None:
+        _in_range(table, "n_output", n_output, n_output >= 2, ">= 2")
+    _in_range(table, "euler_guard_deg", guard, 0 < guard < 90, "in (0, 90)")
+    return Integration((t0, t1), rtol, atol, max_step, max_steps, n_output, guard)
+
+
+def _events(root: _Reader) -> tuple[tuple[ev.Event, ...], tuple[str, ...]]:
+    table = root.sub("events") or _Reader(root.path, "events", {})
+    table.only(("divergence_deg", "riser_slack", "ground_altitude", "angle_deg"))
+    found: list[tuple[ev.Event, str]] = []
+    divergence = table.number("divergence_deg")
+    if divergence is not None:
+        event = table.build(lambda: ev.divergence(divergence), "divergence_deg")
+        found.append((event, f"divergence: a pitch reaches {divergence:g} deg (stops the run)"))
+    if table.boolean("riser_slack", True):
+        found.append((ev.riser_slack(), "riser slack: the riser force falls through zero"))
+    ground = table.number("ground_altitude")
+    if ground is not None:
+        event = table.build(lambda: ev.ground(ground), "ground_altitude")
+        found.append((event, f"ground: the payload falls {ground:g} L (stops the run)"))
+    angles = table.sub("angle_deg")
+    if angles is not None:
+        angles.only(STATE_NAMES[12:21])
+        for name in angles.table:
+            degrees = angles.number(name)
+            event = angles.build(partial(ev.angle, name, degrees, terminal=False), name)
+            found.append((event, f"angle: {name} reaches ±{degrees:g} deg"))
+    return tuple(e for e, _ in found), tuple(label for _, label in found)
+
+
+def _montecarlo(root: _Reader, system: System) -> MonteCarloSettings | None:
+    table = root.sub("montecarlo")
+    if table is None:
+        return None
+    table.only(("n", "seed", "sampling", "divergence_deg", "dispersions"))
+    n, seed = table.integer("n", required=True), table.integer("seed", required=True)
+    _in_range(table, "n", n, n >= 1, ">= 1")
+    _in_range(table, "seed", seed, seed >= 0, ">= 0")
+    sampling = table.string("sampling", _SAMPLINGS, "random")
+    divergence = table.number("divergence_deg", 60.0)
+    _in_range(table, "divergence_deg", divergence, 0 < divergence < 90, "in (0, 90)")
+    if "state" in (root.table.get("initial") or {}):
+        raise CaseFileError(
+            root.path,
+            "initial.state",
+            "monte_carlo starts every sample from initial.pitch_deg; remove initial.state "
+            "or the [montecarlo] table",
+        )
+    tables = table.sub("dispersions", required=True)
+    assert tables is not None
+    # What monte_carlo can disperse: the system's numeric inputs, the aerodynamic symbols
+    # and the initial pitch. Checked here so that a typo is named as a key of this file.
+    dispersible = [k for k, v in system.inputs.items() if isinstance(v, float)]
+    dispersible += [*system.symbols, *INITIAL_CONDITIONS]
+    tables.only(dict.fromkeys(dispersible))
+    dispersions: dict[str, dist.Distribution] = {}
+    for name in tables.table:
+        spec = tables.sub(name)
+        assert spec is not None
+        law = spec.string("dist", tuple(_DISTRIBUTIONS))
+        a, b = _DISTRIBUTIONS[law]
+        spec.only(("dist", a, b))
+        first, second = spec.number(a, required=True), spec.number(b, required=True)
+        make = dist.Normal if law == "normal" else dist.Uniform
+        dispersions[name] = spec.build(partial(make, first, second))
+    if not dispersions:
+        raise tables.error(None, "needs at least one dispersed input")
+    return MonteCarloSettings(n, seed, sampling, divergence, dispersions)
+
+
+def load_case(path: str | Path) -> Case:
+    """Read a case file (TOML) and build its system, initial state and settings.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The case file. Its format is in ``docs/case-files.md``.
+
+    Returns
+    -------
+    Case
+
+    Raises
+    ------
+    CaseFileError
+        If the file is missing or unreadable, is not valid TOML, has an unknown key, a
+        value of the wrong type, a value out of range (the library's ParameterError,
+        with the file and key added), lacks a required key, or gives more than one system
+        table. The message names the file and the key.
+
+    Examples
+    --------
+    >>> import parastab as ps
+    >>> case = ps.load_case("examples/paper_sample.toml")  # doctest: +SKIP
+    >>> round(ps.linear_analysis(case.system).lambda_p, 3)  # doctest: +SKIP
+    0.038
+    """
+    file = Path(path)
+    try:
+        text = file.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise CaseFileError(file, None, f"cannot read the case file: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise CaseFileError(file, None, f"is not UTF-8 text: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseFileError(file, None, f"is not valid TOML: {exc}") from None
+    root = _Reader(file, "", data)
+    root.only(("title", "system", "aero", "initial", "integration", "events", "montecarlo"))
+    title = data.get("title", file.stem)
+    if not isinstance(title, str):
+        raise root.error("title", f"must be a string, got {_shown(title)}")
+    system = _system(root)
+    pitch, y0 = _initial(root, system)
+    integration = _integration(root)
+    events, labels = _events(root)
+    return Case(
+        path=file,
+        title=title,
+        system=system,
+        initial_pitch_deg=pitch,
+        initial_state=y0,
+        integration=integration,
+        events=events,
+        event_labels=labels,
+        montecarlo=_montecarlo(root, system),
+    )

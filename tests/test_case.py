@@ -1,0 +1,272 @@
+"""Case files: every example loads, and every class of mistake is named with file and key."""
+
+from __future__ import annotations
+
+import math
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import parastab as ps
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
+SAMPLE = (ROOT / "examples" / "paper_sample.toml").read_text()
+
+
+def write(tmp_path: Path, text: str, name: str = "case.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def edited(old: str, new: str, text: str = SAMPLE) -> str:
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+def load_error(tmp_path: Path, text: str) -> ps.CaseFileError:
+    path = write(tmp_path, text)
+    with pytest.raises(ps.CaseFileError) as info:
+        ps.load_case(path)
+    assert str(info.value).startswith(f"{path}: "), "every message starts with the file"
+    return info.value
+
+
+# --- the examples ------------------------------------------------------------------------
+
+
+def test_there_are_examples_of_each_kind() -> None:
+    names = {p.name for p in EXAMPLES}
+    assert {"paper_sample.toml", "physical_units.toml", "tabulated.toml"} <= names
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_every_example_loads_and_analyses(path: Path) -> None:
+    case = ps.load_case(path)
+    assert case.title and case.path == path
+    lin = ps.linear_analysis(case.system)
+    assert lin.roots.shape == (7,) and np.isfinite(lin.lambda_p)
+    residual = ps.constraint_residual(case.system, case.initial_state)
+    assert np.max(np.abs(residual)) <= ps.case.CONSTRAINT_TOLERANCE
+
+
+def test_paper_sample_example_is_the_fig9_system() -> None:
+    case = ps.load_case(ROOT / "examples" / "paper_sample.toml")
+    # The file spells out Eqs. 32-33 and 36; the library's sample must be the same system.
+    assert case.system == ps.paper_sample(aero="cubic")
+    np.testing.assert_array_equal(case.initial_state, ps.pitched_state(case.system, 5.0))
+    assert case.integration.t_span == (0.0, 800.0) and case.integration.rtol == 1e-8
+    assert [e.kind for e in case.events] == ["divergence", "riser_slack", "angle"]
+    res = case.simulate()
+    # model.md §6 item 6: at 5° the motion stays bounded; the payload pitch peaks near 12°.
+    assert res.status == 0
+    assert 11.0 < np.degrees(np.abs(res.y[19]).max()) < 13.0
+    assert len(res.t_events[0]) == 0  # no divergence
+    assert len(res.t_events[2]) >= 1  # |θ3| passes 10° on the way to its 12° peak
+
+
+def test_physical_example_goes_through_the_equilibrium() -> None:
+    case = ps.load_case(ROOT / "examples" / "physical_units.toml")
+    assert case.system.kind == "physical" and case.system.i1_convention == "consistent"
+    # C0 from (m1 + m3) g = ½ ρ C0² (A1 CT1 + A3 CT3), with the file's values.
+    area = (math.pi / 4 * 1.2**2 * 0.9) + (math.pi / 4 * 0.4**2 * 0.5)
+    c0 = math.sqrt((2.0 + 40.0) * 9.80665 / (0.5 * 1.225 * area))
+    assert case.system.C0 == pytest.approx(c0, rel=1e-12)
+    assert case.integration.n_output == 2001
+    np.testing.assert_allclose(case.integration.t_eval, np.linspace(0, 400, 2001))
+
+
+def test_tabulated_example_reaches_180_degrees_in_radians() -> None:
+    case = ps.load_case(ROOT / "examples" / "tabulated.toml")
+    table = case.system.aero_parachute
+    assert isinstance(table, ps.aero.Table)
+    assert table.alpha[-1] == math.pi and table.reaches_pi
+    assert table.alpha[1] == pytest.approx(math.radians(5.0), rel=1e-15)
+    assert case.system.aero_payload == ps.aero.Linear(1.0, 0.5)
+    # The linear analysis uses the spline's slope at α = 0 as C_Nα1: the Rust core's spline
+    # and scipy's agree to rounding.
+    assert case.system.symbols["CNa1"] == pytest.approx(table.cn_alpha0, rel=1e-12)
+    assert case.system.Fr / case.system.Fr_m == pytest.approx(2.22, rel=1e-12)
+
+
+def test_montecarlo_example_settings() -> None:
+    case = ps.load_case(ROOT / "examples" / "montecarlo.toml")
+    mc = case.montecarlo
+    assert mc is not None
+    assert (mc.n, mc.seed, mc.sampling, mc.divergence_deg) == (400, 2024, "sobol", 60.0)
+    assert mc.dispersions == {
+        "CNa1": ps.dist.Normal(1.0, 0.1),
+        "initial_pitch_deg": ps.dist.Uniform(0.0, 12.0),
+    }
+
+
+def test_monte_carlo_runs_from_the_case(tmp_path: Path) -> None:
+    text = (ROOT / "examples" / "montecarlo.toml").read_text()
+    text = edited("n = 400", "n = 8", edited("t_end = 200.0", "t_end = 30.0", text))
+    case = ps.load_case(write(tmp_path, text))
+    result = case.run_monte_carlo(progress=False)
+    direct = ps.monte_carlo(
+        case.system,
+        8,
+        case.montecarlo.dispersions,
+        seed=2024,
+        sampling="sobol",
+        t_span=(0.0, 30.0),
+        initial_pitch_deg=5.0,
+        progress=False,
+    )
+    assert result.summary.equals(direct.summary)
+
+
+def test_defaults_of_the_optional_tables(tmp_path: Path) -> None:
+    start = SAMPLE.index("[initial]")
+    case = ps.load_case(write(tmp_path, SAMPLE[:start]))
+    assert case.initial_pitch_deg == 0.0
+    np.testing.assert_array_equal(case.initial_state, ps.reference_state(case.system))
+    assert case.integration == ps.case.Integration()
+    assert [e.kind for e in case.events] == ["riser_slack"] and case.montecarlo is None
+    assert case.title == "Wolf (1971) sample, modified parachute, 5 deg pitch (Fig. 9)"
+
+
+def test_dimensionless_system(tmp_path: Path) -> None:
+    d = dict(ps.paper_sample(CNa1=1.0).dimensionless)
+    keys = ("k1", "i1", "k3", "i3", "r1", "r2", "r3", "r4", "rA", "r1g")
+    body = "\n".join(f"{k} = {d[k]!r}" for k in keys)
+    text = f"[system.dimensionless]\n{body}\nCNa1 = 1.0\nCT1 = 1.0\nCNa3 = 1.0\nCT3 = 0.5\n"
+    case = ps.load_case(write(tmp_path, text))
+    # The same dimensionless set gives the same roots as the sample it came from.
+    np.testing.assert_allclose(
+        ps.linear_analysis(case.system).roots,
+        ps.linear_analysis(ps.paper_sample(CNa1=1.0)).roots,
+        rtol=1e-12,
+    )
+
+
+def test_initial_state_overrides_must_keep_the_riser_rigid(tmp_path: Path) -> None:
+    # Pitching only the payload without the matching velocities stretches the riser.
+    text = edited("pitch_deg = 5.0", "pitch_deg = 5.0\n[initial.state]\nth3 = 0.2")
+    error = load_error(tmp_path, text)
+    assert error.key == "initial.state" and "riser constraint" in str(error)
+    # A consistent override: the heading ψ of every body turned together.
+    text = edited("pitch_deg = 5.0", "[initial.state]\npsi1 = 0.3\npsi2 = 0.3\npsi3 = 0.3")
+    case = ps.load_case(write(tmp_path, text))
+    assert case.initial_state[ps.STATE_NAMES.index("psi2")] == 0.3
+
+
+# --- one test per class of mistake --------------------------------------------------------
+
+
+def test_unknown_key(tmp_path: Path) -> None:
+    error = load_error(tmp_path, edited("r1g = 0.05", "r1G = 0.05"))
+    assert error.key == "system.ratios.r1G"
+    assert "unknown key" in error.detail and "did you mean 'r1g'" in error.detail
+
+
+def test_wrong_type(tmp_path: Path) -> None:
+    error = load_error(tmp_path, edited("r1g = 0.05", 'r1g = "0.05"'))
+    assert error.key == "system.ratios.r1g"
+    assert "must be a number" in error.detail and "'0.05' (a string)" in error.detail
+
+
+def test_out_of_range_value(tmp_path: Path) -> None:
+    error = load_error(tmp_path, edited("r1g = 0.05", "r1g = 1.5"))
+    # The library's ParameterError, with the file and key in front.
+    assert isinstance(error, ps.ParameterError) and isinstance(error, ValueError)
+    assert error.key == "system.ratios.r1g"
+    assert "r1g = 1.5 is out of range; it must be in (0, 1)" in error.detail
+
+
+def test_missing_required_key(tmp_path: Path) -> None:
+    error = load_error(tmp_path, edited("r1g = 0.05\n", ""))
+    assert error.key == "system.ratios.r1g" and "required but missing" in error.detail
+
+
+def test_bad_toml_syntax(tmp_path: Path) -> None:
+    error = load_error(tmp_path, edited("r1g = 0.05", "r1g = "))
+    assert error.key is None and "not valid TOML" in error.detail and "line" in error.detail
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    path = tmp_path / "nowhere.toml"
+    with pytest.raises(ps.CaseFileError, match=r"nowhere\.toml: cannot read the case file"):
+        ps.load_case(path)
+
+
+def test_conflicting_system_tables(tmp_path: Path) -> None:
+    physical = (ROOT / "examples" / "physical_units.toml").read_text()
+    both = SAMPLE + physical[physical.index("[system.physical]") : physical.index("[initial]")]
+    error = load_error(tmp_path, both)
+    assert error.key == "system"
+    assert "system.ratios and system.physical" in error.detail and "exactly one" in error.detail
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "phrase"),
+    [
+        # Unknown keys anywhere, with the table's accepted keys.
+        ("[initial]", "[initials]", "initials", "unknown key (did you mean 'initial'?)"),
+        ('model = "polynomial"', 'model = "spline"', "aero.parachute.model", "out of range"),
+        ("th3 = 10.0", "theta3 = 10.0", "events.angle_deg.theta3", "unknown key"),
+        # Wrong types.
+        ("cn = [1.0, 2.5]", 'cn = [1.0, "x"]', "aero.parachute.cn[1]", "must be a number"),
+        ("riser_slack = true", "riser_slack = 1", "events.riser_slack", "true or false"),
+        ("t_end = 800.0", 't_end = "long"', "integration.t_end", "must be a number"),
+        ('i1_convention = "paper"', "i1_convention = 1", "system.ratios.i1_convention", "string"),
+        ("[events.angle_deg]\nth3", "angle_deg = 3\n#", "events.angle_deg", "must be a table"),
+        ("title = ", "title = 3 #", "title", "must be a string"),
+        # Out of range, checked by the case format or by the library.
+        ("t_end = 800.0", "t_end = -1.0", "integration.t_end", "> t_start"),
+        ("rtol = 1e-8", "rtol = 0.0", "integration.rtol", "out of range"),
+        ("pitch_deg = 5.0", "pitch_deg = 95.0", "initial.pitch_deg", "(-90, 90)"),
+        ("divergence_deg = 60.0", "divergence_deg = 120.0", "events.divergence_deg", "(0, 90)"),
+        ("th3 = 10.0", "th3 = -10.0", "events.angle_deg.th3", "> 0"),
+        ("Fr = 19.7", "Fr = 19.7\nFr_ratio = 2.0", "system.ratios", "exactly one of Fr"),
+        # Missing.
+        ("cn = [1.0, 2.0]", "", "aero.payload.cn", "required but missing"),
+    ],
+)
+def test_mistakes_name_their_key(tmp_path: Path, old: str, new: str, key: str, phrase: str) -> None:
+    error = load_error(tmp_path, edited(old, new))
+    assert error.key == key, str(error)
+    assert phrase in error.detail, str(error)
+
+
+def test_table_mistakes_name_the_degrees_key(tmp_path: Path) -> None:
+    text = (ROOT / "examples" / "tabulated.toml").read_text()
+    error = load_error(tmp_path, edited("[0.0, 5.0, 10.0,", "[0.0, 5.0, 4.0,", text))
+    assert error.key == "aero.parachute.alpha_deg" and "increase strictly" in error.detail
+    error = load_error(
+        tmp_path, edited("alpha_deg =", "alpha = [0.0, 1.0, 2.0]\nalpha_deg =", text)
+    )
+    assert error.key == "aero.parachute" and "exactly one of alpha" in error.detail
+    # A tabulated model has no single slope to set.
+    error = load_error(tmp_path, edited("CNa3 = 1.0", "CNa1 = 1.0\nCNa3 = 1.0", text))
+    assert error.key == "system.ratios.CNa1" and "tabulated" in error.detail
+
+
+def test_montecarlo_mistakes(tmp_path: Path) -> None:
+    text = (ROOT / "examples" / "montecarlo.toml").read_text()
+    error = load_error(tmp_path, edited("CNa1 = { dist", "CNa_1 = { dist", text))
+    assert error.key == "montecarlo.dispersions.CNa_1" and "did you mean 'CNa1'" in error.detail
+    error = load_error(tmp_path, edited("std = 0.1", "std = -0.1", text))
+    assert error.key == "montecarlo.dispersions.CNa1.std" and "> 0" in error.detail
+    error = load_error(tmp_path, edited('dist = "normal"', 'dist = "gamma"', text))
+    assert error.key == "montecarlo.dispersions.CNa1.dist"
+    error = load_error(tmp_path, edited("n = 400", "n = 4.5", text))
+    assert error.key == "montecarlo.n" and "integer" in error.detail
+    error = load_error(tmp_path, edited("pitch_deg = 5.0", "[initial.state]\npsi1 = 0.0", text))
+    assert error.key == "initial.state" and "monte_carlo" in error.detail
+
+
+def test_case_file_error_pickles_and_keeps_its_parts(tmp_path: Path) -> None:
+    error = load_error(tmp_path, edited("r1g = 0.05", "r1g = 1.5"))
+    again = pickle.loads(pickle.dumps(error))
+    assert (again.path, again.key, again.detail, str(again)) == (
+        error.path,
+        error.key,
+        error.detail,
+        str(error),
+    )
