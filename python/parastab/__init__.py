@@ -10,7 +10,7 @@ result is checked against.
 
 from __future__ import annotations
 
-from . import aero, dist, events
+from . import aero, dist, events, plot
 from ._core import __version__
 from ._errors import ParameterError, SimulationError
 from .batch import simulate_batch
@@ -65,6 +65,7 @@ __all__ = [
     "monte_carlo",
     "paper_sample",
     "pitched_state",
+    "plot",
     "reference_state",
     "rhs",
     "riser_force",

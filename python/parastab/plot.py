@@ -1,0 +1,320 @@
+"""Plots of parastab results, with matplotlib (the optional extra ``parastab[plot]``).
+
+Each function draws on ``ax`` (default: the current axes, ``plt.gca()``) and returns it;
+none calls ``plt.show()``. matplotlib is imported when a function is first called, so
+``import parastab`` never imports it.
+
+- :func:`time_history`: θ1, θ2, θ3 of a nonlinear run or a linear response, in degrees.
+- :func:`trajectory`: the parachute's path in the x–z plane.
+- :func:`lambda_p_sweep`: λp against a parameter, with the stability boundary marked.
+- :func:`root_locus`: the roots of the characteristic polynomial as a parameter varies.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._errors import ParameterError
+from .linear import LINEAR_STATE_NAMES, LinearAnalysis
+from .model import STATE_NAMES
+from .simulate import SimulationResult
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+__all__ = ["lambda_p_sweep", "root_locus", "time_history", "trajectory"]
+
+#: Axis labels for the paper's symbols, in matplotlib's mathtext.
+SYMBOL_LABELS = {
+    "CNa1": r"$C_{N\alpha 1}$",
+    "CT1": r"$C_{T1}$",
+    "CNa3": r"$C_{N\alpha 3}$",
+    "CT3": r"$C_{T3}$",
+    "r1g": r"$r_{1g}$",
+    "r21": r"$r_{21}$",
+    "rA": r"$r_A$",
+    "rD1": r"$r_{D1}$",
+    "r4T": r"$r_{4T}$",
+    "Fr": "Fr",
+    "Fr_ratio": r"Fr / Fr$_m$",
+}
+
+_BODY = {"1": "parachute", "2": "riser", "3": "payload"}
+_GREEK = {"psi": "ψ", "th": "θ", "phi": "φ"}
+TIME_LABEL = r"$t_* = C_0 t / L$"
+
+
+def _pyplot() -> Any:
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise ImportError(
+            'parastab.plot needs matplotlib; install it with pip install "parastab[plot]"'
+        ) from None
+    return plt
+
+
+def _axes(ax: Axes | None) -> Axes:
+    if ax is not None:
+        return ax
+    current: Axes = _pyplot().gca()
+    return current
+
+
+def _angle_label(name: str) -> str:
+    for prefix, greek in _GREEK.items():
+        if name.startswith(prefix) and name[len(prefix) :] in _BODY:
+            body = name[len(prefix) :]
+            return f"{greek}{body} {_BODY[body]}"
+    return name
+
+
+def time_history(
+    result: SimulationResult | tuple[ArrayLike, ArrayLike],
+    ax: Axes | None = None,
+    *,
+    states: Sequence[str] = ("th1", "th2", "th3"),
+    label: str | None = None,
+    **line_kwargs: Any,
+) -> Axes:
+    """Plot pitch angles against time t*, in degrees.
+
+    Parameters
+    ----------
+    result : SimulationResult or (t, x)
+        A run of :func:`parastab.simulate`, or a linear response: times ``t`` and
+        ``x = LinearAnalysis.response(t, x0)`` of shape (7, len(t)), in radians.
+    ax : matplotlib Axes, optional
+        Where to draw; default the current axes.
+    states : sequence of str, default ("th1", "th2", "th3")
+        Angle states to draw: names of ``parastab.STATE_NAMES`` (ψ, θ, φ of each body)
+        for a run, of ``LINEAR_STATE_NAMES`` (th1, th2, th3) for a linear response.
+    label : str, optional
+        Prefix of each line's legend entry, e.g. "linear".
+    **line_kwargs
+        Passed to ``Axes.plot`` (e.g. ``linestyle="--"``). Without ``color``, θ1, θ2 and
+        θ3 take the colours C0, C1, C2, so that a linear and a nonlinear history of the
+        same state match.
+
+    Returns
+    -------
+    matplotlib Axes
+
+    Raises
+    ------
+    ParameterError
+        If a state is not an angle of the result.
+    """
+    if isinstance(result, SimulationResult):
+        t, y, names = result.t, result.y, STATE_NAMES
+        angles = STATE_NAMES[12:21]
+    else:
+        t = np.asarray(result[0], dtype=np.float64)
+        y = np.asarray(result[1], dtype=np.float64)
+        names = LINEAR_STATE_NAMES
+        angles = ("th1", "th3", "th2")
+        if y.shape != (len(names), t.size):
+            raise ParameterError(
+                f"a linear response has shape {y.shape}; it must be (7, len(t)) = (7, {t.size})"
+            )
+    ax = _axes(ax)
+    for state in states:
+        if state not in angles:
+            raise ParameterError(f"state = {state!r} is out of range; it must be one of {angles}")
+        kwargs = dict(line_kwargs)
+        if "color" not in kwargs and state[-1] in _BODY:
+            kwargs["color"] = f"C{int(state[-1]) - 1}"
+        name = _angle_label(state)
+        ax.plot(
+            t,
+            np.degrees(y[names.index(state)]),
+            label=f"{label}: {name}" if label else name,
+            **kwargs,
+        )
+    ax.set_xlabel(TIME_LABEL)
+    ax.set_ylabel("angle, degrees")
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def trajectory(
+    result: SimulationResult,
+    ax: Axes | None = None,
+    *,
+    label: str | None = None,
+    **line_kwargs: Any,
+) -> Axes:
+    """Plot the parachute CG's path in the vertical x–z plane, in units of L.
+
+    z points down (Earth axes, model.md §1), so the z axis is drawn increasing downward
+    and the system falls down the page.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`parastab.simulate`.
+    ax : matplotlib Axes, optional
+        Where to draw; default the current axes.
+    label : str, optional
+        The line's legend entry.
+    **line_kwargs
+        Passed to ``Axes.plot``.
+
+    Returns
+    -------
+    matplotlib Axes
+    """
+    if not isinstance(result, SimulationResult):
+        raise ParameterError(f"result must be a SimulationResult, got {type(result).__name__}")
+    ax = _axes(ax)
+    x, z = result.y[STATE_NAMES.index("x")], result.y[STATE_NAMES.index("z")]
+    ax.plot(x, z, label=label, **line_kwargs)
+    if not ax.yaxis_inverted():
+        ax.invert_yaxis()
+    ax.set_xlabel("x / L")
+    ax.set_ylabel("z / L (down)")
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def _crossings(x: NDArray[np.float64], lp: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Where the sampled λp changes sign, by linear interpolation between samples."""
+    found = []
+    for i in np.flatnonzero(np.sign(lp[:-1]) * np.sign(lp[1:]) < 0):
+        found.append(x[i] - lp[i] * (x[i + 1] - x[i]) / (lp[i + 1] - lp[i]))
+    return np.array(found, dtype=np.float64)
+
+
+def lambda_p_sweep(
+    values: ArrayLike,
+    lambda_p: ArrayLike,
+    ax: Axes | None = None,
+    *,
+    parameter: str = "parameter",
+    boundary: ArrayLike | None = None,
+    label: str | None = None,
+    **line_kwargs: Any,
+) -> Axes:
+    """Plot λp against a parameter, and mark where it crosses zero.
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+        The parameter's values.
+    lambda_p : array_like, shape (n,)
+        λp at those values, e.g. from :func:`parastab.lambda_p`.
+    ax : matplotlib Axes, optional
+        Where to draw; default the current axes.
+    parameter : str
+        The parameter's name; paper symbols (CNa1, r1g, Fr, ...) get their symbol as the
+        axis label.
+    boundary : array_like, optional
+        The stability boundary, e.g. :func:`parastab.stability_boundary`'s output. By
+        default the sign changes of the sampled λp, interpolated linearly.
+    label : str, optional
+        The curve's legend entry.
+    **line_kwargs
+        Passed to ``Axes.plot``.
+
+    Returns
+    -------
+    matplotlib Axes
+        λp < 0 is stable; the line λp = 0 is drawn, and each boundary point is marked
+        with a vertical dotted line and its value.
+    """
+    x = np.asarray(values, dtype=np.float64).reshape(-1)
+    lp = np.asarray(lambda_p, dtype=np.float64).reshape(-1)
+    if x.shape != lp.shape or x.size < 2:
+        raise ParameterError(
+            f"values and lambda_p must be 1-D of the same length >= 2, got {x.shape} and {lp.shape}"
+        )
+    ax = _axes(ax)
+    (line,) = ax.plot(x, lp, label=label, **line_kwargs)
+    ax.axhline(0.0, color="0.4", linewidth=0.8)
+    edges = _crossings(x, lp) if boundary is None else np.asarray(boundary, np.float64)
+    for b in edges.reshape(-1):
+        ax.axvline(b, color=line.get_color(), linestyle=":", linewidth=1.0)
+        # Written up the line, at the top, so that neighbouring boundaries stay legible.
+        ax.annotate(
+            f"{b:.3g}",
+            (b, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(-2, -4),
+            textcoords="offset points",
+            rotation=90,
+            ha="right",
+            va="top",
+            color=line.get_color(),
+            fontsize="small",
+        )
+    ax.set_xlabel(SYMBOL_LABELS.get(parameter, parameter))
+    ax.set_ylabel(r"$\lambda_p$ (stable below 0)")
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def root_locus(
+    roots: ArrayLike | LinearAnalysis | Sequence[LinearAnalysis],
+    ax: Axes | None = None,
+    *,
+    values: ArrayLike | None = None,
+    parameter: str = "parameter",
+    label: str | None = None,
+    **scatter_kwargs: Any,
+) -> Axes:
+    """Plot the roots in the complex plane as a parameter varies.
+
+    Parameters
+    ----------
+    roots : array_like, LinearAnalysis or sequence of LinearAnalysis
+        Roots of shape (n, 7) (e.g. :func:`parastab.roots_batch` over n values) or (7,),
+        or the analyses whose ``roots`` to draw.
+    ax : matplotlib Axes, optional
+        Where to draw; default the current axes.
+    values : array_like, shape (n,), optional
+        The parameter's value for each row; the points are coloured by it, with a colour
+        bar named ``parameter``.
+    parameter : str
+        The parameter's name, for the colour bar.
+    label : str, optional
+        The points' legend entry.
+    **scatter_kwargs
+        Passed to ``Axes.scatter``.
+
+    Returns
+    -------
+    matplotlib Axes
+        The imaginary axis, the stability boundary, is drawn.
+    """
+    if isinstance(roots, LinearAnalysis):
+        z = np.asarray(roots.roots).reshape(1, -1)
+    elif isinstance(roots, Sequence) and roots and isinstance(roots[0], LinearAnalysis):
+        z = np.array([a.roots for a in roots])  # type: ignore[union-attr]
+    else:
+        z = np.asarray(roots, dtype=np.complex128)
+        z = z.reshape(1, -1) if z.ndim == 1 else z
+    if z.ndim != 2:
+        raise ParameterError(f"roots has shape {z.shape}; it must be (7,) or (n, 7)")
+    ax = _axes(ax)
+    kwargs: dict[str, Any] = {"s": 6, **scatter_kwargs}
+    if values is not None:
+        v = np.asarray(values, dtype=np.float64).reshape(-1)
+        if v.size != z.shape[0]:
+            raise ParameterError(
+                f"values has {v.size} entries; it must have one per row of roots ({z.shape[0]})"
+            )
+        kwargs["c"] = np.repeat(v, z.shape[1])
+        kwargs.setdefault("cmap", "viridis")
+    points = ax.scatter(z.real.reshape(-1), z.imag.reshape(-1), label=label, **kwargs)
+    if values is not None:
+        ax.figure.colorbar(points, ax=ax, label=SYMBOL_LABELS.get(parameter, parameter))
+    ax.axvline(0.0, color="0.4", linewidth=0.8)
+    ax.axhline(0.0, color="0.8", linewidth=0.6)
+    ax.set_xlabel(r"Re $\lambda$")
+    ax.set_ylabel(r"Im $\lambda$")
+    ax.grid(True, alpha=0.3)
+    return ax
