@@ -1,20 +1,73 @@
-"""The command line, run as a user runs it."""
+"""The command line, run as a user runs it: in a fresh directory, through ``python -m``."""
 
 from __future__ import annotations
 
+import importlib.util
+import json
 import re
 import subprocess
 import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib import image
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+Paper = tuple[subprocess.CompletedProcess[str], Path]
+PNGS = {
+    "fig5_lambda_p_CNa1_CT1.png",
+    "fig6_lambda_p_r1g.png",
+    "fig7_lambda_p_r21.png",
+    "fig8_lambda_p_Fr.png",
+    "fig9_response.png",
+    "root_locus_CNa1.png",
+}
 
 
-def run(*args: str) -> subprocess.CompletedProcess[str]:
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "parastab", *args], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "parastab", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=cwd,
     )
 
 
-def test_paper_prints_the_linear_analysis() -> None:
-    out = run("paper")
+def assert_usage_error(out: subprocess.CompletedProcess[str], *phrases: str) -> None:
+    assert out.returncode == 2, out.stderr
+    assert "Traceback" not in out.stderr, out.stderr
+    for phrase in phrases:
+        assert phrase in out.stderr, out.stderr
+
+
+def assert_not_blank(png: Path) -> None:
+    pixels = image.imread(png)
+    assert pixels.ndim == 3 and min(pixels.shape[:2]) > 100, pixels.shape
+    # A drawn figure has many colours; a blank one has one.
+    colours = np.unique(pixels.reshape(-1, pixels.shape[2]), axis=0)
+    assert pixels.std() > 0.01 and len(colours) > 20, (png, len(colours))
+
+
+@pytest.fixture(scope="module")
+def paper(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> tuple[subprocess.CompletedProcess[str], Path]:
+    """``parastab paper`` once, in an empty directory, with the default --out."""
+    cwd = tmp_path_factory.mktemp("paper")
+    return run("paper", cwd=cwd), cwd / "parastab-paper"
+
+
+# --- parastab paper ----------------------------------------------------------------------
+
+
+def test_paper_prints_the_linear_analysis(
+    paper: Paper,
+) -> None:
+    out, _ = paper
     assert out.returncode == 0, out.stderr
     assert "G15" in out.stdout and "lambda_p" in out.stdout
     values = [float(v) for v in re.findall(r"lambda_p = ([+-][0-9.]+)", out.stdout)]
@@ -26,8 +79,172 @@ def test_paper_prints_the_linear_analysis() -> None:
     assert re.search(r"-0\.0000\d [+-] 1\.74\d\di", out.stdout), out.stdout
 
 
+def test_paper_writes_its_files(paper: Paper) -> None:
+    out, folder = paper
+    assert out.returncode == 0, out.stderr
+    assert {p.name for p in folder.iterdir()} == PNGS | {"summary.md", "summary.json"}
+    for name in PNGS:
+        assert_not_blank(folder / name)
+    markdown = (folder / "summary.md").read_text()
+    assert markdown.strip() in out.stdout  # the same summary, printed
+    for name in PNGS:
+        assert f"]({name})" in markdown
+
+
+def test_paper_summary_has_the_eq34_roots(
+    paper: Paper,
+) -> None:
+    _, folder = paper
+    summary = json.loads((folder / "summary.json").read_text())
+    roots = [complex(re_, im) for re_, im in summary["modified"]["roots"]]
+    # Eq. 34 as printed, (real, imaginary, decimals printed of each), one per pair and λ7.
+    printed = [
+        (-0.00004, 1.74, 5, 2),
+        (-0.0133, 0.208, 4, 3),
+        (-0.0048, 0.059, 4, 3),
+        (-0.0026, 0.0, 4, 0),
+    ]
+    for (re_, im, d_re, d_im), z in zip(printed, roots[::2], strict=True):
+        # Half a unit of the last printed digit (rounding), plus 1% because the paper never
+        # prints Fr: Fr = 19.7 reproduces every root to about 1% (model.md §4, §6).
+        assert abs(z.real - re_) <= 0.5 * 10**-d_re + 0.01 * abs(re_), (z, re_)
+        assert abs(z.imag - im) <= 0.5 * 10**-d_im + 0.01 * abs(im), (z, im)
+    assert np.conj(roots[0]) == roots[1]
+    assert summary["baseline"]["lambda_p"] == pytest.approx(0.038, abs=0.001)  # §6 item 3
+
+
+def test_paper_summary_has_eq35_and_fig9(
+    paper: Paper,
+) -> None:
+    _, folder = paper
+    summary = json.loads((folder / "summary.json").read_text())
+    # Eq. 35 (model.md §6 item 2), in degrees after a 1° pitch: the θ3 terms of the two
+    # heavily damped pairs, 3 printed decimals → ±0.0005.
+    th3 = summary["eq35"]["th3"]
+    assert (th3[1]["A"], th3[1]["B"]) == pytest.approx((-0.879, -0.166), abs=5e-4)
+    assert (th3[2]["A"], th3[2]["B"]) == pytest.approx((1.873, 0.539), abs=5e-4)
+    fig9 = summary["fig9"]
+    # model.md §6 item 6: 5° bounded, payload pitch peaking near 12°; 10° diverges, θ3
+    # passing 85° before t* ≈ 25; 1° within about 0.05° of the linear solution.
+    assert fig9["5"]["status"] == 0 and 11.0 < fig9["5"]["max_abs_th3_deg"] < 13.0
+    assert fig9["10"]["t_th3_85deg"] < 25.0
+    assert fig9["1"]["max_abs_th3_nonlinear_minus_linear_deg"] < 0.06
+    # The boundaries found on the way: λp is positive at the baseline r1g = 0.05 and
+    # negative at 0.01 (model.md §6 item 4), so r1g's boundary lies between them.
+    r1g = next(b for b in summary["boundaries"] if b["figure"] == "fig6")
+    assert r1g["held"] == {"CNa1": 0.1} and len(r1g["values"]) == 1
+    assert 0.01 < r1g["values"][0] < 0.05
+
+
+def test_paper_out_option(tmp_path: Path) -> None:
+    out = run("paper", "--out", str(tmp_path / "here"))
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "here" / "summary.json").is_file()
+
+
+# --- usage -------------------------------------------------------------------------------
+
+
 def test_usage_errors_exit_2() -> None:
     assert run().returncode == 2
     bad = run("no-such-command")
     assert bad.returncode == 2 and "invalid choice" in bad.stderr
     assert run("--help").returncode == 0
+    assert_usage_error(run("analyze"), "CASE.toml")
+
+
+@pytest.mark.parametrize("command", ["paper", "analyze", "simulate", "montecarlo"])
+def test_every_command_has_help(command: str) -> None:
+    out = run(command, "--help")
+    assert out.returncode == 0 and out.stdout.startswith(f"usage: parastab {command}")
+
+
+def test_a_bad_case_file_exits_2_naming_file_and_key(tmp_path: Path) -> None:
+    text = (EXAMPLES / "paper_sample.toml").read_text().replace("r1g = 0.05", "r1g = 1.5")
+    case = tmp_path / "bad.toml"
+    case.write_text(text)
+    for command in ("analyze", "simulate", "montecarlo"):
+        assert_usage_error(run(command, str(case)), f"{case}: system.ratios.r1g:", "(0, 1)")
+    assert_usage_error(run("analyze", str(tmp_path / "none.toml")), "cannot read the case file")
+
+
+# --- analyze, simulate, montecarlo -------------------------------------------------------
+
+
+def test_analyze_prints_roots_modes_and_lambda_p() -> None:
+    out = run("analyze", str(EXAMPLES / "paper_sample.toml"))
+    assert out.returncode == 0, out.stderr
+    # The Eq. 36 system's linear terms are the modified parachute's (Eq. 34).
+    assert re.search(r"-0\.0000\d \+ 1\.74\d\di", out.stdout)
+    assert "damping ratio" in out.stdout and "period" in out.stdout
+    (lp,) = re.findall(r"lambda_p = ([+-][0-9.]+)  \(stable\)", out.stdout)
+    assert -1e-4 < float(lp) < 0
+
+
+def test_simulate_writes_csv_and_plot(tmp_path: Path) -> None:
+    csv = tmp_path / "run.csv"
+    out = run("simulate", str(EXAMPLES / "paper_sample.toml"), "--plot", "--out", str(csv))
+    assert out.returncode == 0, out.stderr
+    frame = pd.read_csv(csv)
+    assert list(frame.columns[:3]) == ["t", "u1", "v1"]
+    assert list(frame.columns[-2:]) == ["riser_force", "constraint_residual"]
+    assert frame["t"].iloc[-1] == pytest.approx(800.0)
+    # model.md §6 item 6: bounded at 5°, the payload pitch peaking near 12°.
+    assert 11.0 < np.degrees(frame["th3"].abs().max()) < 13.0
+    assert "angle: th3 reaches ±10 deg" in out.stdout  # the case's events are reported
+    assert_not_blank(tmp_path / "run.png")
+
+
+def test_simulate_default_output_is_beside_the_user(tmp_path: Path) -> None:
+    out = run("simulate", str(EXAMPLES / "physical_units.toml"), cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert len(pd.read_csv(tmp_path / "physical_units.csv")) == 2001  # n_output
+
+
+def test_simulate_output_formats(tmp_path: Path) -> None:
+    case = str(EXAMPLES / "tabulated.toml")
+    assert_usage_error(run("simulate", case, "--out", str(tmp_path / "x.txt")), ".csv, .parquet")
+    parquet = tmp_path / "x.parquet"
+    out = run("simulate", case, "--out", str(parquet))
+    if importlib.util.find_spec("pyarrow") or importlib.util.find_spec("fastparquet"):
+        assert out.returncode == 0, out.stderr
+        assert "th3" in pd.read_parquet(parquet).columns
+    else:
+        assert_usage_error(out, "needs pyarrow", "pip install pyarrow")
+        assert not parquet.exists()
+
+
+def test_a_failed_integration_exits_1(tmp_path: Path) -> None:
+    text = (EXAMPLES / "paper_sample.toml").read_text()
+    case = tmp_path / "short.toml"
+    case.write_text(text.replace("rtol = 1e-8", "rtol = 1e-8\nmax_steps = 3"))
+    out = run("simulate", str(case), "--out", str(tmp_path / "short.csv"))
+    assert out.returncode == 1 and "Traceback" not in out.stderr
+    assert "maximum number of steps" in out.stderr
+
+
+def test_montecarlo_reports_the_probability_with_its_interval(tmp_path: Path) -> None:
+    text = (EXAMPLES / "montecarlo.toml").read_text()
+    case = tmp_path / "mc.toml"
+    case.write_text(text.replace("n = 400", "n = 32").replace("t_end = 200.0", "t_end = 60.0"))
+    csv = tmp_path / "mc.csv"
+    out = run("montecarlo", str(case), "--out", str(csv), "--threads", "2")
+    assert out.returncode == 0, out.stderr
+    assert "monte carlo" in out.stderr  # the progress bar
+    summary = pd.read_csv(csv)
+    assert len(summary) == 32
+    match = re.search(
+        r"P\(divergence\) = ([0-9.]+) +\(95% Wilson interval ([0-9.]+) to ([0-9.]+)", out.stdout
+    )
+    assert match, out.stdout
+    p, lo, hi = (float(v) for v in match.groups())
+    assert p == pytest.approx(summary["diverged"].mean(), abs=5e-5)  # 4 printed decimals
+    assert lo <= p <= hi and hi - lo > 0
+    # Samples pitched up to 12° include the 10° case of Fig. 9 that diverges, and the 5°
+    # one that does not: neither outcome is certain.
+    assert 0.0 < p < 1.0
+
+
+def test_montecarlo_needs_its_table() -> None:
+    out = run("montecarlo", str(EXAMPLES / "tabulated.toml"), "--no-progress")
+    assert_usage_error(out, "montecarlo: the case file has no [montecarlo] table")

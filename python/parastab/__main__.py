@@ -1,68 +1,310 @@
-"""The ``parastab`` command line."""
+"""The ``parastab`` command line.
+
+Exit codes: 0 success, 1 a failed analysis (an integration that failed, a value the
+model rejects mid-run, an output that cannot be written), 2 a usage error (bad
+arguments, a bad case file, a missing optional dependency), 130 interrupted.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import sys
+import time
+import warnings
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from . import __version__
-from ._errors import ParameterError
+from ._errors import ParameterError, SimulationError
+from ._text import linear_report, table
+from .case import Case, CaseFileError, load_case
 from .linear import linear_analysis
-from .system import System, paper_sample
+from .model import STATE_NAMES
+
+#: Output formats by file extension, and the modules each needs beyond pandas.
+TABLE_FORMATS = {".csv": (), ".parquet": ("pyarrow", "fastparquet"), ".json": ()}
 
 
-def _format_root(z: complex) -> str:
-    if z.imag == 0.0:
-        return f"{z.real:+.5f}"
-    return f"{z.real:+.5f} {'+' if z.imag > 0 else '-'} {abs(z.imag):.4f}i"
+class UsageError(Exception):
+    """A command was asked for something it cannot do: exit code 2."""
 
 
-def _print_linear(title: str, system: System) -> None:
-    lin = linear_analysis(system)
-    print(f"## {title}")
-    print(
-        f"Fr = {system.Fr:.4g}, Fr/Fr_m = {system.Fr / system.Fr_m:.4g}, "
-        f"i1 convention: {system.i1_convention}"
-    )
-    print("G coefficients (Eq. 31):")
-    for i, g in enumerate(lin.G, start=1):
-        print(f"  G{i:<2d} = {g: .6g}")
-    print("roots of the characteristic polynomial (Eq. 29):")
-    for z in lin.roots:
-        print(f"  {_format_root(complex(z))}")
-    print(f"axial root -G15 = {lin.axial_root:.6g}")
-    print(f"lambda_p = {lin.lambda_p:+.6f}  ({'stable' if lin.lambda_p < 0 else 'unstable'})")
-    print()
+def _need(feature: str, modules: Sequence[str], install: str) -> None:
+    if modules and not any(importlib.util.find_spec(m) for m in modules):
+        raise UsageError(f"{feature} needs {' or '.join(modules)}; install it with {install}")
 
 
-def _paper(_: argparse.Namespace) -> int:
-    _print_linear("Baseline sample, Eqs. 32-33 (C_Na1 = 0.1)", paper_sample())
-    _print_linear("Modified parachute, Eq. 34 (C_Na1 = 1.0)", paper_sample(CNa1=1.0))
+def _need_matplotlib(feature: str) -> None:
+    _need(feature, ("matplotlib",), 'pip install "parastab[plot]"')
+
+
+def _table_path(path: Path, allowed: Sequence[str]) -> Path:
+    suffix = path.suffix.lower()
+    if suffix not in allowed:
+        raise UsageError(
+            f"--out {path}: the extension {suffix or '(none)'} is not a known format; "
+            f"use one of {', '.join(allowed)}"
+        )
+    _need(f"writing {path.name}", TABLE_FORMATS[suffix], "pip install pyarrow")
+    return path
+
+
+def _write_table(frame: Any, path: Path) -> None:
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        frame.to_csv(path, index=False)
+    elif suffix == ".parquet":
+        frame.to_parquet(path, index=False)
+    else:
+        frame.to_json(path, orient="records", indent=1)
+
+
+# --- paper -----------------------------------------------------------------------------
+
+
+def _paper(args: argparse.Namespace) -> int:
+    _need_matplotlib("parastab paper")
+    from ._paper_report import write_paper_report
+
+    start = time.perf_counter()
+    report = write_paper_report(Path(args.out))
+    print(report.markdown)
+    elapsed = time.perf_counter() - start
+    print(f"wrote {len(report.files)} files to {args.out}/ in {elapsed:.1f} s")
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit code (0 success, 1 failure, 2 usage)."""
+# --- analyze ---------------------------------------------------------------------------
+
+
+def _header(case: Case) -> None:
+    print(f"# {case.title}")
+    print(f"case file: {case.path}; system from {case.system.kind}")
+    print()
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    case = load_case(args.case)
+    _header(case)
+    print("\n".join(linear_report(case.system, linear_analysis(case.system), modes=True)))
+    return 0
+
+
+# --- simulate --------------------------------------------------------------------------
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    case = load_case(args.case)
+    out = _table_path(Path(args.out or f"{case.path.stem}.csv"), (".csv", ".parquet"))
+    if args.plot:
+        _need_matplotlib("--plot")
+    import pandas as pd
+
+    res = case.simulate()
+    _header(case)
+    t0, t1 = case.integration.t_span
+    print(f"integrated t* from {t0:g} to {res.t[-1]:.6g} (asked for {t1:g}): {res.message}")
+    steps = f"{res.naccept} steps, {res.nreject} rejected, {res.nfev} evaluations"
+    print(f"status {res.status}; {steps}")
+    print()
+    rows = []
+    for label, times in zip(case.event_labels, res.t_events, strict=True):
+        shown = ", ".join(f"{t:.6g}" for t in times[:5]) + (" ..." if len(times) > 5 else "")
+        rows.append([label, len(times), shown or "-"])
+    if rows:
+        print("\n".join(table(["event", "crossings", "at t*"], rows)))
+        print()
+    angles = np.degrees(np.abs(res.y[[13, 16, 19]]).max(axis=1))
+    print(
+        f"largest |θ1|, |θ2|, |θ3|: {angles[0]:.3f}°, {angles[1]:.3f}°, {angles[2]:.3f}°; "
+        f"smallest riser force {res.riser_force.min():.6g}; "
+        f"largest constraint residual {res.constraint_residual.max():.3g}"
+    )
+    columns = {"t": res.t, **dict(zip(STATE_NAMES, res.y, strict=True))}
+    columns.update(riser_force=res.riser_force, constraint_residual=res.constraint_residual)
+    _write_table(pd.DataFrame(columns), out)
+    print(f"wrote {out} ({res.t.size} rows: t, the 24 states, riser_force, constraint_residual)")
+    if args.plot:
+        png = out.with_suffix(".png")
+        _simulation_figure(case, res, png)
+        print(f"wrote {png}")
+    if not res.success:
+        print(f"parastab: error: the integration failed: {res.message}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _simulation_figure(case: Case, res: Any, png: Path) -> None:
+    from matplotlib.figure import Figure
+
+    from . import plot
+
+    fig = Figure(figsize=(10.0, 4.0), layout="constrained")
+    history, path = fig.subplots(1, 2, width_ratios=(2, 1))
+    plot.time_history(res, history)
+    history.legend(fontsize="small")
+    plot.trajectory(res, path)
+    fig.suptitle(case.title)
+    fig.savefig(png, dpi=100)
+
+
+# --- montecarlo ------------------------------------------------------------------------
+
+
+def _montecarlo(args: argparse.Namespace) -> int:
+    case = load_case(args.case)
+    if case.montecarlo is None:
+        raise CaseFileError(case.path, "montecarlo", "the case file has no [montecarlo] table")
+    default = f"{case.path.stem}-montecarlo.csv"
+    out = _table_path(Path(args.out or default), tuple(TABLE_FORMATS))
+    _header(case)
+    with warnings.catch_warnings():
+        # Ctrl-C: monte_carlo warns and keeps the finished samples; reported below instead.
+        warnings.filterwarnings("ignore", "interrupted", RuntimeWarning)
+        mc = case.run_monte_carlo(progress=not args.no_progress, n_threads=args.threads)
+    n = len(mc.summary)
+    if n == 0:
+        print("interrupted before any sample finished", file=sys.stderr)
+        return 130
+    p, lo, hi = mc.probability_of_divergence()
+    diverged = int(mc.summary["diverged"].sum())
+    settings = case.montecarlo
+    print(
+        f"{n} samples ({settings.sampling}, seed {settings.seed}), "
+        f"divergence at |θ3| >= {settings.divergence_deg:g}°"
+    )
+    print(f"P(divergence) = {p:.4f}  (95% Wilson interval {lo:.4f} to {hi:.4f}; {diverged} of {n})")
+    print()
+    quantiles = mc.quantiles()
+    rows = [[f"{q:g}", *(f"{v:.3f}" for v in quantiles.loc[q])] for q in quantiles.index]
+    print("\n".join(table(["quantile", "largest θ1, deg", "largest θ3, deg"], rows)))
+    print()
+    _write_table(mc.summary, out)
+    print(f"wrote {out} ({n} rows, one per sample)")
+    if mc.interrupted:
+        print(f"parastab: interrupted after {n} of {settings.n} samples", file=sys.stderr)
+        return 130
+    return 0
+
+
+# --- the parser ------------------------------------------------------------------------
+
+_FORMATTER = argparse.RawDescriptionHelpFormatter
+
+
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="parastab",
         description="Dynamic stability of a nonrigid parachute and payload (Wolf, 1971).",
+        epilog="Exit codes: 0 success, 1 failed analysis, 2 usage error, 130 interrupted. "
+        "Case files: docs/case-files.md.",
     )
     parser.add_argument("--version", action="version", version=f"parastab {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+
     paper = commands.add_parser(
-        "paper", help="print the paper sample's linear stability analysis (Eqs. 31-34)"
+        "paper",
+        help="reproduce the paper's sample stability analysis (Eqs. 32-36, Figs. 5-9)",
+        description="Reproduce Wolf's sample stability analysis: the Eq. 34 roots beside the "
+        "printed ones, the Eq. 35 coefficients, the λp sweeps of Figs. 5-8 with their "
+        "stability boundaries, a root locus, and the Fig. 9 nonlinear responses at 5° and 10° "
+        "with the linear solution. Writes PNGs, summary.md and summary.json, and prints the "
+        "summary.",
+        formatter_class=_FORMATTER,
+    )
+    paper.add_argument(
+        "--out",
+        default="parastab-paper",
+        metavar="DIR",
+        help="output directory (default: %(default)s)",
     )
     paper.set_defaults(run=_paper)
+
+    analyze = commands.add_parser(
+        "analyze",
+        help="linear stability of a case: roots, modes, λp",
+        description="Print the linear analysis about steady vertical descent of the case's "
+        "system: G coefficients, roots, modes (frequency, damping, period, times to half "
+        "and double), the axial root and λp.",
+    )
+    analyze.add_argument("case", metavar="CASE.toml", help="case file (docs/case-files.md)")
+    analyze.set_defaults(run=_analyze)
+
+    simulate = commands.add_parser(
+        "simulate",
+        help="run a case's nonlinear model; write its time history",
+        description="Integrate the nonlinear model from the case's initial state with its "
+        "[integration] settings, report its [events], and write t, the 24 states, the riser "
+        "force and the constraint residual to CSV or Parquet (by the extension of --out).",
+    )
+    simulate.add_argument("case", metavar="CASE.toml", help="case file (docs/case-files.md)")
+    simulate.add_argument(
+        "--out", metavar="FILE", help="output .csv or .parquet (default: CASE.csv, here)"
+    )
+    simulate.add_argument(
+        "--plot", action="store_true", help="also write the angles and trajectory to FILE.png"
+    )
+    simulate.set_defaults(run=_simulate)
+
+    montecarlo = commands.add_parser(
+        "montecarlo",
+        help="a case's Monte Carlo dispersion study: P(divergence)",
+        description="Run the case's [montecarlo] study with a progress bar, print the "
+        "probability of divergence with its 95% Wilson interval and the quantiles of the "
+        "largest pitch angles, and write one summary row per sample.",
+    )
+    montecarlo.add_argument("case", metavar="CASE.toml", help="case file (docs/case-files.md)")
+    montecarlo.add_argument(
+        "--out",
+        metavar="FILE",
+        help="output .csv, .json or .parquet (default: CASE-montecarlo.csv, here)",
+    )
+    montecarlo.add_argument(
+        "--threads", type=int, metavar="N", help="threads to run on (default: all cores)"
+    )
+    montecarlo.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    montecarlo.set_defaults(run=_montecarlo)
+    return parser
+
+
+def _error(message: object) -> None:
+    print(f"parastab: error: {message}", file=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line and return its exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        0 success, 1 a failed analysis, 2 a usage error (argparse exits with 2 itself),
+        130 interrupted.
+    """
+    parser = _parser()
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
         return 2
     try:
         code: int = args.run(args)
-    except ParameterError as exc:
-        print(f"parastab: error: {exc}", file=sys.stderr)
+    except (CaseFileError, UsageError) as exc:
+        _error(exc)
+        return 2
+    except (ParameterError, SimulationError, OSError) as exc:
+        _error(exc)
         return 1
+    except KeyboardInterrupt:
+        _error("interrupted")
+        return 130
     return code
 
 
