@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import pickle
+import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -154,6 +156,43 @@ def test_initial_state_overrides_must_keep_the_riser_rigid(tmp_path: Path) -> No
     text = edited("pitch_deg = 5.0", "[initial.state]\npsi1 = 0.3\npsi2 = 0.3\npsi3 = 0.3")
     case = ps.load_case(write(tmp_path, text))
     assert case.initial_state[ps.STATE_NAMES.index("psi2")] == 0.3
+
+
+def toml_blocks(markdown: Path) -> list[str]:
+    return re.findall(r"```toml\n(.*?)```", markdown.read_text(), re.S)
+
+
+@pytest.mark.parametrize("doc", ["README.md", "docs/case-files.md"])
+def test_the_documented_cases_load(tmp_path: Path, doc: str) -> None:
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:
+        import tomli as tomllib
+    blocks = toml_blocks(ROOT / doc)
+    whole = [b for b in blocks if "[system." in b]
+    assert whole, f"{doc} shows a whole case"
+    for block in blocks:
+        tomllib.loads(block)  # every snippet is valid TOML
+    for block in whole:
+        case = ps.load_case(write(tmp_path, block))
+        assert np.isfinite(ps.linear_analysis(case.system).lambda_p)
+
+
+def test_the_documented_error_messages_are_the_real_ones(tmp_path: Path) -> None:
+    text = (ROOT / "docs" / "case-files.md").read_text()
+    shown = re.search(r"## Mistakes.*?```text\n(.*?)```", text, re.S)
+    assert shown
+    lines = shown.group(1).splitlines()
+    cases = [
+        edited("r1g = 0.05", "r1G = 0.05"),
+        edited("r1g = 0.05", 'r1g = "0.05"'),
+        edited("r1g = 0.05", "r1g = 1.5"),
+        edited("r1g = 0.05\n", ""),
+    ]
+    for line, case in zip(lines, cases, strict=False):
+        error = load_error(tmp_path, case)
+        documented = line.split(": ", 1)[1].removesuffix("...")
+        assert str(error).split(": ", 1)[1].startswith(documented.rstrip(". ")), line
 
 
 # --- one test per class of mistake --------------------------------------------------------

@@ -248,3 +248,9 @@ def test_montecarlo_reports_the_probability_with_its_interval(tmp_path: Path) ->
 def test_montecarlo_needs_its_table() -> None:
     out = run("montecarlo", str(EXAMPLES / "tabulated.toml"), "--no-progress")
     assert_usage_error(out, "montecarlo: the case file has no [montecarlo] table")
+
+
+def test_the_readme_figure_is_there() -> None:
+    readme = (ROOT / "README.md").read_text()
+    assert "(docs/fig9.png)" in readme and "parastab paper" in readme
+    assert_not_blank(ROOT / "docs" / "fig9.png")
