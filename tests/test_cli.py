@@ -151,6 +151,8 @@ def test_usage_errors_exit_2() -> None:
     assert bad.returncode == 2 and "invalid choice" in bad.stderr
     assert run("--help").returncode == 0
     assert_usage_error(run("analyze"), "CASE.toml")
+    case = str(EXAMPLES / "montecarlo.toml")
+    assert_usage_error(run("montecarlo", case, "--threads", "0"), "thread count")
 
 
 @pytest.mark.parametrize("command", ["paper", "analyze", "simulate", "montecarlo"])

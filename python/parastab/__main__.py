@@ -196,6 +196,17 @@ def _montecarlo(args: argparse.Namespace) -> int:
 _FORMATTER = argparse.RawDescriptionHelpFormatter
 
 
+def _threads(text: str) -> int:
+    """An argparse type: a thread count >= 1, else a usage error (exit code 2)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a thread count; give an integer >= 1")
+    return n
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="parastab",
@@ -264,7 +275,7 @@ def _parser() -> argparse.ArgumentParser:
         help="output .csv, .json or .parquet (default: CASE-montecarlo.csv, here)",
     )
     montecarlo.add_argument(
-        "--threads", type=int, metavar="N", help="threads to run on (default: all cores)"
+        "--threads", type=_threads, metavar="N", help="threads to run on (default: all cores)"
     )
     montecarlo.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     montecarlo.set_defaults(run=_montecarlo)

@@ -161,7 +161,13 @@ class Case:
     montecarlo: MonteCarloSettings | None
 
     def simulate(self) -> SimulationResult:
-        """Run :func:`parastab.simulate` from the initial state with the case's settings."""
+        """Run :func:`parastab.simulate` from the initial state with the case's settings.
+
+        Returns
+        -------
+        SimulationResult
+            Its ``t_events`` follow ``events`` and ``event_labels``.
+        """
         i = self.integration
         return simulate(
             self.system,
@@ -183,6 +189,17 @@ class Case:
 
         The span and tolerances come from ``[integration]`` and the nominal pitch from
         ``initial.pitch_deg``.
+
+        Parameters
+        ----------
+        progress : bool
+            Show a tqdm progress bar.
+        n_threads : int, optional
+            Threads of the local pool; default all cores. The results do not depend on it.
+
+        Returns
+        -------
+        MonteCarloResult
 
         Raises
         ------
