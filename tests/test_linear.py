@@ -127,7 +127,8 @@ relative = st.floats(0.5, 2.0)
 def test_roots_match_reference(symbols: dict[str, float]) -> None:
     s = ps.paper_sample(**symbols)
     lin, r = ps.linear_analysis(s), ref.linear_analysis(s)
-    np.testing.assert_allclose(lin.G, r.G, rtol=1e-14)
+    # A G proportional to a tiny r4T can be subnormal, where one step is 5e-324: the floor.
+    np.testing.assert_allclose(lin.G, r.G, rtol=1e-14, atol=1e-300)
     np.testing.assert_allclose(lin.polynomial, r.polynomial, rtol=1e-12, atol=1e-15)
     eig = np.linalg.eigvals(lin.state_matrix)
     radius = np.max(np.abs(eig))
