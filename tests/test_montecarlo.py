@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import signal
+import threading
 
 import numpy as np
 import pandas as pd
@@ -17,7 +20,7 @@ FIG9 = ps.paper_sample("cubic")
 DISPERSIONS = {"CNa1": ps.dist.Normal(1.0, 0.1), "initial_pitch_deg": ps.dist.Uniform(0.0, 12.0)}
 
 
-def run(**kwargs: object) -> ps.MonteCarloResult:
+def run(n: int = 24, **kwargs: object) -> ps.MonteCarloResult:
     args: dict[str, object] = {
         "seed": 7,
         "t_span": (0.0, 150.0),
@@ -25,7 +28,7 @@ def run(**kwargs: object) -> ps.MonteCarloResult:
         "chunk_size": 8,
     }
     args.update(kwargs)
-    return ps.monte_carlo(FIG9, 24, DISPERSIONS, **args)  # type: ignore[arg-type]
+    return ps.monte_carlo(FIG9, n, DISPERSIONS, **args)  # type: ignore[arg-type]
 
 
 def test_reproducible_for_any_thread_count_and_chunking() -> None:
@@ -97,7 +100,9 @@ def test_wilson_interval() -> None:
         ({"n": 0}, "n = 0"),
         ({"seed": -1}, "seed = -1"),
         ({"sampling": "grid"}, "sampling = 'grid'"),
-        ({"backend": "dask"}, "backend = 'dask'"),
+        ({"backend": "spark"}, "backend = 'spark'"),
+        ({"client": object()}, "only used with backend='dask'"),
+        ({"chunk_size": 0}, "chunk_size = 0"),
     ],
 )
 def test_bad_input(kwargs: dict[str, object], message: str) -> None:
@@ -116,3 +121,42 @@ def test_bad_input(kwargs: dict[str, object], message: str) -> None:
         ps.dist.Normal(1.0, 0.0)
     with pytest.raises(ps.ParameterError, match=r"high = 1\.0"):
         ps.dist.Uniform(2.0, 1.0)
+
+
+def test_dask_cluster_gives_the_local_results() -> None:
+    distributed = pytest.importorskip("distributed")
+    local = run(n=40, chunk_size=256)
+    # Two worker processes on loopback, chunks of 7 so that every worker gets several.
+    with (
+        distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = run(n=40, backend="dask", client=client, chunk_size=7)
+        workers = client.run(lambda: 1)
+    assert len(workers) == 2
+    pd.testing.assert_frame_equal(remote.summary, local.summary)
+    assert not remote.interrupted
+    # Without a client the study starts, and closes, a LocalCluster of its own.
+    own = run(n=12, backend="dask", chunk_size=5)
+    pd.testing.assert_frame_equal(own.summary, local.summary.iloc[:12])
+
+
+def test_ctrl_c_keeps_the_finished_samples() -> None:
+    # SIGINT half a second into a study of ~30 s: it must stop, keep what finished, and
+    # say so. (How fast it stops is measured by benches, not asserted here.)
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.warns(RuntimeWarning, match="interrupted: keeping the"):
+            mc = run(n=20_000, t_span=(0.0, 800.0), chunk_size=64)
+    finally:
+        timer.cancel()
+    assert mc.interrupted
+    assert 0 < len(mc.summary) < 20_000
+    assert list(mc.summary["sample"]) == list(range(len(mc.summary)))

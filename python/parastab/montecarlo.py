@@ -1,17 +1,18 @@
 """Monte Carlo dispersion studies: the probability that the system diverges.
 
 Samples are drawn in Python (random, Latin hypercube or Sobol, through scipy.stats.qmc),
-and the runs go to :func:`parastab.simulate_batch` in chunks, in Rust, in parallel.
+and the runs go to :func:`parastab.simulate_batch` in chunks, in Rust, in parallel: on
+this machine's cores, or on the workers of a dask.distributed cluster.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal, NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,6 +27,8 @@ from .system import System
 
 if TYPE_CHECKING:
     import pandas as pd
+    from distributed import Client
+    from tqdm import tqdm
 
 __all__ = ["INITIAL_CONDITIONS", "MonteCarloResult", "monte_carlo", "wilson_interval"]
 
@@ -116,6 +119,52 @@ def _sample_system(system: System, values: Mapping[str, float], index: int) -> S
         raise ParameterError(f"sample {index}: {exc}") from None
 
 
+@dataclass(frozen=True)
+class _Settings:
+    """What every chunk of a study shares; pickles to dask workers."""
+
+    t_span: tuple[float, float]
+    rtol: float
+    atol: float
+    divergence_deg: float
+    initial_pitch_deg: float
+    n_threads: int | None
+    simd: bool
+
+
+def _run_chunk(
+    system: System, start: int, columns: Mapping[str, NDArray[np.float64]], settings: _Settings
+) -> pd.DataFrame:
+    """Samples start, start + 1, …: their systems, initial states and summaries.
+
+    One function for every backend, and each run's result depends on nothing but its own
+    inputs, so any chunking on any backend gives the same rows.
+    """
+    import pandas as pd
+
+    count = len(next(iter(columns.values()))) if columns else 0
+    pitch = columns.get("initial_pitch_deg", np.full(count, settings.initial_pitch_deg))
+    systems = [
+        _sample_system(system, {k: float(v[i]) for k, v in columns.items()}, start + i)
+        for i in range(count)
+    ]
+    y0 = np.array([pitched_state(s, float(p)) for s, p in zip(systems, pitch, strict=True)])
+    frame = simulate_batch(
+        systems,
+        settings.t_span,
+        y0.reshape(count, 24),
+        rtol=settings.rtol,
+        atol=settings.atol,
+        divergence_deg=settings.divergence_deg,
+        n_threads=settings.n_threads,
+        simd=settings.simd,
+    )
+    inputs = pd.DataFrame(dict(columns))
+    inputs.insert(0, "sample", np.arange(start, start + count))
+    out: pd.DataFrame = pd.concat([inputs, frame], axis=1)
+    return out
+
+
 def monte_carlo(
     system: System,
     n: int,
@@ -129,9 +178,10 @@ def monte_carlo(
     rtol: float = 1e-6,
     atol: float = 1e-9,
     n_threads: int | None = None,
-    backend: Literal["local"] = "local",
+    backend: Literal["local", "dask"] = "local",
+    client: Client | None = None,
     progress: bool = True,
-    chunk_size: int = 512,
+    chunk_size: int = 256,
     simd: bool = True,
 ) -> MonteCarloResult:
     """Disperse inputs, run the nonlinear model for each sample, and summarise.
@@ -148,7 +198,8 @@ def monte_carlo(
         ``initial_pitch_deg`` (the whole system pitched, velocity vertical), each to a
         ``parastab.dist`` distribution.
     seed : int
-        The study's seed. Results are identical for any ``n_threads``.
+        The study's seed. Results are identical for any ``n_threads``, ``chunk_size`` or
+        backend.
     t_span, divergence_deg, rtol, atol
         As in :func:`parastab.simulate_batch`.
     sampling : {"random", "lhs", "sobol"}
@@ -156,20 +207,29 @@ def monte_carlo(
     initial_pitch_deg : float
         The pitch of every sample unless dispersed.
     n_threads : int, optional
-        Threads of the local pool.
-    backend : {"local"}
-        Where the runs execute. Only the local backend exists so far.
+        Threads per call into Rust. Local default: all cores. Dask default: 1, since each
+        worker thread runs its own chunk.
+    backend : {"local", "dask"}
+        ``"local"`` runs on this machine's cores. ``"dask"`` sends chunks to the workers of
+        a ``dask.distributed`` cluster (``pip install "parastab[dask]"``).
+    client : dask.distributed.Client, optional
+        The cluster for ``backend="dask"``. Without one, a ``LocalCluster`` of one worker
+        process per core is started for the study and closed after it.
     progress : bool
         Show a tqdm progress bar.
-    chunk_size : int
-        Samples per call into Rust; memory holds one chunk's systems at a time.
+    chunk_size : int, default 256
+        Samples per call into Rust, and per dask task; memory holds one chunk's systems at
+        a time. A chunk of the Fig. 9 model to t* = 800 takes about 0.3 s on two cores:
+        well above the ~100 ms below which dask's per-task overhead would show, and short
+        enough that Ctrl-C loses little unfinished work.
     simd : bool, default True
         Run four samples at a time in SIMD lanes (see :func:`parastab.simulate_batch`).
 
     Returns
     -------
     MonteCarloResult
-        Ctrl-C stops the study between chunks and keeps the finished samples.
+        Ctrl-C stops the study within a chunk's time (local) or at once (dask, whose
+        pending chunks are cancelled), and keeps the samples finished by then.
     """
     import pandas as pd
     from tqdm.auto import tqdm
@@ -180,10 +240,14 @@ def monte_carlo(
         raise ParameterError(f"n = {n!r} is out of range; it must be an int >= 1")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ParameterError(f"seed = {seed!r} is out of range; it must be an int >= 0")
-    if backend != "local":
-        raise ParameterError(f"backend = {backend!r} is out of range; only 'local' exists so far")
+    if backend not in ("local", "dask"):
+        raise ParameterError(f"backend = {backend!r} is out of range; it must be 'local' or 'dask'")
+    if client is not None and backend != "dask":
+        raise ParameterError("client is only used with backend='dask'")
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
         raise ParameterError(f"chunk_size = {chunk_size!r} is out of range; it must be >= 1")
+    if backend == "dask" and n_threads is None:
+        n_threads = 1
     allowed = {
         k for k, v in system.inputs.items() if isinstance(v, float) and not isinstance(v, bool)
     }
@@ -199,49 +263,91 @@ def monte_carlo(
             raise ParameterError(f"dispersions[{name!r}] has no ppf; use parastab.dist")
 
     units = _unit_samples(sampling, n, len(names), seed)
-    columns = {name: dispersions[name].ppf(units[:, j]) for j, name in enumerate(names)}
-    pitch = np.broadcast_to(
-        columns.get("initial_pitch_deg", np.float64(initial_pitch_deg)), (n,)
-    ).astype(np.float64)
+    columns = {
+        name: np.asarray(dispersions[name].ppf(units[:, j]), dtype=np.float64)
+        for j, name in enumerate(names)
+    }
+    settings = _Settings(
+        t_span=(float(t_span[0]), float(t_span[1])),
+        rtol=float(rtol),
+        atol=float(atol),
+        divergence_deg=float(divergence_deg),
+        initial_pitch_deg=float(initial_pitch_deg),
+        n_threads=n_threads,
+        simd=bool(simd),
+    )
+    starts = list(range(0, n, chunk_size))
 
-    frames: list[pd.DataFrame] = []
+    def chunk(start: int) -> dict[str, NDArray[np.float64]]:
+        return {k: v[start : start + chunk_size] for k, v in columns.items()}
+
+    frames: dict[int, pd.DataFrame] = {}
     interrupted = False
     bar = tqdm(total=n, disable=not progress, desc="monte carlo", unit="run")
     try:
-        for start in range(0, n, chunk_size):
-            stop = min(n, start + chunk_size)
-            systems = [
-                _sample_system(system, {k: float(v[i]) for k, v in columns.items()}, i)
-                for i in range(start, stop)
-            ]
-            y0 = np.array(
-                [
-                    pitched_state(s, float(pitch[i]))
-                    for s, i in zip(systems, range(start, stop), strict=True)
-                ]
-            )
-            frame = simulate_batch(
-                systems,
-                t_span,
-                y0,
-                rtol=rtol,
-                atol=atol,
-                divergence_deg=divergence_deg,
-                n_threads=n_threads,
-                simd=simd,
-            )
-            inputs = pd.DataFrame({k: v[start:stop] for k, v in columns.items()})
-            inputs.insert(0, "sample", np.arange(start, stop))
-            frames.append(pd.concat([inputs, frame], axis=1))
-            bar.update(stop - start)
+        if backend == "local":
+            for start in starts:
+                frames[start] = _run_chunk(system, start, chunk(start), settings)
+                bar.update(len(frames[start]))
+        else:
+            _run_on_dask(system, starts, chunk, settings, client, frames, bar)
     except KeyboardInterrupt:
         interrupted = True
         warnings.warn(
-            f"interrupted: keeping the {sum(len(f) for f in frames)} samples finished",
+            f"interrupted: keeping the {sum(len(f) for f in frames.values())} samples finished",
             RuntimeWarning,
             stacklevel=2,
         )
     finally:
         bar.close()
-    summary = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    ordered = [frames[k] for k in sorted(frames)]
+    summary = pd.concat(ordered, ignore_index=True) if ordered else pd.DataFrame()
     return MonteCarloResult(summary, seed, sampling, interrupted)
+
+
+def _run_on_dask(
+    system: System,
+    starts: list[int],
+    chunk: Callable[[int], dict[str, NDArray[np.float64]]],
+    settings: _Settings,
+    client: Client | None,
+    frames: dict[int, pd.DataFrame],
+    bar: tqdm[NoReturn],
+) -> None:
+    """Run the chunks on a dask cluster, filling ``frames`` as they finish."""
+    try:
+        import distributed
+    except ImportError:
+        raise ImportError(
+            'backend="dask" needs dask.distributed: pip install "parastab[dask]"'
+        ) from None
+    # distributed is only partly typed.
+    api: Any = distributed
+
+    # One sample here first, so that a bad setting is raised before any work goes out.
+    _run_chunk(system, starts[0], {k: v[:1] for k, v in chunk(starts[0]).items()}, settings)
+    owned: Any = None
+    if client is None:
+        cluster = api.LocalCluster(processes=True, threads_per_worker=1, dashboard_address=None)
+        owned = api.Client(cluster)
+    session: Any = owned if owned is not None else client
+    futures: list[Any] = []
+    try:
+        remote = session.scatter(system, broadcast=True)
+        futures = [
+            session.submit(_run_chunk, remote, start, chunk(start), settings, pure=False)
+            for start in starts
+        ]
+        index = {f.key: start for f, start in zip(futures, starts, strict=True)}
+        for future in api.as_completed(futures):
+            frame = future.result()
+            frames[index[future.key]] = frame
+            bar.update(len(frame))
+    finally:
+        pending = [f for f in futures if not f.done()]
+        if pending:
+            session.cancel(pending)
+        if owned is not None:
+            cluster = owned.cluster
+            owned.close()
+            cluster.close()
