@@ -93,3 +93,53 @@ def test_bad_input(kwargs: dict[str, object], message: str) -> None:
     args.update(kwargs)
     with pytest.raises(ps.ParameterError, match=message):
         ps.simulate_batch(**args)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("simd", [False, True])
+def test_trajectories_on_t_eval(simd: bool) -> None:
+    pitches = [5.0, 10.0]
+    y0 = np.array([ps.pitched_state(FIG9, d) for d in pitches])
+    t_eval = np.linspace(0.0, 60.0, 121)
+    out = ps.simulate_batch(FIG9, (0.0, 60.0), y0, rtol=1e-9, atol=1e-12, t_eval=t_eval, simd=simd)
+    assert isinstance(out, ps.BatchResult)
+    assert out.y.shape == (2, 24, 121)
+    np.testing.assert_array_equal(out.t, t_eval)
+    for i, d in enumerate(pitches):
+        one = ps.simulate(
+            FIG9,
+            (0.0, 60.0),
+            ps.pitched_state(FIG9, d),
+            rtol=1e-9,
+            atol=1e-12,
+            t_eval=t_eval,
+            events=[ps.events.angle("th3", 60.0)],
+        )
+        reached = one.t.size
+        # Scalar: the same integrator and dense output, so the same numbers. Lanes: the same
+        # up to the rounding of sin, cos and atan2, ~1e-10 at rtol 1e-9; 1e-7 bounds it.
+        if simd:
+            np.testing.assert_allclose(out.y[i, :, :reached], one.y, rtol=0, atol=1e-7)
+        else:
+            np.testing.assert_array_equal(out.y[i, :, :reached], one.y)
+        assert np.isnan(out.y[i, :, reached:]).all()
+        pd.testing.assert_series_equal(
+            out.summary.iloc[i],
+            ps.simulate_batch(FIG9, (0.0, 60.0), y0[i], rtol=1e-9, atol=1e-12, simd=simd).iloc[0],
+            check_names=False,
+        )
+    # model.md §6 item 6: the 10° run diverges near t* = 24, so its trajectory stops there.
+    assert out.summary.diverged[1] and 40 < np.isfinite(out.y[1, 0]).sum() < 60
+
+
+@pytest.mark.parametrize(
+    ("t_eval", "message"),
+    [
+        ([0.0, 2.0, 1.0], r"t_eval\[2\] = 1\.0 is out of range; times must increase"),
+        ([0.0, 11.0], r"t_eval\[1\] = 11\.0 is out of range; it must lie within"),
+        ([math.nan], r"t_eval\[0\] = nan is not finite"),
+        ([], "must be 1-D and not empty"),
+    ],
+)
+def test_bad_t_eval(t_eval: list[float], message: str) -> None:
+    with pytest.raises(ps.ParameterError, match=message):
+        ps.simulate_batch(FIG9, (0.0, 10.0), ps.pitched_state(FIG9, 1.0), t_eval=t_eval)

@@ -160,3 +160,24 @@ def test_ctrl_c_keeps_the_finished_samples() -> None:
     assert mc.interrupted
     assert 0 < len(mc.summary) < 20_000
     assert list(mc.summary["sample"]) == list(range(len(mc.summary)))
+
+
+def test_trajectories_are_kept_only_when_asked() -> None:
+    assert run(n=6).trajectories is None
+    t_eval = np.linspace(0.0, 150.0, 31)
+    mc = run(n=6, t_eval=t_eval)
+    assert mc.trajectories is not None and mc.t is not None
+    assert mc.trajectories.shape == (6, 24, 31)
+    row = mc.summary.iloc[4]
+    s = FIG9.replace(CNa1=float(row.CNa1))
+    one = ps.simulate_batch(
+        s, (0.0, 150.0), ps.pitched_state(s, float(row.initial_pitch_deg)), t_eval=t_eval
+    )
+    np.testing.assert_array_equal(mc.trajectories[4], one.y[0])
+    pd.testing.assert_frame_equal(mc.summary, run(n=6).summary)
+
+
+def test_no_dispersion_repeats_the_nominal_run() -> None:
+    mc = ps.monte_carlo(FIG9, 3, {}, seed=0, t_span=(0.0, 20.0), progress=False)
+    assert len(mc.summary) == 3
+    assert mc.summary.drop(columns="sample").nunique().max() == 1

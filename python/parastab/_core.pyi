@@ -121,4 +121,5 @@ def simulate_batch(
     euler_guard: float,
     n_threads: int | None,
     simd: bool = True,
+    t_eval: NDArray[np.float64] | None = None,
 ) -> dict[str, Any]: ...

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple, overload
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._errors import ParameterError, check_finite
@@ -18,7 +18,77 @@ from .system import System
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["simulate_batch"]
+__all__ = ["BatchResult", "simulate_batch"]
+
+
+class BatchResult(NamedTuple):
+    """Summaries and trajectories of a batch run with ``t_eval``.
+
+    Attributes
+    ----------
+    summary : pandas.DataFrame
+        As :func:`simulate_batch` returns without ``t_eval``.
+    t : ndarray, shape (m,)
+        The output times.
+    y : ndarray, shape (n, 24, m)
+        Each run's states at ``t``, laid out as :func:`parastab.simulate`'s ``y``; NaN
+        after the time where a run stopped (divergence, the guard, a failure).
+    """
+
+    summary: pd.DataFrame
+    t: NDArray[np.float64]
+    y: NDArray[np.float64]
+
+
+@overload
+def simulate_batch(
+    systems: System | Sequence[System],
+    t_span: tuple[float, float],
+    y0: ArrayLike,
+    *,
+    rtol: float = ...,
+    atol: float = ...,
+    max_steps: int = ...,
+    divergence_deg: float = ...,
+    euler_guard_deg: float = ...,
+    n_threads: int | None = ...,
+    simd: bool = ...,
+    t_eval: None = ...,
+) -> pd.DataFrame: ...
+
+
+@overload
+def simulate_batch(
+    systems: System | Sequence[System],
+    t_span: tuple[float, float],
+    y0: ArrayLike,
+    *,
+    rtol: float = ...,
+    atol: float = ...,
+    max_steps: int = ...,
+    divergence_deg: float = ...,
+    euler_guard_deg: float = ...,
+    n_threads: int | None = ...,
+    simd: bool = ...,
+    t_eval: ArrayLike,
+) -> BatchResult: ...
+
+
+@overload
+def simulate_batch(
+    systems: System | Sequence[System],
+    t_span: tuple[float, float],
+    y0: ArrayLike,
+    *,
+    rtol: float = ...,
+    atol: float = ...,
+    max_steps: int = ...,
+    divergence_deg: float = ...,
+    euler_guard_deg: float = ...,
+    n_threads: int | None = ...,
+    simd: bool = ...,
+    t_eval: ArrayLike | None = ...,
+) -> pd.DataFrame | BatchResult: ...
 
 
 def simulate_batch(
@@ -33,7 +103,8 @@ def simulate_batch(
     euler_guard_deg: float = 89.0,
     n_threads: int | None = None,
     simd: bool = True,
-) -> pd.DataFrame:
+    t_eval: ArrayLike | None = None,
+) -> pd.DataFrame | BatchResult:
     """Integrate many runs in parallel and keep one summary row per run.
 
     Parameters
@@ -58,19 +129,24 @@ def simulate_batch(
         result does not depend on its companions. ``False`` uses the scalar integrator of
         :func:`parastab.simulate`; the two differ by rounding only (libm's and the lanes'
         sine, cosine and atan2), far inside the tolerance.
+    t_eval : array_like, optional
+        Keep every run's states at these times (strictly increasing, within ``t_span``),
+        from the integrator's dense output. Without it only the summaries are kept.
 
     Returns
     -------
-    pandas.DataFrame
-        One row per run: ``status`` (0 completed, 1 stopped by divergence or the guard,
-        −1 failed), ``diverged``, ``t_divergence`` (NaN if not), ``max_abs_th1`` and
-        ``max_abs_th3`` (radians, over the accepted steps), ``final_th1..3``, ``t_final``,
-        ``min_riser_force``, ``slack`` (the riser force went negative) and ``nfev``.
+    pandas.DataFrame or BatchResult
+        Without ``t_eval``, a DataFrame with one row per run: ``status`` (0 completed,
+        1 stopped by divergence or the guard, −1 failed), ``diverged``, ``t_divergence``
+        (NaN if not), ``max_abs_th1`` and ``max_abs_th3`` (radians, over the accepted
+        steps), ``final_th1..3``, ``t_final``, ``min_riser_force``, ``slack`` (the riser
+        force went negative) and ``nfev``.
+        With ``t_eval``, a :class:`BatchResult` of that DataFrame, the times and the states.
 
     Notes
     -----
-    Only summaries are kept, so memory does not grow with the length of the runs. Ctrl-C
-    stops the batch between chunks of 256 runs.
+    Without ``t_eval`` only summaries are kept, so memory does not grow with the length of
+    the runs. Ctrl-C stops the batch between chunks of 256 runs.
     """
     import pandas as pd
 
@@ -112,6 +188,7 @@ def simulate_batch(
         i = int(np.argwhere(guarded)[0][0])
         raise ParameterError(f"y0[{i}] starts with a pitch at or past euler_guard_deg = {guard}")
     t0, t1 = _span(t_span)
+    times = None if t_eval is None else _times(t_eval, t0, t1)
     cores = [s._core for s in chosen] * (n if len(chosen) == 1 else 1)
     y = np.ascontiguousarray(np.broadcast_to(states, (n, 24)))
     out = _core.simulate_batch(
@@ -126,8 +203,10 @@ def simulate_batch(
         math.radians(guard),
         _threads(n_threads),
         bool(simd),
+        times,
     )
     final = out.pop("final_theta")
+    states = out.pop("y", None)
     frame: pd.DataFrame = pd.DataFrame(
         {
             "status": out["status"],
@@ -144,4 +223,27 @@ def simulate_batch(
             "nfev": out["nfev"],
         }
     )
-    return frame
+    if times is None:
+        return frame
+    return BatchResult(frame, times, np.ascontiguousarray(np.asarray(states).transpose(0, 2, 1)))
+
+
+def _times(t_eval: ArrayLike, t0: float, t1: float) -> NDArray[np.float64]:
+    try:
+        times = np.array(t_eval, dtype=np.float64, ndmin=1)
+    except (TypeError, ValueError):
+        raise ParameterError("t_eval must be a 1-D array of times") from None
+    if times.ndim != 1 or times.size == 0:
+        raise ParameterError(f"t_eval has shape {times.shape}; it must be 1-D and not empty")
+    for i, te in enumerate(times.tolist()):
+        if not math.isfinite(te):
+            raise ParameterError(f"t_eval[{i}] = {te!r} is not finite")
+        if not t0 <= te <= t1:
+            raise ParameterError(
+                f"t_eval[{i}] = {te!r} is out of range; it must lie within t_span = [{t0}, {t1}]"
+            )
+        if i and te <= times[i - 1]:
+            raise ParameterError(
+                f"t_eval[{i}] = {te!r} is out of range; times must increase strictly"
+            )
+    return times

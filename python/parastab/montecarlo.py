@@ -15,12 +15,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, NoReturn
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy import stats
 from scipy.stats import qmc
 
 from ._errors import ParameterError
-from .batch import simulate_batch
+from .batch import BatchResult, _times, simulate_batch
 from .dist import Distribution
 from .model import pitched_state
 from .system import System
@@ -65,12 +65,19 @@ class MonteCarloResult:
     sampling : {"random", "lhs", "sobol"}
     interrupted : bool
         True if Ctrl-C stopped the study; ``summary`` holds the samples finished by then.
+    t : ndarray or None
+        The output times, when trajectories were asked for with ``t_eval``.
+    trajectories : ndarray or None
+        Shape (len(summary), 24, len(t)): each finished sample's states at ``t``, NaN after
+        it stopped; None unless ``t_eval`` was given.
     """
 
     summary: pd.DataFrame
     seed: int
     sampling: str
     interrupted: bool
+    t: NDArray[np.float64] | None = None
+    trajectories: NDArray[np.float64] | None = None
 
     def probability_of_divergence(self, confidence: float = 0.95) -> tuple[float, float, float]:
         """(p, lo, hi): the fraction of samples that diverged, with its Wilson interval."""
@@ -130,26 +137,32 @@ class _Settings:
     initial_pitch_deg: float
     n_threads: int | None
     simd: bool
+    t_eval: NDArray[np.float64] | None
+
+
+_Chunk = tuple["pd.DataFrame", NDArray[np.float64] | None]
 
 
 def _run_chunk(
-    system: System, start: int, columns: Mapping[str, NDArray[np.float64]], settings: _Settings
-) -> pd.DataFrame:
-    """Samples start, start + 1, …: their systems, initial states and summaries.
+    system: System,
+    start: int,
+    count: int,
+    columns: Mapping[str, NDArray[np.float64]],
+    settings: _Settings,
+) -> _Chunk:
+    """Samples start, …, start + count − 1: their systems, initial states and summaries.
 
     One function for every backend, and each run's result depends on nothing but its own
     inputs, so any chunking on any backend gives the same rows.
     """
-    import pandas as pd
 
-    count = len(next(iter(columns.values()))) if columns else 0
     pitch = columns.get("initial_pitch_deg", np.full(count, settings.initial_pitch_deg))
     systems = [
         _sample_system(system, {k: float(v[i]) for k, v in columns.items()}, start + i)
         for i in range(count)
     ]
     y0 = np.array([pitched_state(s, float(p)) for s, p in zip(systems, pitch, strict=True)])
-    frame = simulate_batch(
+    result = simulate_batch(
         systems,
         settings.t_span,
         y0.reshape(count, 24),
@@ -158,9 +171,20 @@ def _run_chunk(
         divergence_deg=settings.divergence_deg,
         n_threads=settings.n_threads,
         simd=settings.simd,
+        t_eval=settings.t_eval,
     )
+    if isinstance(result, BatchResult):
+        return _with_inputs(result.summary, start, columns), result.y
+    return _with_inputs(result, start, columns), None
+
+
+def _with_inputs(
+    frame: pd.DataFrame, start: int, columns: Mapping[str, NDArray[np.float64]]
+) -> pd.DataFrame:
+    import pandas as pd
+
     inputs = pd.DataFrame(dict(columns))
-    inputs.insert(0, "sample", np.arange(start, start + count))
+    inputs.insert(0, "sample", np.arange(start, start + len(frame)))
     out: pd.DataFrame = pd.concat([inputs, frame], axis=1)
     return out
 
@@ -183,6 +207,7 @@ def monte_carlo(
     progress: bool = True,
     chunk_size: int = 256,
     simd: bool = True,
+    t_eval: ArrayLike | None = None,
 ) -> MonteCarloResult:
     """Disperse inputs, run the nonlinear model for each sample, and summarise.
 
@@ -224,6 +249,9 @@ def monte_carlo(
         enough that Ctrl-C loses little unfinished work.
     simd : bool, default True
         Run four samples at a time in SIMD lanes (see :func:`parastab.simulate_batch`).
+    t_eval : array_like, optional
+        Keep every sample's trajectory at these times (``result.trajectories``). Memory
+        then grows with n; without it, only the summary rows are kept.
 
     Returns
     -------
@@ -275,43 +303,53 @@ def monte_carlo(
         initial_pitch_deg=float(initial_pitch_deg),
         n_threads=n_threads,
         simd=bool(simd),
+        t_eval=None if t_eval is None else _times(t_eval, float(t_span[0]), float(t_span[1])),
     )
     starts = list(range(0, n, chunk_size))
 
     def chunk(start: int) -> dict[str, NDArray[np.float64]]:
         return {k: v[start : start + chunk_size] for k, v in columns.items()}
 
-    frames: dict[int, pd.DataFrame] = {}
+    def size(start: int) -> int:
+        return min(chunk_size, n - start)
+
+    frames: dict[int, _Chunk] = {}
     interrupted = False
     bar = tqdm(total=n, disable=not progress, desc="monte carlo", unit="run")
     try:
         if backend == "local":
             for start in starts:
-                frames[start] = _run_chunk(system, start, chunk(start), settings)
-                bar.update(len(frames[start]))
+                frames[start] = _run_chunk(system, start, size(start), chunk(start), settings)
+                bar.update(len(frames[start][0]))
         else:
-            _run_on_dask(system, starts, chunk, settings, client, frames, bar)
+            _run_on_dask(system, starts, size, chunk, settings, client, frames, bar)
     except KeyboardInterrupt:
         interrupted = True
         warnings.warn(
-            f"interrupted: keeping the {sum(len(f) for f in frames.values())} samples finished",
+            f"interrupted: keeping the {sum(len(f) for f, _ in frames.values())} samples finished",
             RuntimeWarning,
             stacklevel=2,
         )
     finally:
         bar.close()
     ordered = [frames[k] for k in sorted(frames)]
-    summary = pd.concat(ordered, ignore_index=True) if ordered else pd.DataFrame()
-    return MonteCarloResult(summary, seed, sampling, interrupted)
+    summary = pd.concat([f for f, _ in ordered], ignore_index=True) if ordered else pd.DataFrame()
+    trajectories = None
+    if settings.t_eval is not None:
+        trajectories = np.concatenate(
+            [y for _, y in ordered if y is not None] or [np.empty((0, 24, settings.t_eval.size))]
+        )
+    return MonteCarloResult(summary, seed, sampling, interrupted, settings.t_eval, trajectories)
 
 
 def _run_on_dask(
     system: System,
     starts: list[int],
+    size: Callable[[int], int],
     chunk: Callable[[int], dict[str, NDArray[np.float64]]],
     settings: _Settings,
     client: Client | None,
-    frames: dict[int, pd.DataFrame],
+    frames: dict[int, _Chunk],
     bar: tqdm[NoReturn],
 ) -> None:
     """Run the chunks on a dask cluster, filling ``frames`` as they finish."""
@@ -325,7 +363,7 @@ def _run_on_dask(
     api: Any = distributed
 
     # One sample here first, so that a bad setting is raised before any work goes out.
-    _run_chunk(system, starts[0], {k: v[:1] for k, v in chunk(starts[0]).items()}, settings)
+    _run_chunk(system, 0, 1, {k: v[:1] for k, v in chunk(0).items()}, settings)
     owned: Any = None
     if client is None:
         cluster = api.LocalCluster(processes=True, threads_per_worker=1, dashboard_address=None)
@@ -335,14 +373,16 @@ def _run_on_dask(
     try:
         remote = session.scatter(system, broadcast=True)
         futures = [
-            session.submit(_run_chunk, remote, start, chunk(start), settings, pure=False)
+            session.submit(
+                _run_chunk, remote, start, size(start), chunk(start), settings, pure=False
+            )
             for start in starts
         ]
         index = {f.key: start for f, start in zip(futures, starts, strict=True)}
         for future in api.as_completed(futures):
-            frame = future.result()
-            frames[index[future.key]] = frame
-            bar.update(len(frame))
+            done: _Chunk = future.result()
+            frames[index[future.key]] = done
+            bar.update(len(done[0]))
     finally:
         pending = [f for f in futures if not f.done()]
         if pending:

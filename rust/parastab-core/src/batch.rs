@@ -8,7 +8,9 @@ use rayon::prelude::*;
 
 use crate::ensemble::summarise_lanes;
 use crate::error::ParamError;
-use crate::integrate::{solve_with_observer, Direction, Event, Options, Output, Status};
+use crate::integrate::{
+    solve_with_observer, validate_times, Direction, Event, Options, Output, Status,
+};
 use crate::linear::{run_on_pool, thread_count, LinearError};
 use crate::model::{Model, State, EULER};
 use crate::params::System;
@@ -146,15 +148,33 @@ impl Default for BatchOptions {
     }
 }
 
+/// A run's summary and its states at the requested output times (those it reached).
+pub type Sampled = (RunSummary, Vec<State<f64>>);
+
 /// Integrate one run and summarise it.
 pub fn summarise(system: &System, y0: &State<f64>, options: &BatchOptions) -> RunSummary {
+    summarise_sampled(system, y0, options, &[]).0
+}
+
+/// [`summarise`], keeping the states at `t_eval` (increasing, within the span) up to where
+/// the run stops.
+pub fn summarise_sampled(
+    system: &System,
+    y0: &State<f64>,
+    options: &BatchOptions,
+    t_eval: &[f64],
+) -> Sampled {
     let model = Model::new(system);
     let mut problem = Trajectory { model };
     let integrator = Options {
         rtol: options.rtol,
         atol: options.atol,
         max_steps: options.max_steps,
-        output: Output::Final,
+        output: if t_eval.is_empty() {
+            Output::Final
+        } else {
+            Output::Times(t_eval.to_vec())
+        },
         ..Options::default()
     };
     let divergence = options.divergence;
@@ -197,7 +217,7 @@ pub fn summarise(system: &System, y0: &State<f64>, options: &BatchOptions) -> Ru
         Err(_) => (-1, f64::NAN, 0),
     };
     let (t_final, y_final) = last;
-    RunSummary {
+    let summary = RunSummary {
         status,
         diverged: t_divergence.is_finite(),
         t_divergence,
@@ -212,7 +232,12 @@ pub fn summarise(system: &System, y0: &State<f64>, options: &BatchOptions) -> Ru
         min_riser_force: min_force,
         slack: min_force < 0.0,
         nfev,
-    }
+    };
+    let samples = match result {
+        Ok(sol) if !t_eval.is_empty() => sol.y,
+        _ => Vec::new(),
+    };
+    (summary, samples)
 }
 
 /// Summaries of `runs` (system, initial state), in order, on a local pool of `n_threads`
@@ -228,18 +253,35 @@ pub fn simulate_batch(
     options: &BatchOptions,
     n_threads: Option<usize>,
 ) -> Result<Vec<RunSummary>, LinearError> {
+    let out = simulate_batch_sampled(runs, options, &[], n_threads)?;
+    Ok(out.into_iter().map(|(summary, _)| summary).collect())
+}
+
+/// [`simulate_batch`], keeping each run's states at `t_eval` up to where it stops.
+///
+/// # Errors
+///
+/// As [`simulate_batch`], and [`LinearError::Param`] if `t_eval` is not finite, strictly
+/// increasing and within the span.
+pub fn simulate_batch_sampled(
+    runs: &[(&System, State<f64>)],
+    options: &BatchOptions,
+    t_eval: &[f64],
+    n_threads: Option<usize>,
+) -> Result<Vec<Sampled>, LinearError> {
     options.validate()?;
+    validate_times(t_eval, options.t_span.0, options.t_span.1)?;
     let threads = thread_count(n_threads)?;
     let threads = threads.min(runs.len().max(1));
     run_on_pool(threads, || {
         if options.simd {
             runs.par_chunks(RUNS_PER_LANE_TASK)
-                .flat_map_iter(|chunk| summarise_lanes(chunk, options))
+                .flat_map_iter(|chunk| summarise_lanes(chunk, options, t_eval))
                 .collect()
         } else {
             runs.par_iter()
                 .with_min_len(RUNS_PER_TASK)
-                .map(|(system, y0)| summarise(system, y0, options))
+                .map(|(system, y0)| summarise_sampled(system, y0, options, t_eval))
                 .collect()
         }
     })

@@ -13,7 +13,7 @@ use nalgebra::{SimdBool, SimdComplexField, SimdPartialOrd, SimdValue};
 use simba::simd::WideF64x4;
 
 use crate::aero::AeroModel;
-use crate::batch::{BatchOptions, RunSummary};
+use crate::batch::{BatchOptions, RunSummary, Sampled};
 use crate::integrate::{
     brent, initial_step, DenseStep, Direction, Stages, StepControl, A21, A31, A32, A41, A42, A43,
     A51, A52, A53, A54, A61, A62, A63, A64, A65, A71, A73, A74, A75, A76, E1, E3, E4, E5, E6, E7,
@@ -264,6 +264,8 @@ struct Run<'a> {
     max_theta1: f64,
     max_theta3: f64,
     min_force: f64,
+    /// The states at the output times passed so far.
+    samples: Vec<State<f64>>,
 }
 
 impl<'a> Run<'a> {
@@ -274,7 +276,8 @@ impl<'a> Run<'a> {
         system: &'a System,
         y0: &State<f64>,
         options: &BatchOptions,
-    ) -> Result<(Self, State<f64>), RunSummary> {
+        t_eval: &[f64],
+    ) -> Result<(Self, State<f64>), Sampled> {
         let model = Model::new(system);
         let d = model.rhs(y0);
         let mut run = Self {
@@ -291,11 +294,15 @@ impl<'a> Run<'a> {
             max_theta1: 0.0,
             max_theta3: 0.0,
             min_force: f64::INFINITY,
+            samples: Vec::new(),
         };
         run.observe(y0, d.riser_force);
         if !(y0.iter().all(|x| x.is_finite()) && d.dy.iter().all(|x| x.is_finite())) {
             return Err(run.failed(y0));
         }
+        let at_start = t_eval.iter().take_while(|&&te| te <= run.t).count();
+        run.samples = Vec::with_capacity(t_eval.len());
+        run.samples.resize(at_start, *y0);
         let (t0, tf) = options.t_span;
         let atol = State::from_element(options.atol);
         let mut problem = Trajectory { model };
@@ -310,8 +317,8 @@ impl<'a> Run<'a> {
         self.min_force = self.min_force.min(force);
     }
 
-    fn summary(&self, status: i32, t_divergence: f64, y: &State<f64>) -> RunSummary {
-        RunSummary {
+    fn summary(&mut self, status: i32, t_divergence: f64, y: &State<f64>) -> Sampled {
+        let summary = RunSummary {
             status,
             diverged: t_divergence.is_finite(),
             t_divergence,
@@ -322,10 +329,11 @@ impl<'a> Run<'a> {
             min_riser_force: self.min_force,
             slack: self.min_force < 0.0,
             nfev: self.nfev,
-        }
+        };
+        (summary, std::mem::take(&mut self.samples))
     }
 
-    fn failed(&self, y: &State<f64>) -> RunSummary {
+    fn failed(&mut self, y: &State<f64>) -> Sampled {
         self.summary(-1, f64::NAN, y)
     }
 }
@@ -333,11 +341,16 @@ impl<'a> Run<'a> {
 /// What one lane's trial step decided.
 enum Outcome {
     Continue,
-    Finished(RunSummary),
+    Finished(Sampled),
 }
 
-/// Summaries of `runs`, in order, four at a time in SIMD lanes. `options` must be valid.
-pub fn summarise_lanes(runs: &[(&System, State<f64>)], options: &BatchOptions) -> Vec<RunSummary> {
+/// Summaries of `runs`, in order, four at a time in SIMD lanes, with each run's states at
+/// `t_eval` up to where it stops. `options` and `t_eval` must be valid.
+pub fn summarise_lanes(
+    runs: &[(&System, State<f64>)],
+    options: &BatchOptions,
+    t_eval: &[f64],
+) -> Vec<Sampled> {
     let Some(first) = runs.first() else {
         return Vec::new();
     };
@@ -352,7 +365,7 @@ pub fn summarise_lanes(runs: &[(&System, State<f64>)], options: &BatchOptions) -
     let (t0, tf) = options.t_span;
     let hmax = tf - t0;
 
-    let mut out: Vec<Option<RunSummary>> = vec![None; runs.len()];
+    let mut out: Vec<Option<Sampled>> = vec![None; runs.len()];
     let mut lanes: [Option<Run<'_>>; LANES] = Default::default();
     let mut model = LaneModel::new(first.0);
     let idle = reference_state();
@@ -370,7 +383,7 @@ pub fn summarise_lanes(runs: &[(&System, State<f64>)], options: &BatchOptions) -
         for (lane, slot) in lanes.iter_mut().enumerate() {
             while slot.is_none() && queue < runs.len() {
                 let (system, y0) = &runs[queue];
-                match Run::start(queue, system, y0, options) {
+                match Run::start(queue, system, y0, options, t_eval) {
                     Ok((run, f0)) => {
                         model.set(lane, system);
                         set_lane(&mut y, lane, y0);
@@ -448,7 +461,7 @@ pub fn summarise_lanes(runs: &[(&System, State<f64>)], options: &BatchOptions) -
             let fac = (fac11 / damping.extract(lane) / safety).clamp(1.0 / fac_max, 1.0 / fac_min);
             let mut h_new = run.h / fac;
             run.facold = err[lane].max(1e-4);
-            let outcome = accept(run, lane, &y, &k1, &stages, last[lane], options);
+            let outcome = accept(run, lane, &y, &k1, &stages, last[lane], options, t_eval);
             h_new = h_new.min(hmax);
             if run.reject {
                 h_new = h_new.min(run.h);
@@ -484,12 +497,27 @@ fn accept(
     stages: &LaneStages,
     last: bool,
     options: &BatchOptions,
+    t_eval: &[f64],
 ) -> Outcome {
     let (t_old, h) = (run.t, run.h);
     let t_new = t_old + h;
     let y_new = lane_of(&stages.y_new, lane);
     let g_new = events(&y_new, options);
     let mut hit: Option<(f64, usize)> = None;
+    // This lane's continuous extension, built only when an event or output time needs it.
+    let dense_step = || {
+        let [k2, k3, k4, k5, k6, k7] = stages.k.each_ref().map(|k| lane_of(k, lane));
+        let scalar = Stages {
+            k2,
+            k3,
+            k4,
+            k5,
+            k6,
+            k7,
+            y_new,
+        };
+        DenseStep::new(t_old, h, &lane_of(y, lane), &lane_of(k1, lane), &scalar)
+    };
     let mut dense: Option<DenseStep<N_STATES>> = None;
     for (e, &g) in g_new.iter().enumerate() {
         if !Direction::Rising.crosses(run.g_old[e], g) {
@@ -498,19 +526,7 @@ fn accept(
         let t_root = if g == 0.0 {
             t_new
         } else {
-            let step = dense.get_or_insert_with(|| {
-                let [k2, k3, k4, k5, k6, k7] = stages.k.each_ref().map(|k| lane_of(k, lane));
-                let scalar = Stages {
-                    k2,
-                    k3,
-                    k4,
-                    k5,
-                    k6,
-                    k7,
-                    y_new,
-                };
-                DenseStep::new(t_old, h, &lane_of(y, lane), &lane_of(k1, lane), &scalar)
-            });
+            let step = dense.get_or_insert_with(dense_step);
             brent(
                 |s| events(&step.eval(s), options)[e],
                 t_old,
@@ -525,6 +541,15 @@ fn accept(
         }
     }
     run.g_old = g_new;
+    let t_end = hit.map_or(t_new, |(t_root, _)| t_root);
+    while let Some(&te) = t_eval.get(run.samples.len()).filter(|&&te| te <= t_end) {
+        let ye = if te < t_new {
+            dense.get_or_insert_with(dense_step).eval(te)
+        } else {
+            y_new
+        };
+        run.samples.push(ye);
+    }
     match hit {
         Some((t_root, e)) => {
             let y_root = match &dense {
@@ -590,6 +615,13 @@ mod tests {
         runs
     }
 
+    fn summaries(runs: &[(&System, State<f64>)], options: &BatchOptions) -> Vec<RunSummary> {
+        summarise_lanes(runs, options, &[])
+            .into_iter()
+            .map(|(s, _)| s)
+            .collect()
+    }
+
     fn options(rtol: f64) -> BatchOptions {
         BatchOptions {
             t_span: (0.0, 200.0),
@@ -604,7 +636,7 @@ mod tests {
         let systems = systems();
         let runs = runs(&systems);
         let opts = options(1e-10);
-        let lanes = summarise_lanes(&runs, &opts);
+        let lanes = summaries(&runs, &opts);
         assert_eq!(lanes.len(), runs.len());
         let mut diverged = 0;
         for ((system, y0), simd) in runs.iter().zip(&lanes) {
@@ -651,14 +683,14 @@ mod tests {
         let systems = systems();
         let runs = runs(&systems);
         let opts = options(1e-6);
-        let together = summarise_lanes(&runs, &opts);
-        let alone: Vec<RunSummary> = runs
+        let together = summarise_lanes(&runs, &opts, &[]);
+        let alone: Vec<Sampled> = runs
             .iter()
-            .flat_map(|run| summarise_lanes(std::slice::from_ref(run), &opts))
+            .flat_map(|run| summarise_lanes(std::slice::from_ref(run), &opts, &[]))
             .collect();
         let mut reversed: Vec<_> = runs.clone();
         reversed.reverse();
-        let mut backwards = summarise_lanes(&reversed, &opts);
+        let mut backwards = summarise_lanes(&reversed, &opts, &[]);
         backwards.reverse();
         // Bit for bit, NaN included.
         assert_eq!(format!("{together:?}"), format!("{alone:?}"));
@@ -675,7 +707,7 @@ mod tests {
             (&s, bad),
             (&s, pitched_state(0.05)),
         ];
-        let out = summarise_lanes(&runs, &options(1e-6));
+        let out = summaries(&runs, &options(1e-6));
         assert_eq!([out[0].status, out[1].status, out[2].status], [0, -1, 0]);
         assert_eq!(format!("{:?}", out[0]), format!("{:?}", out[2]));
     }
@@ -687,8 +719,46 @@ mod tests {
             max_steps: 5,
             ..options(1e-6)
         };
-        let out = summarise_lanes(&[(&s, pitched_state(0.1))], &opts);
+        let out = summaries(&[(&s, pitched_state(0.1))], &opts);
         assert_eq!(out[0].status, -1);
         assert!(out[0].t_final < 200.0);
+    }
+}
+
+#[cfg(test)]
+mod sampled {
+    use super::*;
+    use crate::batch::summarise_sampled;
+    use crate::model::pitched_state;
+    use crate::samples::fig9;
+
+    #[test]
+    fn output_times_match_the_scalar_integrator_up_to_the_stop() {
+        let s = fig9();
+        let opts = BatchOptions {
+            t_span: (0.0, 60.0),
+            rtol: 1e-10,
+            atol: 1e-13,
+            ..BatchOptions::default()
+        };
+        let t_eval: Vec<f64> = (0..=120).map(|i| 0.5 * f64::from(i)).collect();
+        // 5° runs to the end; 10° diverges near t* = 24 and stops there.
+        let runs = [(&s, pitched_state(0.0873)), (&s, pitched_state(0.1745))];
+        let lanes = summarise_lanes(&runs, &opts, &t_eval);
+        for ((system, y0), (summary, samples)) in runs.iter().zip(&lanes) {
+            let (scalar, expected) = summarise_sampled(system, y0, &opts, &t_eval);
+            assert_eq!(samples.len(), expected.len());
+            let reached = t_eval.iter().filter(|&&t| t <= scalar.t_final).count();
+            assert_eq!(samples.len(), reached);
+            assert_eq!(samples[0], *y0, "t_eval[0] = t0 gives the initial state");
+            for (a, b) in samples.iter().zip(&expected) {
+                // Rounding apart (see lanes_agree_with_the_scalar_integrator); the dense
+                // output is 4th order, so both sit ~1e-9 from the truth at rtol 1e-10.
+                assert!((a - b).amax() < 1e-7, "{}", (a - b).amax());
+            }
+            assert_eq!(summary.status, scalar.status);
+        }
+        assert!(lanes[1].0.diverged && lanes[1].1.len() < t_eval.len());
+        assert_eq!(lanes[0].1.len(), t_eval.len());
     }
 }

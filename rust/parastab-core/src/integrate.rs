@@ -1101,6 +1101,34 @@ pub(crate) fn initial_step<P: OdeProblem<N>, const N: usize>(
     }
 }
 
+/// Check output times: finite, strictly increasing, within [t0, tf].
+pub(crate) fn validate_times(times: &[f64], t0: f64, tf: f64) -> Result<(), ParamError> {
+    let mut previous = f64::NEG_INFINITY;
+    for (i, &te) in times.iter().enumerate() {
+        let name = format!("t_eval[{i}]");
+        if !te.is_finite() {
+            return Err(ParamError::NotFinite { name, value: te });
+        }
+        let range = if te < t0 || te > tf {
+            format!("within t_span = [{t0:?}, {tf:?}]")
+        } else if te <= previous {
+            format!(
+                "> t_eval[{}] = {previous:?}; times must increase strictly",
+                i - 1
+            )
+        } else {
+            previous = te;
+            continue;
+        };
+        return Err(ParamError::OutOfRange {
+            name,
+            value: te,
+            range,
+        });
+    }
+    Ok(())
+}
+
 /// A zero of `f` in [a, b], where f(a) = fa and f(b) = fb have opposite signs, by Brent's
 /// method (`zeroin`), to within about 4 ulps of the larger end.
 ///
@@ -1270,29 +1298,7 @@ fn validate<const N: usize>(
         return Err(out_of_range("control.beta", c.beta, "in [0, 0.2]"));
     }
     if let Output::Times(times) = &options.output {
-        let mut previous = f64::NEG_INFINITY;
-        for (i, &te) in times.iter().enumerate() {
-            let name = format!("t_eval[{i}]");
-            finite(&name, te)?;
-            if te < t0 || te > tf {
-                return Err(out_of_range(
-                    &name,
-                    te,
-                    &format!("within t_span = [{t0:?}, {tf:?}]"),
-                ));
-            }
-            if te <= previous {
-                return Err(out_of_range(
-                    &name,
-                    te,
-                    &format!(
-                        "> t_eval[{}] = {previous:?}; times must increase strictly",
-                        i - 1
-                    ),
-                ));
-            }
-            previous = te;
-        }
+        validate_times(times, t0, tf)?;
     }
     for (i, event) in events.iter().enumerate() {
         if event.terminal == Some(0) {

@@ -1,6 +1,9 @@
 //! Bindings of the batch of nonlinear runs: conversion, detaching, Ctrl-C, error mapping.
 
-use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::ndarray::Array3;
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use parastab_core::batch::{self, BatchOptions, RunSummary};
 use parastab_core::model::{State, N_STATES};
 use parastab_core::System;
@@ -17,7 +20,7 @@ const SIGNAL_CHUNK: usize = 256;
 /// Summaries of runs i = 0..n of `systems[i]` from `y0[i]` (shape (n, 24)), as a dict of
 /// arrays (see `parastab.simulate_batch`).
 #[pyfunction]
-#[pyo3(signature = (systems, y0, t0, tf, rtol, atol, max_steps, divergence, euler_guard, n_threads, simd = true))]
+#[pyo3(signature = (systems, y0, t0, tf, rtol, atol, max_steps, divergence, euler_guard, n_threads, simd = true, t_eval = None))]
 pub fn simulate_batch<'py>(
     py: Python<'py>,
     systems: Vec<PyRef<'py, CoreSystem>>,
@@ -31,7 +34,12 @@ pub fn simulate_batch<'py>(
     euler_guard: f64,
     n_threads: Option<usize>,
     simd: bool,
+    t_eval: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let t_eval: Vec<f64> = match &t_eval {
+        Some(times) => times.as_array().to_vec(),
+        None => Vec::new(),
+    };
     let shape = y0.shape().to_vec();
     if shape[1] != N_STATES || shape[0] != systems.len() {
         return Err(error::parameter_error(format!(
@@ -59,15 +67,24 @@ pub fn simulate_batch<'py>(
         .validate()
         .map_err(|e| error::parameter_error(e.to_string()))?;
     let mut summaries: Vec<RunSummary> = Vec::with_capacity(owned.len());
+    // (run, time, state), NaN past where a run stopped; only when output times are asked.
+    let mut samples = Array3::<f64>::from_elem((owned.len(), t_eval.len(), N_STATES), f64::NAN);
     for start in (0..owned.len()).step_by(SIGNAL_CHUNK) {
         py.check_signals()?;
         let end = (start + SIGNAL_CHUNK).min(owned.len());
         let runs: Vec<(&System, State<f64>)> =
             (start..end).map(|i| (&owned[i], states[i])).collect();
         let chunk = py
-            .detach(|| batch::simulate_batch(&runs, &options, n_threads))
+            .detach(|| batch::simulate_batch_sampled(&runs, &options, &t_eval, n_threads))
             .map_err(LinearErr)?;
-        summaries.extend(chunk);
+        for (i, (summary, states)) in chunk.into_iter().enumerate() {
+            summaries.push(summary);
+            for (j, state) in states.iter().enumerate() {
+                for k in 0..N_STATES {
+                    samples[(start + i, j, k)] = state[k];
+                }
+            }
+        }
     }
     let out = PyDict::new(py);
     let column = |f: &dyn Fn(&RunSummary) -> f64| summaries.iter().map(f).collect::<Vec<f64>>();
@@ -107,6 +124,9 @@ pub fn simulate_batch<'py>(
         "slack",
         PyArray1::from_vec(py, summaries.iter().map(|s| s.slack).collect()),
     )?;
+    if !t_eval.is_empty() {
+        out.set_item("y", samples.into_pyarray(py))?;
+    }
     out.set_item(
         "nfev",
         PyArray1::from_vec(py, summaries.iter().map(|s| s.nfev as u64).collect()),
