@@ -9,12 +9,12 @@ use rayon::prelude::*;
 use crate::ensemble::summarise_lanes;
 use crate::error::ParamError;
 use crate::integrate::{
-    solve_with_observer, validate_times, Direction, Event, Options, Output, Status,
+    solve_with_observer, validate_times, Direction, Event, OdeProblem, Options, Output, Status,
 };
 use crate::linear::{run_on_pool, thread_count, LinearError};
-use crate::model::{Model, State, EULER};
+use crate::model::{Model, State, EULER, N_STATES};
 use crate::params::System;
-use crate::simulate::{Trajectory, DEFAULT_EULER_GUARD};
+use crate::simulate::DEFAULT_EULER_GUARD;
 
 /// Runs per parallel task: one, since a run costs milliseconds and runs differ widely.
 const RUNS_PER_TASK: usize = 1;
@@ -148,6 +148,38 @@ impl Default for BatchOptions {
     }
 }
 
+/// The model, remembering its last evaluation. After an accepted step that was f(y_new)
+/// (FSAL), so the summary gets the riser force there without evaluating again.
+struct Remembering<'a> {
+    model: Model<'a>,
+    last_y: State<f64>,
+    last_force: f64,
+}
+
+impl OdeProblem<N_STATES> for Remembering<'_> {
+    #[inline]
+    fn rhs(&mut self, _t: f64, y: &State<f64>, dy: &mut State<f64>) {
+        let d = self.model.rhs(y);
+        *dy = d.dy;
+        self.last_y = *y;
+        self.last_force = d.riser_force;
+    }
+}
+
+impl Remembering<'_> {
+    fn riser_force(&self, y: &State<f64>) -> f64 {
+        let same = y
+            .iter()
+            .zip(self.last_y.iter())
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+        if same {
+            self.last_force
+        } else {
+            self.model.rhs(y).riser_force
+        }
+    }
+}
+
 /// A run's summary and its states at the requested output times (those it reached).
 pub type Sampled = (RunSummary, Vec<State<f64>>);
 
@@ -164,8 +196,11 @@ pub fn summarise_sampled(
     options: &BatchOptions,
     t_eval: &[f64],
 ) -> Sampled {
-    let model = Model::new(system);
-    let mut problem = Trajectory { model };
+    let mut problem = Remembering {
+        model: Model::new(system),
+        last_y: State::from_element(f64::NAN),
+        last_force: f64::NAN,
+    };
     let integrator = Options {
         rtol: options.rtol,
         atol: options.atol,
@@ -201,10 +236,10 @@ pub fn summarise_sampled(
         *y0,
         &integrator,
         &mut events,
-        |p: &mut Trajectory<'_>, t: f64, y: &State<f64>| {
+        |p: &mut Remembering<'_>, t: f64, y: &State<f64>| {
             max_theta1 = max_theta1.max(y[TH1].abs());
             max_theta3 = max_theta3.max(y[TH3].abs());
-            min_force = min_force.min(p.model.rhs(y).riser_force);
+            min_force = min_force.min(p.riser_force(y));
             last = (t, *y);
         },
     );
