@@ -32,7 +32,8 @@ class BatchResult(NamedTuple):
         The output times.
     y : ndarray, shape (n, 24, m)
         Each run's states at ``t``, laid out as :func:`parastab.simulate`'s ``y``; NaN
-        after the time where a run stopped (divergence, the guard, a failure).
+        after the time where a run stopped (divergence, the guard), and all NaN for a run
+        that failed (status −1).
     """
 
     summary: pd.DataFrame
@@ -127,8 +128,9 @@ def simulate_batch(
         Integrate four runs at a time in SIMD lanes, each with its own step size, error
         test and events; about 2.5 times the throughput of one run at a time. A run's
         result does not depend on its companions. ``False`` uses the scalar integrator of
-        :func:`parastab.simulate`; the two differ by rounding only (libm's and the lanes'
-        sine, cosine and atan2), far inside the tolerance.
+        :func:`parastab.simulate`; the two differ by rounding only (the lanes' sine,
+        cosine, atan2 and powers are vectorised polynomials, and their multiply-adds fuse),
+        far inside the tolerance.
     t_eval : array_like, optional
         Keep every run's states at these times (strictly increasing, within ``t_span``),
         from the integrator's dense output. Without it only the summaries are kept.

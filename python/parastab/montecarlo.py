@@ -23,6 +23,7 @@ from ._errors import ParameterError
 from .batch import BatchResult, _times, simulate_batch
 from .dist import Distribution
 from .model import pitched_state
+from .simulate import _span
 from .system import System
 
 if TYPE_CHECKING:
@@ -149,6 +150,7 @@ def _run_chunk(
     count: int,
     columns: Mapping[str, NDArray[np.float64]],
     settings: _Settings,
+    max_steps: int = 100_000,
 ) -> _Chunk:
     """Samples start, …, start + count − 1: their systems, initial states and summaries.
 
@@ -168,6 +170,7 @@ def _run_chunk(
         y0.reshape(count, 24),
         rtol=settings.rtol,
         atol=settings.atol,
+        max_steps=max_steps,
         divergence_deg=settings.divergence_deg,
         n_threads=settings.n_threads,
         simd=settings.simd,
@@ -295,15 +298,16 @@ def monte_carlo(
         name: np.asarray(dispersions[name].ppf(units[:, j]), dtype=np.float64)
         for j, name in enumerate(names)
     }
+    span = _span(t_span)
     settings = _Settings(
-        t_span=(float(t_span[0]), float(t_span[1])),
+        t_span=span,
         rtol=float(rtol),
         atol=float(atol),
         divergence_deg=float(divergence_deg),
         initial_pitch_deg=float(initial_pitch_deg),
         n_threads=n_threads,
         simd=bool(simd),
-        t_eval=None if t_eval is None else _times(t_eval, float(t_span[0]), float(t_span[1])),
+        t_eval=None if t_eval is None else _times(t_eval, *span),
     )
     starts = list(range(0, n, chunk_size))
 
@@ -362,32 +366,41 @@ def _run_on_dask(
     # distributed is only partly typed.
     api: Any = distributed
 
-    # One sample here first, so that a bad setting is raised before any work goes out.
-    _run_chunk(system, 0, 1, {k: v[:1] for k, v in chunk(0).items()}, settings)
+    # One step of one sample here first, so that a bad setting is raised before any work
+    # goes out.
+    _run_chunk(system, 0, 1, {k: v[:1] for k, v in chunk(0).items()}, settings, max_steps=1)
     owned: Any = None
-    if client is None:
-        cluster = api.LocalCluster(processes=True, threads_per_worker=1, dashboard_address=None)
-        owned = api.Client(cluster)
-    session: Any = owned if owned is not None else client
+    session: Any = client
     futures: list[Any] = []
+    index: dict[Any, int] = {}
     try:
+        if client is None:
+            owned = session = api.Client(
+                api.LocalCluster(processes=True, threads_per_worker=1, dashboard_address=None)
+            )
         remote = session.scatter(system, broadcast=True)
-        futures = [
-            session.submit(
+        for start in starts:
+            future = session.submit(
                 _run_chunk, remote, start, size(start), chunk(start), settings, pure=False
             )
-            for start in starts
-        ]
-        index = {f.key: start for f, start in zip(futures, starts, strict=True)}
+            futures.append(future)
+            index[future.key] = start
         for future in api.as_completed(futures):
             done: _Chunk = future.result()
             frames[index[future.key]] = done
             bar.update(len(done[0]))
     finally:
+        # On Ctrl-C: keep the chunks that finished meanwhile, cancel the rest.
+        for future in futures:
+            if future.status == "finished" and index[future.key] not in frames:
+                frames[index[future.key]] = future.result()
         pending = [f for f in futures if not f.done()]
         if pending:
             session.cancel(pending)
         if owned is not None:
             cluster = owned.cluster
-            owned.close()
-            cluster.close()
+            try:
+                owned.close()
+            finally:
+                if cluster is not None:
+                    cluster.close()

@@ -154,6 +154,8 @@ struct Remembering<'a> {
     model: Model<'a>,
     last_y: State<f64>,
     last_force: f64,
+    /// Evaluations so far, also known when the integration fails.
+    calls: usize,
 }
 
 impl OdeProblem<N_STATES> for Remembering<'_> {
@@ -163,6 +165,7 @@ impl OdeProblem<N_STATES> for Remembering<'_> {
         *dy = d.dy;
         self.last_y = *y;
         self.last_force = d.riser_force;
+        self.calls += 1;
     }
 }
 
@@ -200,6 +203,7 @@ pub fn summarise_sampled(
         model: Model::new(system),
         last_y: State::from_element(f64::NAN),
         last_force: f64::NAN,
+        calls: 0,
     };
     let integrator = Options {
         rtol: options.rtol,
@@ -243,14 +247,15 @@ pub fn summarise_sampled(
             last = (t, *y);
         },
     );
-    let (status, t_divergence, nfev) = match &result {
+    let (status, t_divergence) = match &result {
         Ok(sol) => match sol.status {
-            Status::Success => (0, f64::NAN, sol.stats.nfev),
-            Status::TerminalEvent { event: 0 } => (1, sol.t_final, sol.stats.nfev),
-            Status::TerminalEvent { .. } => (1, f64::NAN, sol.stats.nfev),
+            Status::Success => (0, f64::NAN),
+            Status::TerminalEvent { event: 0 } => (1, sol.t_final),
+            Status::TerminalEvent { .. } => (1, f64::NAN),
         },
-        Err(_) => (-1, f64::NAN, 0),
+        Err(_) => (-1, f64::NAN),
     };
+    let nfev = problem.calls;
     let (t_final, y_final) = last;
     let summary = RunSummary {
         status,
@@ -268,6 +273,7 @@ pub fn summarise_sampled(
         slack: min_force < 0.0,
         nfev,
     };
+    // A failed run keeps no output times.
     let samples = match result {
         Ok(sol) if !t_eval.is_empty() => sol.y,
         _ => Vec::new(),
@@ -292,6 +298,16 @@ pub fn simulate_batch(
     Ok(out.into_iter().map(|(summary, _)| summary).collect())
 }
 
+/// Check a batch's settings and output times.
+///
+/// # Errors
+///
+/// [`ParamError`] naming the first setting out of range.
+pub fn validate(options: &BatchOptions, t_eval: &[f64]) -> Result<(), ParamError> {
+    options.validate()?;
+    validate_times(t_eval, options.t_span.0, options.t_span.1)
+}
+
 /// [`simulate_batch`], keeping each run's states at `t_eval` up to where it stops.
 ///
 /// # Errors
@@ -304,8 +320,7 @@ pub fn simulate_batch_sampled(
     t_eval: &[f64],
     n_threads: Option<usize>,
 ) -> Result<Vec<Sampled>, LinearError> {
-    options.validate()?;
-    validate_times(t_eval, options.t_span.0, options.t_span.1)?;
+    validate(options, t_eval)?;
     let threads = thread_count(n_threads)?;
     let threads = threads.min(runs.len().max(1));
     run_on_pool(threads, || {

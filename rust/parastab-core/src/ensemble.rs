@@ -6,8 +6,10 @@
 //! the queue, so lanes seldom idle. Nothing crosses lanes, so a run's summary does not
 //! depend on its lane or its companions, nor on how a batch is split among threads.
 //!
-//! The lanes' sine, cosine and atan2 are `wide`'s polynomials rather than libm's, so a
-//! run differs from its scalar twin by rounding, far inside the integration tolerance.
+//! The lanes' sine, cosine and atan2 are `wide`'s polynomials rather than libm's, the
+//! controller's powers are `wide`'s, and `wide` fuses multiply-adds where the build target
+//! has FMA. So a run differs from its scalar twin by rounding, far inside the integration
+//! tolerance; a failed run reports the same in both.
 
 use nalgebra::{SimdBool, SimdComplexField, SimdPartialOrd, SimdValue};
 use simba::simd::WideF64x4;
@@ -279,7 +281,6 @@ impl<'a> Run<'a> {
         t_eval: &[f64],
     ) -> Result<(Self, State<f64>), Sampled> {
         let model = Model::new(system);
-        let d = model.rhs(y0);
         let mut run = Self {
             index,
             model,
@@ -289,17 +290,24 @@ impl<'a> Run<'a> {
             reject: false,
             nonfinite_streak: 0,
             n_steps: 0,
-            nfev: 1,
+            nfev: 0,
             g_old: events(y0, options),
             max_theta1: 0.0,
             max_theta3: 0.0,
             min_force: f64::INFINITY,
             samples: Vec::new(),
         };
-        run.observe(y0, d.riser_force);
-        if !(y0.iter().all(|x| x.is_finite()) && d.dy.iter().all(|x| x.is_finite())) {
+        // As in the scalar integrator: a non-finite y0 is rejected before any evaluation,
+        // a non-finite f(y0) after one, and neither is observed.
+        if !y0.iter().all(|x| x.is_finite()) {
             return Err(run.failed(y0));
         }
+        let d = model.rhs(y0);
+        run.nfev = 1;
+        if !d.dy.iter().all(|x| x.is_finite()) {
+            return Err(run.failed(y0));
+        }
+        run.observe(y0, d.riser_force);
         let at_start = t_eval.iter().take_while(|&&te| te <= run.t).count();
         run.samples = Vec::with_capacity(t_eval.len());
         run.samples.resize(at_start, *y0);
@@ -333,7 +341,9 @@ impl<'a> Run<'a> {
         (summary, std::mem::take(&mut self.samples))
     }
 
+    /// A failed run keeps no output times, as in the scalar path.
     fn failed(&mut self, y: &State<f64>) -> Sampled {
+        self.samples.clear();
         self.summary(-1, f64::NAN, y)
     }
 }
@@ -500,7 +510,8 @@ fn accept(
     t_eval: &[f64],
 ) -> Outcome {
     let (t_old, h) = (run.t, run.h);
-    let t_new = t_old + h;
+    // The last step ends at tf exactly; t_old + (tf − t_old) can miss it by an ulp.
+    let t_new = if last { options.t_span.1 } else { t_old + h };
     let y_new = lane_of(&stages.y_new, lane);
     let g_new = events(&y_new, options);
     let mut hit: Option<(f64, usize)> = None;
@@ -760,5 +771,73 @@ mod sampled {
         }
         assert!(lanes[1].0.diverged && lanes[1].1.len() < t_eval.len());
         assert_eq!(lanes[0].1.len(), t_eval.len());
+    }
+}
+
+#[cfg(test)]
+mod parity {
+    use super::*;
+    use crate::batch::summarise_sampled;
+    use crate::model::pitched_state;
+    use crate::samples::fig9;
+
+    #[test]
+    fn the_last_output_time_is_tf_for_any_span() {
+        // t_old + (tf − t_old) misses tf by an ulp for about half of negative starts.
+        let s = fig9();
+        for k in 0..40 {
+            let t0 = -2.0 - 0.137 * f64::from(k);
+            let tf = 0.01 + 0.0071 * f64::from(k);
+            let opts = BatchOptions {
+                t_span: (t0, tf),
+                ..BatchOptions::default()
+            };
+            let t_eval = [t0, 0.5 * (t0 + tf), tf];
+            let (summary, samples) = summarise_lanes(&[(&s, pitched_state(0.01))], &opts, &t_eval)
+                .pop()
+                .unwrap();
+            assert_eq!(summary.status, 0);
+            assert_eq!(summary.t_final.to_bits(), tf.to_bits(), "span ({t0}, {tf})");
+            assert_eq!(samples.len(), 3, "span ({t0}, {tf})");
+        }
+    }
+
+    #[test]
+    fn failed_runs_report_alike_in_both_paths() {
+        let s = fig9();
+        let mut nan_position = pitched_state(0.2);
+        nan_position[21] = f64::NAN; // x: feeds nothing, so only the check catches it
+        let short = BatchOptions {
+            t_span: (0.0, 50.0),
+            max_steps: 30,
+            ..BatchOptions::default()
+        };
+        let t_eval: Vec<f64> = (0..=50).map(f64::from).collect();
+        for (y0, opts) in [
+            (nan_position, BatchOptions::default()),
+            (pitched_state(0.2), short),
+        ] {
+            let (lane, lane_samples) = summarise_lanes(&[(&s, y0)], &opts, &t_eval).pop().unwrap();
+            let (scalar, scalar_samples) = summarise_sampled(&s, &y0, &opts, &t_eval);
+            assert_eq!(lane.status, -1);
+            assert_eq!(scalar.status, -1);
+            assert_eq!(lane.nfev, scalar.nfev);
+            assert!(lane_samples.is_empty() && scalar_samples.is_empty());
+            // Rounding apart, as in lanes_agree_with_the_scalar_integrator.
+            for (a, b) in [
+                (lane.max_theta1, scalar.max_theta1),
+                (lane.max_theta3, scalar.max_theta3),
+                (lane.t_final, scalar.t_final),
+            ] {
+                assert!(
+                    (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
+                    "{lane:?}\n{scalar:?}"
+                );
+            }
+            assert_eq!(
+                lane.min_riser_force.is_finite(),
+                scalar.min_riser_force.is_finite()
+            );
+        }
     }
 }

@@ -1105,9 +1105,12 @@ pub(crate) fn initial_step<P: OdeProblem<N>, const N: usize>(
 pub(crate) fn validate_times(times: &[f64], t0: f64, tf: f64) -> Result<(), ParamError> {
     let mut previous = f64::NEG_INFINITY;
     for (i, &te) in times.iter().enumerate() {
-        let name = format!("t_eval[{i}]");
+        let name = || format!("t_eval[{i}]");
         if !te.is_finite() {
-            return Err(ParamError::NotFinite { name, value: te });
+            return Err(ParamError::NotFinite {
+                name: name(),
+                value: te,
+            });
         }
         let range = if te < t0 || te > tf {
             format!("within t_span = [{t0:?}, {tf:?}]")
@@ -1121,7 +1124,7 @@ pub(crate) fn validate_times(times: &[f64], t0: f64, tf: f64) -> Result<(), Para
             continue;
         };
         return Err(ParamError::OutOfRange {
-            name,
+            name: name(),
             value: te,
             range,
         });

@@ -319,15 +319,26 @@ impl<T: Copy> Constants<T> {
 
     /// `f(mine, theirs)` for every pair of corresponding constants.
     pub(crate) fn update<U: Copy>(&mut self, other: &Constants<U>, mut f: impl FnMut(&mut T, U)) {
-        let pairs = self.r.iter_mut().zip(other.r);
-        let pairs = pairs.chain(self.inv_mass.iter_mut().zip(other.inv_mass));
-        let pairs = pairs.chain(self.inv_inertia.iter_mut().zip(other.inv_inertia));
-        let pairs = pairs.chain(self.weight.iter_mut().zip(other.weight));
-        let pairs = pairs.chain(self.ct0.iter_mut().zip(other.ct0));
+        // Every field named, so that a new constant cannot be left out.
+        let Constants {
+            r,
+            inv_mass,
+            inv_inertia,
+            inv_r2,
+            weight,
+            ct0,
+            f0,
+            imbalance,
+        } = self;
+        let pairs = r.iter_mut().zip(other.r);
+        let pairs = pairs.chain(inv_mass.iter_mut().zip(other.inv_mass));
+        let pairs = pairs.chain(inv_inertia.iter_mut().zip(other.inv_inertia));
+        let pairs = pairs.chain(weight.iter_mut().zip(other.weight));
+        let pairs = pairs.chain(ct0.iter_mut().zip(other.ct0));
         let pairs = pairs.chain([
-            (&mut self.inv_r2, other.inv_r2),
-            (&mut self.f0, other.f0),
-            (&mut self.imbalance, other.imbalance),
+            (inv_r2, other.inv_r2),
+            (f0, other.f0),
+            (imbalance, other.imbalance),
         ]);
         for (mine, theirs) in pairs {
             f(mine, theirs);

@@ -14,7 +14,8 @@ use crate::error;
 use crate::linear::LinearErr;
 use crate::CoreSystem;
 
-/// Runs per detached chunk: about half a second on two cores, so Ctrl-C is prompt.
+/// Runs per detached chunk (at least; 64 per thread on larger machines): about a third of
+/// a second on two cores, so Ctrl-C is prompt.
 const SIGNAL_CHUNK: usize = 256;
 
 /// Summaries of runs i = 0..n of `systems[i]` from `y0[i]` (shape (n, 24)), as a dict of
@@ -63,15 +64,17 @@ pub fn simulate_batch<'py>(
         euler_guard,
         simd,
     };
-    options
-        .validate()
-        .map_err(|e| error::parameter_error(e.to_string()))?;
+    batch::validate(&options, &t_eval).map_err(|e| error::parameter_error(e.to_string()))?;
+    // Enough runs per detached chunk to keep every thread's lanes busy.
+    let threads =
+        n_threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let per_chunk = SIGNAL_CHUNK.max(64 * threads);
     let mut summaries: Vec<RunSummary> = Vec::with_capacity(owned.len());
     // (run, time, state), NaN past where a run stopped; only when output times are asked.
     let mut samples = Array3::<f64>::from_elem((owned.len(), t_eval.len(), N_STATES), f64::NAN);
-    for start in (0..owned.len()).step_by(SIGNAL_CHUNK) {
+    for start in (0..owned.len()).step_by(per_chunk) {
         py.check_signals()?;
-        let end = (start + SIGNAL_CHUNK).min(owned.len());
+        let end = (start + per_chunk).min(owned.len());
         let runs: Vec<(&System, State<f64>)> =
             (start..end).map(|i| (&owned[i], states[i])).collect();
         let chunk = py
