@@ -1,43 +1,256 @@
-//! Criterion benchmarks of the core: the right-hand side and a whole Fig. 9 trajectory.
+//! Criterion benchmarks of the core, from the smallest piece to a batch of trajectories:
+//! the right-hand side and its floor, one DOPRI5 step, a whole trajectory, the degree-7
+//! roots, λp (G's, polynomial, roots), and a batch of trajectories.
 //!
-//! Run with `cargo bench -p parastab-core`. The Python comparisons live in benches/*.py.
+//! Run with `cargo bench -p parastab-core` (one group: `cargo bench -p parastab-core -- roots`).
+//! The comparisons with the peers (scipy, numba, diffrax, numpy) are in `benches/run.py`.
 
 // criterion_group! expands to a public function without documentation.
 #![allow(missing_docs)]
 
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
-use criterion::{criterion_group, criterion_main, Criterion};
-use parastab_core::integrate::{Options, Output};
-use parastab_core::model::{self, pitched_state};
-use parastab_core::samples::fig9;
-use parastab_core::simulate::{simulate, SimOptions};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use nalgebra::SimdValue;
+use parastab_core::batch::{simulate_batch, BatchOptions};
+use parastab_core::floor::{floor, FloorInputs};
+use parastab_core::integrate::{solve, Options, Output};
+use parastab_core::linear::{characteristic_polynomial, Polynomial, SweepPoint};
+use parastab_core::model::{pitched_state, Model, State};
+use parastab_core::roots::{lambda_p_of_polynomial, roots7};
+use parastab_core::samples::{fig9, paper_ratios};
+use parastab_core::simulate::{simulate, SimOptions, Trajectory};
+use simba::simd::WideF64x4;
+
+/// The Fig. 9 case: the Eq. 36 system pitched 5°, t* 0–800, rtol 1e-6 (as benches/run.py).
+const T_SPAN: (f64, f64) = (0.0, 800.0);
+const RTOL: f64 = 1e-6;
+const ATOL: f64 = 1e-8;
+
+/// Points in the λp and roots benches: enough to average over the sweep's spread.
+const SWEEP_POINTS: usize = 1024;
+
+/// Runs in the batch bench.
+const BATCH_RUNS: usize = 16;
+
+fn fig9_state() -> State<f64> {
+    pitched_state(5f64.to_radians())
+}
+
+/// A state off the pitch plane: every angle and rate non-zero, so no sincos gets the
+/// fast path of a zero argument (in the planar Fig. 9 run ψ and φ stay exactly 0).
+fn three_d_state() -> State<f64> {
+    let mut y = fig9_state();
+    for (k, v) in [
+        (1, 0.02),
+        (4, -0.01),
+        (6, 0.01),
+        (8, 0.02),
+        (10, -0.01),
+        (12, 0.1),
+        (14, 0.05),
+        (15, -0.1),
+        (17, 0.08),
+        (18, 0.2),
+        (20, -0.07),
+    ] {
+        y[k] = v;
+    }
+    y
+}
+
+fn integrator() -> Options {
+    Options {
+        rtol: RTOL,
+        atol: ATOL,
+        output: Output::Final,
+        ..Options::default()
+    }
+}
+
+/// Sweep points spread over the ranges of benches/run.py's λp sweep by an additive
+/// (golden-ratio) recurrence: deterministic, and no random-number crate needed.
+fn sweep_points(n: usize) -> Vec<SweepPoint> {
+    let frac = |i: usize, a: f64| (0.5 + i as f64 * a).fract();
+    (0..n)
+        .map(|i| {
+            let mut ratios = paper_ratios();
+            ratios.r1g = 0.01 + 0.19 * frac(i, 0.618_033_988_749_895);
+            ratios.r21 = 1.0 + 9.0 * frac(i, 0.414_213_562_373_095);
+            ratios.froude =
+                parastab_core::Froude::Value(8.0 + 52.0 * frac(i, 0.732_050_807_568_877));
+            SweepPoint {
+                ratios,
+                cn_alpha1: 0.05 + 1.45 * frac(i, 0.236_067_977_499_790),
+                cn_alpha3: 1.0,
+            }
+        })
+        .collect()
+}
+
+fn polynomials(points: &[SweepPoint]) -> Vec<Polynomial> {
+    points
+        .iter()
+        .map(|p| characteristic_polynomial(&p.g_coefficients().expect("valid point")))
+        .collect()
+}
 
 fn bench_rhs(c: &mut Criterion) {
     let system = fig9();
-    let y = pitched_state(5f64.to_radians());
-    c.bench_function("rhs/fig9_5deg", |b| {
-        let prepared = model::Model::new(&system);
-        b.iter(|| prepared.rhs(black_box(&y)))
+    let model = Model::new(&system);
+    let mut group = c.benchmark_group("rhs");
+    for (name, y) in [("fig9_5deg", fig9_state()), ("fig9_3d", three_d_state())] {
+        group.bench_function(name, |b| b.iter(|| model.rhs(black_box(&y))));
+    }
+    // The same source on four SIMD lanes; per lane, for comparison with the scalar line.
+    let lanes = [
+        fig9_state(),
+        three_d_state(),
+        pitched_state(0.02),
+        pitched_state(0.15),
+    ];
+    let packed = State::<WideF64x4>::from_fn(|i, _| {
+        WideF64x4::from([lanes[0][i], lanes[1][i], lanes[2][i], lanes[3][i]])
     });
+    group.throughput(Throughput::Elements(WideF64x4::LANES as u64));
+    group.bench_function("wide_f64x4", |b| b.iter(|| model.rhs(black_box(&packed))));
+    group.finish();
+}
+
+/// The sincos, atan2, sqrt calls and divisions of one rhs alone (see `floor.rs`).
+fn bench_floor(c: &mut Criterion) {
+    let system = fig9();
+    let mut group = c.benchmark_group("floor");
+    for (name, y) in [("fig9_5deg", fig9_state()), ("fig9_3d", three_d_state())] {
+        let inputs = FloorInputs::new(&system, &y);
+        group.bench_function(name, |b| b.iter(|| floor(black_box(&inputs))));
+    }
+    group.finish();
+}
+
+/// One adaptive DOPRI5 step in context: the Fig. 9 trajectory's time over its step count
+/// (6 rhs evaluations, the error norm and the controller per step; the setup amortised).
+fn bench_step(c: &mut Criterion) {
+    let system = fig9();
+    let y0 = fig9_state();
+    let options = integrator();
+    let run = || {
+        let mut problem = Trajectory {
+            model: Model::new(&system),
+        };
+        solve(&mut problem, T_SPAN, y0, &options, &mut []).expect("runs")
+    };
+    let steps = run().stats.n_steps as u32;
+    let mut group = c.benchmark_group("step");
+    group.sample_size(20);
+    group.bench_function("dopri5_fig9", |b| {
+        b.iter_custom(|iters| {
+            let start = Instant::now();
+            for _ in 0..iters {
+                black_box(run());
+            }
+            start.elapsed() / steps
+        })
+    });
+    group.finish();
 }
 
 fn bench_trajectory(c: &mut Criterion) {
     let system = fig9();
-    let y0 = pitched_state(5f64.to_radians());
+    let y0 = fig9_state();
     let options = SimOptions {
-        integrator: Options {
-            rtol: 1e-6,
-            atol: 1e-8,
-            output: Output::Final,
-            ..Options::default()
-        },
+        integrator: integrator(),
         ..SimOptions::default()
     };
-    c.bench_function("trajectory/fig9_5deg_800", |b| {
-        b.iter(|| simulate(black_box(&system), (0.0, 800.0), &y0, &options, &[]).expect("runs"))
+    let mut group = c.benchmark_group("trajectory");
+    group.sample_size(20);
+    group.bench_function("fig9_5deg_800", |b| {
+        b.iter(|| simulate(black_box(&system), T_SPAN, &y0, &options, &[]).expect("runs"))
     });
+    group.finish();
 }
 
-criterion_group!(benches, bench_rhs, bench_trajectory);
+fn bench_roots(c: &mut Criterion) {
+    let polys = polynomials(&sweep_points(SWEEP_POINTS));
+    let mut group = c.benchmark_group("roots");
+    group.throughput(Throughput::Elements(polys.len() as u64));
+    group.bench_function("roots7_sweep", |b| {
+        b.iter(|| {
+            for p in &polys {
+                black_box(roots7(black_box(p)).expect("converges"));
+            }
+        })
+    });
+    // The fast path of λp: the largest real part only.
+    group.bench_function("lambda_p_of_polynomial_sweep", |b| {
+        b.iter(|| {
+            for p in &polys {
+                black_box(lambda_p_of_polynomial(black_box(p)).expect("converges"));
+            }
+        })
+    });
+    group.finish();
+}
+
+/// λp from the paper's ratios: Eq. 22, the G's (Eq. 31), the polynomial, its roots.
+fn bench_lambda_p(c: &mut Criterion) {
+    let points = sweep_points(SWEEP_POINTS);
+    let mut group = c.benchmark_group("lambda_p");
+    group.throughput(Throughput::Elements(points.len() as u64));
+    group.bench_function("sweep_point", |b| {
+        b.iter(|| {
+            for p in &points {
+                black_box(black_box(p).lambda_p().expect("valid point"));
+            }
+        })
+    });
+    group.finish();
+}
+
+/// A batch of Fig. 9 runs, pitched 1°–8°, on one thread (the thread count does not change
+/// the work; benches/run.py times all cores).
+fn bench_batch(c: &mut Criterion) {
+    let system = fig9();
+    let runs: Vec<_> = (0..BATCH_RUNS)
+        .map(|i| {
+            (
+                &system,
+                pitched_state((1.0 + 7.0 * i as f64 / BATCH_RUNS as f64).to_radians()),
+            )
+        })
+        .collect();
+    let options = BatchOptions {
+        t_span: T_SPAN,
+        rtol: RTOL,
+        atol: ATOL,
+        ..BatchOptions::default()
+    };
+    let mut group = c.benchmark_group("batch");
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(10));
+    group.throughput(Throughput::Elements(runs.len() as u64));
+    group.bench_function("fig9_16runs_scalar", |b| {
+        b.iter_batched(
+            || runs.clone(),
+            |runs| simulate_batch(&runs, &options, Some(1)).expect("pool"),
+            BatchSize::SmallInput,
+        )
+    });
+    // ---- SIMD variant: the SIMD-lane batch of batch.rs goes here (the lead adds it), as
+    // `batch/fig9_16runs_simd` on the same `runs`, `options` and one thread, so that the
+    // two lines compare directly. ----
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_rhs,
+    bench_floor,
+    bench_step,
+    bench_trajectory,
+    bench_roots,
+    bench_lambda_p,
+    bench_batch
+);
 criterion_main!(benches);

@@ -13,6 +13,9 @@ __all__ = [
     "DenseOutput",
     "LinearCore",
     "__version__",
+    "_bench_floor_counts",
+    "_bench_floor_ns",
+    "_bench_rhs_ns",
     "aero_eval",
     "constraint_residual",
     "dimensionless_from_physical",
@@ -121,3 +124,10 @@ def simulate_batch(
     euler_guard: float,
     n_threads: int | None,
 ) -> dict[str, Any]: ...
+
+# Benchmarking hooks for benches/run.py; not part of the API.
+def _bench_rhs_ns(system: CoreSystem, y: NDArray[np.float64], n: int, rounds: int = 5) -> float: ...
+def _bench_floor_ns(
+    system: CoreSystem, y: NDArray[np.float64], n: int, rounds: int = 5
+) -> float: ...
+def _bench_floor_counts() -> dict[str, int]: ...

@@ -18,6 +18,7 @@
 pub mod aero;
 pub mod batch;
 pub mod error;
+pub mod floor;
 pub mod integrate;
 pub mod linear;
 pub mod model;

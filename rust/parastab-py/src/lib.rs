@@ -16,6 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 mod batch;
+mod bench;
 mod error;
 mod linear;
 
@@ -483,5 +484,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SWEEP_SYMBOLS", linear::sweep_symbols())?;
     m.add_function(wrap_pyfunction!(constraint_residual, m)?)?;
     m.add_function(wrap_pyfunction!(aero_eval, m)?)?;
+    bench::register(m)?;
     Ok(())
 }

@@ -1,0 +1,71 @@
+//! Hidden benchmarking hooks for `benches/run.py`: time the right-hand side and its floor
+//! in Rust, where the Python call overhead does not enter the figure.
+
+use numpy::PyReadonlyArray1;
+use parastab_core::floor;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::{error, state_from, CoreSystem};
+
+fn check(n: usize, rounds: usize) -> PyResult<()> {
+    if n == 0 || rounds == 0 {
+        return Err(error::parameter_error(format!(
+            "n = {n} and rounds = {rounds} are out of range; both must be >= 1"
+        )));
+    }
+    Ok(())
+}
+
+/// Median ns per call of the right-hand side of `system` at `y`, over `rounds` rounds of
+/// `n` calls.
+#[pyfunction]
+#[pyo3(signature = (system, y, n, rounds = 5))]
+pub fn _bench_rhs_ns(
+    py: Python<'_>,
+    system: &CoreSystem,
+    y: PyReadonlyArray1<'_, f64>,
+    n: usize,
+    rounds: usize,
+) -> PyResult<f64> {
+    check(n, rounds)?;
+    let state = state_from(&y)?;
+    let system = system.inner.clone();
+    Ok(py.detach(|| floor::rhs_ns(&system, &state, n, rounds)))
+}
+
+/// Median ns per call of the floor: the sincos, atan2, sqrt calls and divisions that one
+/// right-hand side of `system` makes at `y`, alone.
+#[pyfunction]
+#[pyo3(signature = (system, y, n, rounds = 5))]
+pub fn _bench_floor_ns(
+    py: Python<'_>,
+    system: &CoreSystem,
+    y: PyReadonlyArray1<'_, f64>,
+    n: usize,
+    rounds: usize,
+) -> PyResult<f64> {
+    check(n, rounds)?;
+    let state = state_from(&y)?;
+    let system = system.inner.clone();
+    Ok(py.detach(|| floor::floor_ns(&system, &state, n, rounds)))
+}
+
+/// The calls one right-hand side makes: {"sincos": 9, "atan2": 2, "sqrt": 2, "div": 10}.
+#[pyfunction]
+pub fn _bench_floor_counts(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let out = PyDict::new(py);
+    out.set_item("sincos", floor::RHS_SINCOS)?;
+    out.set_item("atan2", floor::RHS_ATAN2)?;
+    out.set_item("sqrt", floor::RHS_SQRT)?;
+    out.set_item("div", floor::RHS_DIV)?;
+    Ok(out)
+}
+
+/// Add the hooks to the extension module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_bench_rhs_ns, m)?)?;
+    m.add_function(wrap_pyfunction!(_bench_floor_ns, m)?)?;
+    m.add_function(wrap_pyfunction!(_bench_floor_counts, m)?)?;
+    Ok(())
+}
