@@ -224,7 +224,12 @@ fn bench_batch(c: &mut Criterion) {
         t_span: T_SPAN,
         rtol: RTOL,
         atol: ATOL,
+        simd: false,
         ..BatchOptions::default()
+    };
+    let lanes = BatchOptions {
+        simd: true,
+        ..options.clone()
     };
     let mut group = c.benchmark_group("batch");
     group.sample_size(10);
@@ -237,9 +242,14 @@ fn bench_batch(c: &mut Criterion) {
             BatchSize::SmallInput,
         )
     });
-    // ---- SIMD variant: the SIMD-lane batch of batch.rs goes here (the lead adds it), as
-    // `batch/fig9_16runs_simd` on the same `runs`, `options` and one thread, so that the
-    // two lines compare directly. ----
+    // The same runs, four at a time in SIMD lanes, on one thread.
+    group.bench_function("fig9_16runs_simd", |b| {
+        b.iter_batched(
+            || runs.clone(),
+            |runs| simulate_batch(&runs, &lanes, Some(1)).expect("pool"),
+            BatchSize::SmallInput,
+        )
+    });
     group.finish();
 }
 

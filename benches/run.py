@@ -259,8 +259,8 @@ def machine() -> dict[str, Any]:
         width = None
     info["simd_bits"] = width
     info["simd_flags"] = sorted(f for f in flags if f.startswith(("sse", "avx", "fma", "asimd")))
-    # The wheel is built for the baseline target (no -C target-cpu): x86-64 means SSE2.
-    info["parastab_build_simd_bits"] = 128
+    # The width the SIMD ensembles compiled to (.cargo/config.toml targets x86-64-v3).
+    info["parastab_build_simd_bits"] = int(_core._SIMD_REGISTER_BITS)
     versions = {}
     for name in ("parastab", "numpy", "scipy", "numba", "jax", "jaxlib", "diffrax"):
         with contextlib.suppress(importlib.metadata.PackageNotFoundError):
@@ -463,7 +463,7 @@ def case_monte_carlo(
     print(f"\n== monte carlo: {n} runs of Fig. 9, C_Na1 ~ U(0.9, 1.1), pitch ~ U(4°, 5.5°)")
     system = ps.paper_sample(aero="cubic")
 
-    def ours(threads: int | None) -> Any:
+    def ours(threads: int | None, simd: bool = True) -> Any:
         return ps.monte_carlo(
             system,
             n,
@@ -474,6 +474,7 @@ def case_monte_carlo(
             atol=ATOL,
             n_threads=threads,
             progress=False,
+            simd=simd,
         )
 
     result = ours(None)
@@ -487,11 +488,20 @@ def case_monte_carlo(
     y0 = np.array([ps.pitched_state(system, float(p)) for p in pitch])
     pitch_idx = [ps.STATE_NAMES.index(f"th{j}") for j in (1, 2, 3)]
 
+    scalar = ours(None, simd=False).summary
+    report.check(
+        "monte carlo scalar vs SIMD lanes",
+        float(np.max(np.abs(scalar[["final_th1", "final_th2", "final_th3"]].to_numpy() - finals))),
+        AGREE_PITCH_RAD,
+        f"max |final theta1..3 gap| over {n} runs, rad",
+    )
     fns: dict[str, Callable[[], Any]] = {
         "parastab": lambda: ours(None),
         "parastab 1 thread": lambda: ours(1),
+        "parastab scalar": lambda: ours(None, simd=False),
+        "parastab scalar 1 thread": lambda: ours(1, simd=False),
     }
-    counts: dict[str, int] = {"parastab": n, "parastab 1 thread": n}
+    counts: dict[str, int] = {name: n for name in fns}
 
     def one_by_one(simulate: Callable[..., Any], k: int) -> Callable[[], FloatArray]:
         def run() -> FloatArray:
@@ -572,6 +582,44 @@ def case_monte_carlo(
                     note=note,
                 )
             )
+
+    # Issue 5's targets: runs per second (scalar >= 400 on all cores, SIMD >= 1500), the
+    # SIMD lanes against the scalar integrator, and the scaling from one thread to all.
+    rates = {name: n / statistics.median(times[name]) for name in times if name in counts}
+    report.extra["monte_carlo_runs_per_second"] = {
+        name: rate for name, rate in rates.items() if name.startswith("parastab")
+    }
+    for suffix, label in (("", "all cores"), (" 1 thread", "1 thread")):
+        report.add(
+            ratio_row(
+                f"monte carlo {n}",
+                f"SIMD lanes, {label}",
+                times["parastab" + suffix],
+                f"scalar integrator (simd=False), {label}",
+                times["parastab scalar" + suffix],
+                per=float(n),
+                unit=" per run",
+                note="the same samples: after and before the SIMD lanes",
+            )
+        )
+    for name in ("parastab", "parastab scalar"):
+        report.add(
+            ratio_row(
+                f"monte carlo {n}",
+                f"{name}, all cores",
+                times[name],
+                f"{name}, 1 thread",
+                times[name + " 1 thread"],
+                per=float(n),
+                unit=" per run",
+                target=1.8,
+                note="scaling from one thread to all cores",
+            )
+        )
+    print(
+        "  runs per second: "
+        + ", ".join(f"{k} {v:.0f}" for k, v in report.extra["monte_carlo_runs_per_second"].items())
+    )
 
 
 def sweep(n: int, seed: int) -> dict[str, FloatArray]:

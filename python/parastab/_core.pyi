@@ -13,6 +13,7 @@ __all__ = [
     "DenseOutput",
     "LinearCore",
     "__version__",
+    "_SIMD_REGISTER_BITS",
     "_bench_floor_counts",
     "_bench_floor_ns",
     "_bench_rhs_ns",
@@ -133,3 +134,5 @@ def _bench_floor_ns(
     system: CoreSystem, y: NDArray[np.float64], n: int, rounds: int = 5
 ) -> float: ...
 def _bench_floor_counts() -> dict[str, int]: ...
+
+_SIMD_REGISTER_BITS: int

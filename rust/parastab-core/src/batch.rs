@@ -19,8 +19,8 @@ use crate::simulate::DEFAULT_EULER_GUARD;
 /// Runs per parallel task: one, since a run costs milliseconds and runs differ widely.
 const RUNS_PER_TASK: usize = 1;
 
-/// Runs per parallel task in SIMD lanes: enough that lanes refill from a queue and seldom
-/// idle at its end, few enough that threads share the work evenly.
+/// Fewest runs per parallel task in SIMD lanes: enough that lanes refill from a queue and
+/// seldom idle at its end.
 const RUNS_PER_LANE_TASK: usize = 32;
 
 const TH1: usize = EULER[0] + 1;
@@ -323,17 +323,23 @@ pub fn simulate_batch_sampled(
     validate(options, t_eval)?;
     let threads = thread_count(n_threads)?;
     let threads = threads.min(runs.len().max(1));
-    run_on_pool(threads, || {
-        if options.simd {
-            runs.par_chunks(RUNS_PER_LANE_TASK)
-                .flat_map_iter(|chunk| summarise_lanes(chunk, options, t_eval))
-                .collect()
-        } else {
-            runs.par_iter()
-                .with_min_len(RUNS_PER_TASK)
-                .map(|(system, y0)| summarise_sampled(system, y0, options, t_eval))
-                .collect()
-        }
+    // One thread runs here, without rayon: parallel iterators outside a pool of our own
+    // would run on the global pool, on every core.
+    let lanes = |chunk: &[(&System, State<f64>)]| summarise_lanes(chunk, options, t_eval);
+    let scalar =
+        |(system, y0): &(&System, State<f64>)| summarise_sampled(system, y0, options, t_eval);
+    // Each lane task ends with lanes idling on its last runs, so tasks are as long as an
+    // even share allows: two per thread. Results do not depend on the split.
+    let per_task = RUNS_PER_LANE_TASK.max(runs.len().div_ceil(2 * threads));
+    run_on_pool(threads, || match (threads, options.simd) {
+        (1, true) => lanes(runs),
+        (1, false) => runs.iter().map(scalar).collect(),
+        (_, true) => runs.par_chunks(per_task).flat_map_iter(lanes).collect(),
+        (_, false) => runs
+            .par_iter()
+            .with_min_len(RUNS_PER_TASK)
+            .map(scalar)
+            .collect(),
     })
 }
 

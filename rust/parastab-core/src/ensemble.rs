@@ -33,6 +33,14 @@ pub type Lanes = WideF64x4;
 /// Runs integrated together.
 pub const LANES: usize = 4;
 
+/// The width of the vector registers the lanes compile to: `wide` puts an f64x4 in one
+/// AVX register when the build target has AVX, else in two SSE2 registers.
+pub const REGISTER_BITS: u32 = if cfg!(target_feature = "avx") {
+    256
+} else {
+    128
+};
+
 const TH1: usize = EULER[0] + 1;
 const TH3: usize = EULER[2] + 1;
 

@@ -67,5 +67,9 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_bench_rhs_ns, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_floor_ns, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_floor_counts, m)?)?;
+    m.add(
+        "_SIMD_REGISTER_BITS",
+        parastab_core::ensemble::REGISTER_BITS,
+    )?;
     Ok(())
 }
