@@ -9,11 +9,11 @@ from numpy.typing import NDArray
 __all__ = [
     "STATE_NAMES",
     "SWEEP_SYMBOLS",
+    "_SIMD_REGISTER_BITS",
     "CoreSystem",
     "DenseOutput",
     "LinearCore",
     "__version__",
-    "_SIMD_REGISTER_BITS",
     "_bench_floor_counts",
     "_bench_floor_ns",
     "_bench_rhs_ns",
