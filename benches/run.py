@@ -741,20 +741,31 @@ def case_roots(report: Report, sizes: Sizes) -> None:
         AGREE_ROOTS,
         f"max relative root gap over {m} polynomials",
     )
+    report.check(
+        "roots of the same polynomials",
+        root_gap(ps.polynomial_roots(polys), mine),
+        AGREE_ROOTS,
+        f"max relative gap, ps.polynomial_roots against ps.roots_batch, {n} polynomials",
+    )
     times = paired(
         {
-            "all": lambda: ps.roots_batch(**values),
-            "one": lambda: ps.roots_batch(n_threads=1, **values),
+            "all": lambda: ps.polynomial_roots(polys),
+            "one": lambda: ps.polynomial_roots(polys, n_threads=1),
+            "sweep all": lambda: ps.roots_batch(**values),
+            "sweep one": lambda: ps.roots_batch(n_threads=1, **values),
             "eigvals": lambda: np.linalg.eigvals(mats),
             "roots": lambda: [np.roots(p) for p in polys[:m]],
         },
         sizes.repeat,
     )
-    note = (
-        "per polynomial; parastab from the paper symbols (G's and polynomial included), "
-        "numpy from the coefficients"
-    )
-    for key, label, target in (("all", "all cores", 10.0), ("one", "1 thread", None)):
+    # Like with like: the target row gives both sides the same polynomials. The sweep rows
+    # start parastab from the paper symbols (G's and polynomial included).
+    for key, label, target, note in (
+        ("all", "ps.polynomial_roots, all cores", 10.0, "per polynomial, the same polynomials"),
+        ("one", "ps.polynomial_roots, 1 thread", None, "per polynomial, the same polynomials"),
+        ("sweep all", "ps.roots_batch, all cores", None, "parastab from the paper symbols"),
+        ("sweep one", "ps.roots_batch, 1 thread", None, "parastab from the paper symbols"),
+    ):
         for peer, peer_label, count in (
             ("eigvals", "numpy eigvals (companion, batched)", n),
             ("roots", "numpy.roots (loop)", m),
@@ -762,7 +773,7 @@ def case_roots(report: Report, sizes: Sizes) -> None:
             report.add(
                 ratio_row(
                     f"roots {n}",
-                    f"ps.roots_batch, {label}",
+                    label,
                     times[key],
                     peer_label,
                     times[peer],

@@ -218,3 +218,38 @@ def test_modes_and_damp() -> None:
     ]
     assert m["period"].iloc[0] == pytest.approx(2 * math.pi / 1.743498, rel=1e-6)
     assert math.isinf(m["period"].iloc[6]) and math.isinf(m["time_to_double"].iloc[0])
+
+
+def test_polynomial_roots_of_given_polynomials() -> None:
+    systems = [ps.paper_sample(CNa1=c, r1g=g) for c in (0.1, 0.5, 1.0) for g in (0.03, 0.08)]
+    polys = np.array([ps.linear_analysis(s).polynomial for s in systems]).reshape(2, 3, 8)
+    got = ps.polynomial_roots(polys)
+    assert got.shape == (2, 3, 7)
+    for i, s in enumerate(systems):
+        # The same solver as linear_analysis, so the same numbers.
+        np.testing.assert_array_equal(got.reshape(6, 7)[i], ps.linear_analysis(s).roots)
+    # An independent route: numpy's eigenvalues of the companion matrices, to 1e-10 of the
+    # spectral radius (as in test_roots_match_reference).
+    flat = polys.reshape(6, 8)
+    for p, z in zip(flat, got.reshape(6, 7), strict=True):
+        eig = np.roots(p)
+        radius = np.max(np.abs(eig))
+        assert all(np.min(np.abs(eig - w)) < 1e-10 * radius for w in z)
+    one = ps.polynomial_roots(flat, n_threads=1)
+    np.testing.assert_array_equal(one, ps.polynomial_roots(flat, n_threads=2))
+    # Zero trailing coefficients are exact zero roots.
+    zeros = ps.polynomial_roots([1.0, -6.0, 11.0, -6.0, 0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(np.sort(zeros.real), [0, 0, 0, 0, 1, 2, 3], atol=1e-14)
+
+
+@pytest.mark.parametrize(
+    ("coefficients", "message"),
+    [
+        (np.ones(7), r"shape \(7,\); it must be \(\.\.\., 8\)"),
+        ([[1.0] * 8, [1.0, math.nan, *[1.0] * 6]], r"coefficients\[1\]: .*a\[1\] = NaN"),
+        ([0.0, *[1.0] * 7], r"coefficients\[0\]: the leading .* is 0"),
+    ],
+)
+def test_polynomial_roots_bad_input(coefficients: object, message: str) -> None:
+    with pytest.raises(ps.ParameterError, match=message):
+        ps.polynomial_roots(coefficients)  # type: ignore[arg-type]

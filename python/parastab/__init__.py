@@ -24,6 +24,7 @@ from .linear import (
     jacobian,
     lambda_p,
     linear_analysis,
+    polynomial_roots,
     roots_batch,
 )
 from .model import (
@@ -67,6 +68,7 @@ __all__ = [
     "paper_sample",
     "pitched_state",
     "plot",
+    "polynomial_roots",
     "reference_state",
     "rhs",
     "riser_force",

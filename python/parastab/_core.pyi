@@ -24,6 +24,7 @@ __all__ = [
     "jacobian",
     "lambda_p_batch",
     "linear_analysis",
+    "polynomial_roots",
     "rhs",
     "roots_batch",
     "simulate",
@@ -136,3 +137,7 @@ def _bench_floor_ns(
 def _bench_floor_counts() -> dict[str, int]: ...
 
 _SIMD_REGISTER_BITS: int
+
+def polynomial_roots(
+    coefficients: NDArray[np.float64], n_threads: int | None
+) -> NDArray[np.complex128]: ...

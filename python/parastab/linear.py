@@ -27,6 +27,7 @@ __all__ = [
     "jacobian",
     "lambda_p",
     "linear_analysis",
+    "polynomial_roots",
     "roots_batch",
 ]
 
@@ -296,6 +297,45 @@ def roots_batch(
     out = _core.roots_batch(
         columns, is_ratio, _check_convention(i1_convention), _threads(n_threads)
     )
+    return out.reshape((*shape, 7))
+
+
+def polynomial_roots(coefficients: ArrayLike, *, n_threads: int | None = None) -> ComplexArray:
+    """The 7 roots of each real degree-7 polynomial, shape (..., 7).
+
+    The same solver as :attr:`LinearAnalysis.roots` (Aberth's iteration, then exact
+    conjugate symmetry and a compensated-Horner Newton polish), for characteristic
+    polynomials of your own.
+
+    Parameters
+    ----------
+    coefficients : array_like, shape (..., 8)
+        Coefficients, highest power first, as :attr:`LinearAnalysis.polynomial`. The
+        leading one must be nonzero; zero trailing ones give exact zero roots.
+    n_threads : int, optional
+        Threads of the local pool; default all cores. Results do not depend on it.
+
+    Returns
+    -------
+    ndarray of complex, shape (..., 7)
+        Each polynomial's roots, sorted as :attr:`LinearAnalysis.roots`: conjugate pairs
+        adjacent (+Im first) by decreasing |Im|, then real roots by decreasing real part.
+
+    Raises
+    ------
+    ParameterError
+        For a shape other than (..., 8), a coefficient that is not finite, or a zero
+        leading coefficient, naming the polynomial.
+    """
+    try:
+        a = np.array(coefficients, dtype=np.float64, ndmin=1)
+    except (TypeError, ValueError):
+        raise ParameterError("coefficients must be a real array of shape (..., 8)") from None
+    if a.shape[-1] != 8:
+        raise ParameterError(f"coefficients has shape {a.shape}; it must be (..., 8)")
+    shape = a.shape[:-1]
+    flat = np.ascontiguousarray(a.reshape(-1, 8))
+    out = _core.polynomial_roots(flat, _threads(n_threads))
     return out.reshape((*shape, 7))
 
 

@@ -481,6 +481,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(linear::lambda_p_batch, m)?)?;
     m.add_function(wrap_pyfunction!(linear::roots_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::polynomial_roots, m)?)?;
     m.add("SWEEP_SYMBOLS", linear::sweep_symbols())?;
     m.add_function(wrap_pyfunction!(constraint_residual, m)?)?;
     m.add_function(wrap_pyfunction!(aero_eval, m)?)?;

@@ -1,6 +1,6 @@
 //! Bindings of the linear stability engine: conversion, detaching, error mapping.
 
-use numpy::{Complex64, PyArray1, PyArray2, PyReadonlyArray1};
+use numpy::{Complex64, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use parastab_core::linear::{
     self, GeneralSolution, LinearAnalysis, LinearError, SweepPoint, N_STATES,
 };
@@ -347,6 +347,45 @@ pub fn roots_batch<'py>(
     let rows: Vec<Vec<Complex64>> = values.iter().map(|r| r.to_vec()).collect();
     if rows.is_empty() {
         return Ok(PyArray2::zeros(py, [0, N_STATES], false));
+    }
+    Ok(PyArray2::from_vec2(py, &rows)?)
+}
+
+/// The 7 sorted roots of each row of `coefficients`, shape (n, 8), highest power first.
+#[pyfunction]
+#[pyo3(signature = (coefficients, n_threads))]
+pub fn polynomial_roots<'py>(
+    py: Python<'py>,
+    coefficients: PyReadonlyArray2<'py, f64>,
+    n_threads: Option<usize>,
+) -> PyResult<Bound<'py, PyArray2<Complex64>>> {
+    let a = coefficients.as_array();
+    if a.ncols() != 8 {
+        return Err(error::parameter_error(format!(
+            "coefficients has {} columns; a degree-7 polynomial has 8",
+            a.ncols()
+        )));
+    }
+    let polys: Vec<[f64; 8]> = a
+        .rows()
+        .into_iter()
+        .map(|r| std::array::from_fn(|k| r[k]))
+        .collect();
+    let mut rows: Vec<Vec<Complex64>> = Vec::with_capacity(polys.len());
+    for (c, chunk) in polys.chunks(SIGNAL_CHUNK).enumerate() {
+        py.check_signals()?;
+        let roots = py
+            .detach(|| linear::roots7_batch(chunk, n_threads))
+            .map_err(LinearErr)?;
+        for (k, r) in roots.into_iter().enumerate() {
+            let z = r.map_err(|e| {
+                error::parameter_error(format!("coefficients[{}]: {e}", c * SIGNAL_CHUNK + k))
+            })?;
+            rows.push(z.to_vec());
+        }
+    }
+    if rows.is_empty() {
+        return Ok(PyArray2::zeros(py, [0, 7], false));
     }
     Ok(PyArray2::from_vec2(py, &rows)?)
 }
