@@ -3,18 +3,30 @@
 
 use numpy::PyReadonlyArray1;
 use parastab_core::floor;
+use parastab_core::model::State;
+use parastab_core::System;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::{error, state_from, CoreSystem};
 
-fn check(n: usize, rounds: usize) -> PyResult<()> {
+/// Check the counts, then time `measure` on `system` at `y` with the GIL released.
+fn timed(
+    py: Python<'_>,
+    system: &CoreSystem,
+    y: &PyReadonlyArray1<'_, f64>,
+    n: usize,
+    rounds: usize,
+    measure: fn(&System, &State<f64>, usize, usize) -> f64,
+) -> PyResult<f64> {
     if n == 0 || rounds == 0 {
         return Err(error::parameter_error(format!(
             "n = {n} and rounds = {rounds} are out of range; both must be >= 1"
         )));
     }
-    Ok(())
+    let state = state_from(y)?;
+    let system = system.inner.clone();
+    Ok(py.detach(|| measure(&system, &state, n, rounds)))
 }
 
 /// Median ns per call of the right-hand side of `system` at `y`, over `rounds` rounds of
@@ -28,10 +40,7 @@ pub fn _bench_rhs_ns(
     n: usize,
     rounds: usize,
 ) -> PyResult<f64> {
-    check(n, rounds)?;
-    let state = state_from(&y)?;
-    let system = system.inner.clone();
-    Ok(py.detach(|| floor::rhs_ns(&system, &state, n, rounds)))
+    timed(py, system, &y, n, rounds, floor::rhs_ns)
 }
 
 /// Median ns per call of the floor: the sincos, atan2, sqrt calls and divisions that one
@@ -45,10 +54,7 @@ pub fn _bench_floor_ns(
     n: usize,
     rounds: usize,
 ) -> PyResult<f64> {
-    check(n, rounds)?;
-    let state = state_from(&y)?;
-    let system = system.inner.clone();
-    Ok(py.detach(|| floor::floor_ns(&system, &state, n, rounds)))
+    timed(py, system, &y, n, rounds, floor::floor_ns)
 }
 
 /// The calls one right-hand side makes: {"sincos": 9, "atan2": 2, "sqrt": 2, "div": 10}.
