@@ -54,7 +54,7 @@ const MAX_ABERTH_SWEEPS: usize = 100;
 const MAX_RESTART_SWEEPS: usize = 30;
 /// Iteration budget of the Schur fallback, per unit of degree.
 const SCHUR_SWEEPS_PER_DEGREE: usize = 200;
-/// Newton polishing steps per root (one is usually all that helps).
+/// Newton polishing steps per root (the second usually finds nothing left to correct).
 const POLISH_STEPS: usize = 2;
 /// The offset angle of the starting circles (the value Bini 1996 suggests).
 const START_ANGLE: f64 = 0.7;
@@ -189,30 +189,46 @@ fn two_prod(a: f64, b: f64) -> (f64, f64) {
     }
 }
 
-/// p(z) by the compensated Horner scheme: as accurate as Horner's rule in twice the working
-/// precision, for real coefficients and complex z.
+/// p(z) by the compensated Horner scheme at `N` points at once, as accurate as Horner's rule
+/// in twice the working precision, for real coefficients and complex z; and p'(z) by
+/// Horner's rule, from the same pass. Returns (Re p, Im p, Re p', Im p').
+///
+/// The points are separate real and imaginary arrays, so that the pass runs across them in
+/// SIMD registers rather than along one chain of dependent operations.
 ///
 /// # References
 ///
 /// S. Graillat, V. Ménissier-Morain, "Compensated Horner scheme in complex floating point
 /// arithmetic", Proc. 8th Conference on Real Numbers and Computers, 133–146, 2008.
-fn compensated_horner(c: &[f64], z: C64) -> C64 {
-    let (x, y) = (z.re, z.im);
-    let (mut pr, mut pi) = (c[0], 0.0);
-    let mut err = C64::new(0.0, 0.0);
+#[inline(always)]
+fn compensated_horner<const N: usize>(c: &[f64], x: &[f64; N], y: &[f64; N]) -> [[f64; N]; 4] {
+    let mut pr = [c[0]; N];
+    let mut pi = [0.0; N];
+    let mut er = [0.0; N];
+    let mut ei = [0.0; N];
+    let mut dr = [0.0; N];
+    let mut di = [0.0; N];
     for &a in &c[1..] {
-        let (h1, l1) = two_prod(pr, x);
-        let (h2, l2) = two_prod(pi, y);
-        let (s1, e1) = two_sum(h1, -h2);
-        let (s2, e2) = two_sum(s1, a);
-        let (h3, l3) = two_prod(pr, y);
-        let (h4, l4) = two_prod(pi, x);
-        let (s3, e3) = two_sum(h3, h4);
-        err = err * z + C64::new(l1 - l2 + e1 + e2, l3 + l4 + e3);
-        pr = s2;
-        pi = s3;
+        for i in 0..N {
+            let (x, y) = (x[i], y[i]);
+            let (ndr, ndi) = (dr[i] * x - di[i] * y + pr[i], dr[i] * y + di[i] * x + pi[i]);
+            let (h1, l1) = two_prod(pr[i], x);
+            let (h2, l2) = two_prod(pi[i], y);
+            let (s1, e1) = two_sum(h1, -h2);
+            let (s2, e2) = two_sum(s1, a);
+            let (h3, l3) = two_prod(pr[i], y);
+            let (h4, l4) = two_prod(pi[i], x);
+            let (s3, e3) = two_sum(h3, h4);
+            let (lr, li) = (l1 - l2 + e1 + e2, l3 + l4 + e3);
+            (er[i], ei[i]) = (er[i] * x - ei[i] * y + lr, er[i] * y + ei[i] * x + li);
+            (pr[i], pi[i], dr[i], di[i]) = (s2, s3, ndr, ndi);
+        }
     }
-    C64::new(pr, pi) + err
+    for i in 0..N {
+        pr[i] += er[i];
+        pi[i] += ei[i];
+    }
+    [pr, pi, dr, di]
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -478,8 +494,11 @@ fn initial_guesses7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) 
 /// has reached 4nε S(|z|) (as [`aberth`]), and moves the others by
 /// p/(p' − p Σ_{j≠i} 1/(z_i − z_j)) computed from the previous sweep's roots. The 21
 /// distinct reciprocals 1/(z_i − z_j) are formed once per sweep, by cyclic shifts.
+///
+/// On convergence returns, from the last sweep, the terms of each root's inclusion radius:
+/// |p(z_i)| + 4nε S(|z_i|).
 #[inline(always)]
-fn aberth7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) -> bool {
+fn aberth7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) -> Option<[f64; LANES]> {
     let tol = residual_tolerance(7);
     let mut done = [false; LANES];
     done[7] = true;
@@ -515,22 +534,21 @@ fn aberth7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) -> bool {
             all &= done[i];
         }
         if all {
-            return true;
+            return Some(std::array::from_fn(|i| {
+                (pr[i] * pr[i] + pi[i] * pi[i]).sqrt() + tol * s[i]
+            }));
         }
         // Σ_{j≠i} 1/(z_i − z_j), from the 21 distinct reciprocals.
         let mut sr = [0.0; LANES];
         let mut si = [0.0; LANES];
-        for i in 0..7 {
-            for j in i + 1..7 {
+        for j in 0..7 {
+            for i in 0..LANES {
                 let dx = xs[i] - xs[j];
                 let dy = ys[i] - ys[j];
                 let d2 = dx * dx + dy * dy;
                 let q = if d2 > 0.0 { 1.0 / d2 } else { 0.0 };
-                let (tr, ti) = (dx * q, -dy * q);
-                sr[i] += tr;
-                si[i] += ti;
-                sr[j] -= tr;
-                si[j] -= ti;
+                sr[i] += dx * q;
+                si[i] -= dy * q;
             }
         }
         for i in 0..LANES {
@@ -552,7 +570,7 @@ fn aberth7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) -> bool {
             ys[i] = if done[i] { ys[i] } else { y };
         }
     }
-    false
+    None
 }
 
 /// The eigenvalues of the balanced companion matrix of the monic `c`, by nalgebra's real
@@ -640,41 +658,46 @@ fn normalise(coeffs: &[f64], monic: &mut [f64]) -> Result<usize, RootError> {
 /// An inclusion radius for each approximation (Weierstrass/Gerschgorin form): the disc of
 /// radius n (|p(z_i)| + rounding) / Π_{j≠i} |z_i − z_j| about z_i contains a root of the
 /// monic p, and when discs overlap their union holds as many roots as centres.
-fn inclusion_radius(c: &[f64], z: &[C64], i: usize) -> f64 {
+///
+/// `residual(i)` is |p(z_i)| + 4nε S(|z_i|), the numerator's residual and rounding terms.
+fn inclusion_radii(z: &[C64], residual: impl Fn(usize) -> f64, radius: &mut [f64]) {
     let n = z.len();
-    let (p, _, s) = horner_with_derivative(c, z[i]);
-    let mut prod = 1.0;
-    for (j, &zj) in z.iter().enumerate() {
-        if j != i {
-            prod *= abs(z[i] - zj);
+    for i in 0..n {
+        let mut prod = 1.0;
+        for (j, &zj) in z.iter().enumerate() {
+            if j != i {
+                prod *= abs(z[i] - zj);
+            }
         }
+        let r = n as f64 * residual(i) / prod;
+        radius[i] = if r.is_finite() { r } else { f64::INFINITY };
     }
-    let r = n as f64 * (abs(p) + residual_tolerance(n) * s) / prod;
-    if r.is_finite() {
-        r
-    } else {
-        f64::INFINITY
+}
+
+/// The residual terms of [`inclusion_radii`] by Horner's rule at each root.
+fn horner_residual<'a>(c: &'a [f64], z: &'a [C64]) -> impl Fn(usize) -> f64 + 'a {
+    let tol = residual_tolerance(z.len());
+    move |i| {
+        let (p, _, s) = horner_with_derivative(c, z[i]);
+        abs(p) + tol * s
     }
 }
 
 /// Make the approximations of a real polynomial's roots an exactly conjugate-closed set.
 ///
-/// A root within its inclusion radius (or within [`REAL_TOL`]) of the real axis becomes
+/// A root within its inclusion `radius` (or within [`REAL_TOL`]) of the real axis becomes
 /// real. The others are paired, each +Im root with the −Im root nearest its conjugate, and
 /// each pair is replaced by the mean (z + conj w)/2 and its conjugate. A root left without
 /// a partner (only possible if the iteration failed) becomes real. The change to each root
 /// is within its uncertainty. `flags` is scratch of length n.
-fn symmetrize(c: &[f64], z: &mut [C64], flags: &mut [bool]) {
+fn symmetrize(z: &mut [C64], radius: &[f64], flags: &mut [bool]) {
     let n = z.len();
     // flags[i]: root i still needs a decision.
     for i in 0..n {
         let zi = z[i];
-        let near_axis =
-            zi.im.abs() <= REAL_TOL * abs(zi).max(1.0) || zi.im.abs() <= inclusion_radius(c, z, i);
+        let near_axis = zi.im.abs() <= REAL_TOL * abs(zi).max(1.0) || zi.im.abs() <= radius[i];
         flags[i] = !near_axis;
-    }
-    for i in 0..n {
-        if !flags[i] {
+        if near_axis {
             z[i].im = 0.0;
         }
     }
@@ -717,55 +740,93 @@ fn symmetrize(c: &[f64], z: &mut [C64], flags: &mut [bool]) {
     }
 }
 
+/// Points polished side by side: one AVX2 register of f64.
+const POLISH_LANES: usize = 4;
+
 /// Newton steps with the compensated Horner scheme on each isolated root of a
-/// conjugate-closed set sorted by [`sort_roots`]: real roots stay real, and the −Im member
-/// of a pair (the next entry) follows the +Im one. A step is taken only while it is small
-/// against the distance to the nearest other root and the residual falls, so clustered roots
-/// are left as the iteration found them.
+/// conjugate-closed set: real roots stay real, and the −Im member of a pair follows the +Im
+/// one. A step is taken only while it is small against the distance to the nearest other
+/// root and the residual falls, so clustered roots are left as the iteration found them.
+/// Roots are polished [`POLISH_LANES`] at a time.
 fn polish(c: &[f64], z: &mut [C64]) {
-    let n = z.len();
-    let mut i = 0;
-    while i < n {
-        let is_real = z[i].im == 0.0;
-        let mut nearest = f64::INFINITY;
+    let mut lanes = [0usize; POLISH_LANES];
+    let mut k = 0;
+    for i in 0..z.len() {
+        if z[i].im >= 0.0 {
+            lanes[k] = i;
+            k += 1;
+            if k == POLISH_LANES {
+                polish_lanes(c, z, &lanes);
+                k = 0;
+            }
+        }
+    }
+    if k > 0 {
+        polish_lanes(c, z, &lanes[..k]);
+    }
+}
+
+/// [`polish`] for the roots `z[i]`, i in `lanes` (at most [`POLISH_LANES`], each real or +Im).
+#[inline(always)]
+fn polish_lanes(c: &[f64], z: &mut [C64], lanes: &[usize]) {
+    const N: usize = POLISH_LANES;
+    let mut x = [0.0; N];
+    let mut y = [0.0; N];
+    let mut nearest2 = [f64::INFINITY; N];
+    let mut real = [true; N];
+    let mut active = [false; N];
+    for (l, &i) in lanes.iter().enumerate() {
+        (x[l], y[l]) = (z[i].re, z[i].im);
+        real[l] = z[i].im == 0.0;
+        active[l] = true;
         for (j, &zj) in z.iter().enumerate() {
             if j != i {
-                nearest = nearest.min(abs(z[i] - zj));
+                nearest2[l] = nearest2[l].min(norm_sqr(z[i] - zj));
             }
         }
-        let mut zi = z[i];
-        let mut p = compensated_horner(c, zi);
-        for _ in 0..POLISH_STEPS {
-            let (_, dp, _) = horner_with_derivative(c, zi);
-            let mut step = div(p, dp);
-            if is_real {
-                step.im = 0.0;
-            }
-            let size = abs(step);
-            if size.is_nan() || size >= 0.1 * nearest {
-                break;
-            }
-            let next = zi - step;
-            if !is_real && next.im <= 0.0 {
-                break;
-            }
-            let p_next = compensated_horner(c, next);
-            let (r_next, r_now) = (norm_sqr(p_next), norm_sqr(p));
-            if r_next.is_nan() || r_next >= r_now {
-                break;
-            }
-            zi = next;
-            p = p_next;
-            if abs(step) <= f64::EPSILON * abs(zi) {
-                break;
+    }
+    let [mut pr, mut pi, mut dr, mut di] = compensated_horner(c, &x, &y);
+    for _ in 0..POLISH_STEPS {
+        let mut nx = x;
+        let mut ny = y;
+        let mut ok = [false; N];
+        for l in 0..N {
+            // step = p/p'
+            let inv = 1.0 / (dr[l] * dr[l] + di[l] * di[l]);
+            let sr = (pr[l] * dr[l] + pi[l] * di[l]) * inv;
+            let si = if real[l] {
+                0.0
+            } else {
+                (pi[l] * dr[l] - pr[l] * di[l]) * inv
+            };
+            let size2 = sr * sr + si * si;
+            (nx[l], ny[l]) = (x[l] - sr, y[l] - si);
+            // A step within the rounding of both parts of z cannot help.
+            let moves =
+                sr.abs() > f64::EPSILON * x[l].abs() || si.abs() > f64::EPSILON * y[l].abs();
+            ok[l] = active[l] && moves && size2 < 0.01 * nearest2[l] && (real[l] || ny[l] > 0.0);
+        }
+        if !ok.iter().any(|&a| a) {
+            break;
+        }
+        let [qr, qi, er, ei] = compensated_horner(c, &nx, &ny);
+        for l in 0..N {
+            let falls = qr[l] * qr[l] + qi[l] * qi[l] < pr[l] * pr[l] + pi[l] * pi[l];
+            active[l] = ok[l] && falls;
+            if active[l] {
+                (x[l], y[l]) = (nx[l], ny[l]);
+                (pr[l], pi[l], dr[l], di[l]) = (qr[l], qi[l], er[l], ei[l]);
             }
         }
-        z[i] = zi;
-        if is_real {
-            i += 1;
-        } else {
-            z[i + 1] = zi.conj();
-            i += 2;
+    }
+    for (l, &i) in lanes.iter().enumerate() {
+        let old = z[i];
+        z[i] = C64::new(x[l], y[l]);
+        if old.im > 0.0 {
+            // The −Im member of the pair is the exact conjugate of the old value.
+            if let Some(j) = z.iter().position(|&w| w == old.conj()) {
+                z[j] = z[i].conj();
+            }
         }
     }
 }
@@ -804,10 +865,10 @@ pub fn sort_roots(z: &mut [C64]) {
     }
 }
 
-/// Finish the raw roots of the monic `c`: conjugate symmetry, polishing, order.
-fn finish(c: &[f64], z: &mut [C64], flags: &mut [bool]) {
-    symmetrize(c, z, flags);
-    sort_roots(z);
+/// Finish the raw roots of the monic `c`, given their inclusion radii: conjugate symmetry,
+/// polishing, order.
+fn finish(c: &[f64], z: &mut [C64], radius: &[f64], flags: &mut [bool]) {
+    symmetrize(z, radius, flags);
     polish(c, z);
     sort_roots(z);
 }
@@ -843,15 +904,26 @@ pub fn roots(coeffs: &[f64]) -> Result<Vec<C64>, RootError> {
     let mut hull = vec![0usize; n + 1];
     let mut logs = vec![0.0; n + 1];
     solve_monic(c, &mut z[..m], &mut done[..m], &mut hull, &mut logs)?;
-    finish(c, &mut z[..m], &mut done[..m]);
+    let mut radius = vec![0.0; m];
+    inclusion_radii(&z[..m], horner_residual(c, &z[..m]), &mut radius);
+    finish(c, &mut z[..m], &radius, &mut done[..m]);
     sort_roots(&mut z);
     Ok(z)
 }
 
-/// Solve the degree-7 `coeffs` into `z` (unsorted, raw); returns the nonzero-root count and
-/// the monic coefficients.
+/// What [`solve7`] leaves besides the raw roots.
+struct Solved7 {
+    /// The number of nonzero roots m: they are the first m entries, the zeros follow.
+    nonzero: usize,
+    /// The monic coefficients of the nonzero-root part (the first m + 1).
+    monic: [f64; 8],
+    /// From the fast kernel, the residual terms of the roots' inclusion radii ([`aberth7`]).
+    residual: Option<[f64; LANES]>,
+}
+
+/// Solve the degree-7 `coeffs` into `z` (unsorted, raw).
 #[inline(always)]
-fn solve7(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<(usize, [f64; 8]), RootError> {
+fn solve7(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<Solved7, RootError> {
     let mut monic = [0.0; 8];
     let zeros = normalise(coeffs, &mut monic)?;
     let m = 7 - zeros;
@@ -860,11 +932,15 @@ fn solve7(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<(usize, [f64; 8]), Root
         let mut xs = [0.0; LANES];
         let mut ys = [0.0; LANES];
         initial_guesses7(&monic, &mut xs, &mut ys);
-        if aberth7(&monic, &mut xs, &mut ys) {
+        if let Some(residual) = aberth7(&monic, &mut xs, &mut ys) {
             for (i, zi) in z.iter_mut().enumerate() {
                 *zi = C64::new(xs[i], ys[i]);
             }
-            return Ok((m, monic));
+            return Ok(Solved7 {
+                nonzero: m,
+                monic,
+                residual: Some(residual),
+            });
         }
     }
     let mut done = [false; 7];
@@ -877,7 +953,11 @@ fn solve7(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<(usize, [f64; 8]), Root
         &mut hull,
         &mut logs,
     )?;
-    Ok((m, monic))
+    Ok(Solved7 {
+        nonzero: m,
+        monic,
+        residual: None,
+    })
 }
 
 /// The 7 roots of a real degree-7 polynomial, coefficients highest power first; as
@@ -892,10 +972,24 @@ fn solve7(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<(usize, [f64; 8]), Root
 /// Aberth 1973; Ehrlich 1967; Bini 1996 (see the module documentation).
 pub fn roots7(coeffs: &[f64; 8]) -> Result<[C64; 7], RootError> {
     let mut z = [C64::new(0.0, 0.0); 7];
-    let (m, monic) = solve7(coeffs, &mut z)?;
+    let Solved7 {
+        nonzero: m,
+        monic,
+        residual,
+    } = solve7(coeffs, &mut z)?;
+    let (c, nonzero) = (&monic[..=m], &mut z[..m]);
+    let mut radius = [0.0; 7];
+    match residual {
+        // The kernel's last sweep already evaluated p and S at these roots.
+        Some(r) => inclusion_radii(nonzero, |i| r[i], &mut radius),
+        None => inclusion_radii(nonzero, horner_residual(c, nonzero), &mut radius[..m]),
+    }
     let mut flags = [false; 7];
-    finish(&monic[..=m], &mut z[..m], &mut flags[..m]);
-    sort_roots(&mut z);
+    finish(c, nonzero, &radius[..m], &mut flags[..m]);
+    if m < 7 {
+        // The zero roots take their place among the real ones.
+        sort_roots(&mut z);
+    }
     Ok(z)
 }
 
@@ -972,7 +1066,7 @@ mod tests {
             let c7: [f64; 8] = c.try_into().unwrap();
             let (mut xs, mut ys) = ([0.0; LANES], [0.0; LANES]);
             initial_guesses7(&c7, &mut xs, &mut ys);
-            assert!(aberth7(&c7, &mut xs, &mut ys), "kernel on {c7:?}");
+            assert!(aberth7(&c7, &mut xs, &mut ys).is_some(), "kernel on {c7:?}");
         }
     }
 
@@ -1064,6 +1158,27 @@ mod tests {
         check7(&c, &z, 1e-14);
         let c7: [f64; 8] = c.try_into().unwrap();
         assert!((lambda_p_of_polynomial(&c7).unwrap() - 2.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn polishing_reaches_the_exact_roots_of_exact_coefficients() {
+        // Π (z − k), k = 1..7: integer coefficients, exact in f64, and roots conditioned
+        // badly enough (up to ~1e4) that a backward-stable root alone is off by ~1e-12.
+        let c = from_roots(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], &[]);
+        assert!(c.iter().all(|a| a.fract() == 0.0));
+        let c7: [f64; 8] = c.clone().try_into().unwrap();
+        let z = roots7(&c7).unwrap();
+        for (w, k) in z.iter().zip((1..=7).rev()) {
+            // The compensated residual is exact to about u² here, so Newton lands within
+            // an ulp or two of the integer.
+            assert!(
+                abs(*w - C64::new(k as f64, 0.0)) <= 4.0 * f64::EPSILON * k as f64,
+                "{w}"
+            );
+        }
+        // Without the polish (the λp fast path) the largest root is measurably worse.
+        let raw = lambda_p_of_polynomial(&c7).unwrap();
+        assert!((raw - 7.0).abs() > 16.0 * f64::EPSILON * 7.0, "{raw}");
     }
 
     #[test]
@@ -1200,7 +1315,9 @@ mod tests {
         );
         let z = roots(&c).unwrap();
         let mut e = companion_eigenvalues(&c).unwrap();
-        symmetrize(&c, &mut e, &mut [false; 7]);
+        let mut radius = [0.0; 7];
+        inclusion_radii(&e, horner_residual(&c, &e), &mut radius);
+        symmetrize(&mut e, &radius, &mut [false; 7]);
         sort_roots(&mut e);
         for (a, b) in z.iter().zip(&e) {
             // Both are backward stable; the rightmost roots are well conditioned.

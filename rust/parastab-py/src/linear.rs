@@ -1,5 +1,6 @@
 //! Bindings of the linear stability engine: conversion, detaching, error mapping.
 
+use numpy::ndarray::Array2;
 use numpy::{Complex64, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use parastab_core::linear::{
     self, GeneralSolution, LinearAnalysis, LinearError, SweepPoint, N_STATES,
@@ -344,11 +345,15 @@ pub fn roots_batch<'py>(
     let columns = Columns::new(&columns, froude_is_ratio, convention(i1_convention)?)?;
     let nan = [Complex64::new(f64::NAN, f64::NAN); N_STATES];
     let values = chunked(py, &columns, n_threads, nan, SweepPoint::roots)?;
-    let rows: Vec<Vec<Complex64>> = values.iter().map(|r| r.to_vec()).collect();
-    if rows.is_empty() {
-        return Ok(PyArray2::zeros(py, [0, N_STATES], false));
-    }
-    Ok(PyArray2::from_vec2(py, &rows)?)
+    root_rows(py, values.into_iter().flatten().collect())
+}
+
+/// An (n, 7) array from n rows of 7 roots laid end to end, without a copy per row.
+fn root_rows(py: Python<'_>, flat: Vec<Complex64>) -> PyResult<Bound<'_, PyArray2<Complex64>>> {
+    let rows = flat.len() / N_STATES;
+    let array = Array2::from_shape_vec((rows, N_STATES), flat)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    Ok(PyArray2::from_owned_array(py, array))
 }
 
 /// The 7 sorted roots of each row of `coefficients`, shape (n, 8), highest power first.
@@ -371,7 +376,7 @@ pub fn polynomial_roots<'py>(
         .into_iter()
         .map(|r| std::array::from_fn(|k| r[k]))
         .collect();
-    let mut rows: Vec<Vec<Complex64>> = Vec::with_capacity(polys.len());
+    let mut flat: Vec<Complex64> = Vec::with_capacity(polys.len() * N_STATES);
     for (c, chunk) in polys.chunks(SIGNAL_CHUNK).enumerate() {
         py.check_signals()?;
         let roots = py
@@ -381,13 +386,10 @@ pub fn polynomial_roots<'py>(
             let z = r.map_err(|e| {
                 error::parameter_error(format!("coefficients[{}]: {e}", c * SIGNAL_CHUNK + k))
             })?;
-            rows.push(z.to_vec());
+            flat.extend_from_slice(&z);
         }
     }
-    if rows.is_empty() {
-        return Ok(PyArray2::zeros(py, [0, 7], false));
-    }
-    Ok(PyArray2::from_vec2(py, &rows)?)
+    root_rows(py, flat)
 }
 
 /// The order of the sweep columns.
