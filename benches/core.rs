@@ -96,6 +96,19 @@ fn polynomials(points: &[SweepPoint]) -> Vec<Polynomial> {
         .collect()
 }
 
+/// Four different states, one per SIMD lane.
+fn lane_states() -> State<WideF64x4> {
+    let lanes = [
+        fig9_state(),
+        three_d_state(),
+        pitched_state(0.02),
+        pitched_state(0.15),
+    ];
+    State::<WideF64x4>::from_fn(|i, _| {
+        WideF64x4::from([lanes[0][i], lanes[1][i], lanes[2][i], lanes[3][i]])
+    })
+}
+
 fn bench_rhs(c: &mut Criterion) {
     let system = fig9();
     let model = Model::new(&system);
@@ -104,15 +117,7 @@ fn bench_rhs(c: &mut Criterion) {
         group.bench_function(name, |b| b.iter(|| model.rhs(black_box(&y))));
     }
     // The same source on four SIMD lanes; per lane, for comparison with the scalar line.
-    let lanes = [
-        fig9_state(),
-        three_d_state(),
-        pitched_state(0.02),
-        pitched_state(0.15),
-    ];
-    let packed = State::<WideF64x4>::from_fn(|i, _| {
-        WideF64x4::from([lanes[0][i], lanes[1][i], lanes[2][i], lanes[3][i]])
-    });
+    let packed = lane_states();
     group.throughput(Throughput::Elements(WideF64x4::LANES as u64));
     group.bench_function("wide_f64x4", |b| b.iter(|| model.rhs(black_box(&packed))));
     group.finish();
@@ -126,6 +131,10 @@ fn bench_floor(c: &mut Criterion) {
         let inputs = FloorInputs::new(&system, &y);
         group.bench_function(name, |b| b.iter(|| floor(black_box(&inputs))));
     }
+    // The same calls on four SIMD lanes, per lane, against `rhs/wide_f64x4`.
+    let packed = FloorInputs::new(&system, &lane_states());
+    group.throughput(Throughput::Elements(WideF64x4::LANES as u64));
+    group.bench_function("wide_f64x4", |b| b.iter(|| floor(black_box(&packed))));
     group.finish();
 }
 

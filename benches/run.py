@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib.metadata
+import itertools
 import json
 import os
 import platform
@@ -339,15 +340,22 @@ def case_rhs(
     report.extra["floor_counts"] = counts
     print(f"  one rhs makes {counts}; the floor makes the same calls alone")
     n = sizes.rhs_calls
-    for label, y in (
-        ("Fig. 9 state (planar)", ps.pitched_state(system, PITCH_DEG)),
-        ("3-D state", three_d_state(system)),
+    # Scalar, as one trajectory runs it; then four SIMD lanes at once, as the batches and
+    # Monte Carlo run it, against the same calls made on the lanes (times per lane).
+    for (label, y), lanes in itertools.product(
+        (
+            ("Fig. 9 state (planar)", ps.pitched_state(system, PITCH_DEG)),
+            ("3-D state", three_d_state(system)),
+        ),
+        (False, True),
     ):
+        if lanes:
+            label += ", SIMD lanes (per lane)"
         rhs_t: list[float] = []
         floor_t: list[float] = []
         for _ in range(max(sizes.repeat, 3)):
-            rhs_t.append(_core._bench_rhs_ns(system._core, y, n) * 1e-9)
-            floor_t.append(_core._bench_floor_ns(system._core, y, n) * 1e-9)
+            rhs_t.append(_core._bench_rhs_ns(system._core, y, n, lanes=lanes) * 1e-9)
+            floor_t.append(_core._bench_floor_ns(system._core, y, n, lanes=lanes) * 1e-9)
         # Here the ratio is rhs/floor: how far the rhs is above the floor (target <= 1.5).
         ratios = [r / f for r, f in zip(rhs_t, floor_t, strict=True)]
         row = Row(

@@ -13,8 +13,12 @@
 //!   loads, and the riser force's pivot.
 //!
 //! [`floor`] makes the same calls on the same arguments and adds up their results, so the
-//! ratio rhs/floor is what the rest of the right-hand side (about 400 multiplies and adds,
+//! ratio rhs/floor is what the rest of the right-hand side (about 460 multiplies and adds,
 //! the 3×3 products of the direction cosines) costs on top of calls it cannot avoid.
+//!
+//! Both are generic over the scalar, like the right-hand side: on [`WideF64x4`] they make
+//! the same calls through wide's vectorised functions, four lanes at once, as the SIMD
+//! ensembles do ([`rhs_lanes_ns`], [`floor_lanes_ns`]).
 //!
 //! The timers here use `std::hint::black_box` on inputs and results, so that nothing is
 //! hoisted out of the loop or optimised away.
@@ -22,7 +26,10 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use crate::model::{Model, State, EULER};
+use nalgebra::{RealField, SimdValue};
+use simba::simd::WideF64x4;
+
+use crate::model::{Model, ModelScalar, State, EULER};
 use crate::params::System;
 
 /// Joint sine–cosine calls in one [`Model::rhs`].
@@ -34,21 +41,26 @@ pub const RHS_SQRT: usize = 2;
 /// Divisions in one [`Model::rhs`].
 pub const RHS_DIV: usize = 10;
 
-/// The arguments of the calls [`Model::rhs`] makes at one state.
+/// The arguments of the calls [`Model::rhs`] makes at one state, in its scalar: `f64`, or
+/// [`WideF64x4`] for four SIMD lanes.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FloorInputs {
+pub struct FloorInputs<T = f64> {
     /// (ψ, θ, φ) of each body.
-    pub angles: [[f64; 3]; 3],
+    pub angles: [[T; 3]; 3],
     /// q of each body, divided by cos θ in the Euler rates.
-    pub rates: [f64; 3],
+    pub rates: [T; 3],
     /// The air velocity (u, v, w) of the parachute and of the payload's centre of pressure.
-    pub air: [[f64; 3]; 2],
+    pub air: [[T; 3]; 2],
 }
 
-impl FloorInputs {
+impl<T> FloorInputs<T>
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
     /// The arguments at state `y` of `system`.
-    pub fn new(system: &System, y: &State<f64>) -> Self {
-        let r4 = system.params.r4;
+    pub fn new(system: &System, y: &State<T>) -> Self {
+        let r4: T = nalgebra::convert(system.params.r4);
         let angles = EULER.map(|k| [y[k], y[k + 1], y[k + 2]]);
         Self {
             angles,
@@ -61,25 +73,35 @@ impl FloorInputs {
     }
 }
 
-/// The calls of one right-hand side at `x`, with their results summed so none is dead.
+/// The calls of one right-hand side at `x`, with their results summed so none is dead;
+/// made through the same [`ModelScalar`] functions as [`Model::rhs`] in the same scalar.
 #[inline]
-pub fn floor(x: &FloorInputs) -> f64 {
-    let mut acc = 0.0;
-    for (angles, q) in x.angles.iter().zip(x.rates) {
-        let (sp, cp) = libm::sincos(angles[0]);
-        let (st, ct) = libm::sincos(angles[1]);
-        let (sf, cf) = libm::sincos(angles[2]);
+pub fn floor<T>(x: &FloorInputs<T>) -> T
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
+    let mut acc = T::zero();
+    for (angles, &q) in x.angles.iter().zip(&x.rates) {
+        let (sp, cp) = ModelScalar::sin_cos(angles[0]);
+        let (st, ct) = ModelScalar::sin_cos(angles[1]);
+        let (sf, cf) = ModelScalar::sin_cos(angles[2]);
         acc += sp + cp + st + sf + cf + q / ct;
     }
     for &[u, v, w] in &x.air {
         let s2 = u * u + v * v;
-        let s = s2.sqrt();
-        let alpha = libm::atan2(s, w);
-        let s_safe = if s > 0.0 { s } else { 1.0 };
+        let s = s2.simd_sqrt();
+        let alpha = ModelScalar::atan2(s, w);
+        let s_safe = s.select(s.simd_gt(T::zero()), T::one());
         acc += alpha / s_safe + s2 / (w * w) + alpha / w;
     }
     // The riser force's pivot: one more division, by a value of the same size.
-    acc / (1.0 + x.air[1][2])
+    acc / (T::one() + x.air[1][2])
+}
+
+/// `y` in each of four SIMD lanes.
+pub fn lanes(y: &State<f64>) -> State<WideF64x4> {
+    y.map(WideF64x4::splat)
 }
 
 /// Median over `rounds` rounds of the time per call of `f`, in nanoseconds, each round
@@ -115,6 +137,25 @@ pub fn floor_ns(system: &System, y: &State<f64>, n: usize, rounds: usize) -> f64
     })
 }
 
+/// As [`rhs_ns`] on four SIMD lanes (each at `y`), per lane.
+pub fn rhs_lanes_ns(system: &System, y: &State<f64>, n: usize, rounds: usize) -> f64 {
+    let model = Model::new(system);
+    let y = lanes(y);
+    let per_call = median_ns_per_call(n, rounds, || {
+        black_box(model.rhs(black_box(&y)));
+    });
+    per_call / WideF64x4::LANES as f64
+}
+
+/// As [`floor_ns`] on four SIMD lanes (each at `y`), per lane.
+pub fn floor_lanes_ns(system: &System, y: &State<f64>, n: usize, rounds: usize) -> f64 {
+    let inputs = FloorInputs::new(system, &lanes(y));
+    let per_call = median_ns_per_call(n, rounds, || {
+        black_box(floor(black_box(&inputs)));
+    });
+    per_call / WideF64x4::LANES as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -125,10 +166,20 @@ mod tests {
     fn floor_is_finite_and_the_timers_run() {
         let s = fig9();
         for y in [pitched_state(0.0), pitched_state(0.1)] {
-            assert!(floor(&FloorInputs::new(&s, &y)).is_finite());
+            let one = floor(&FloorInputs::new(&s, &y));
+            assert!(one.is_finite());
+            // The lanes make the same calls: wide's functions agree with libm to a few ulps.
+            let four = floor(&FloorInputs::new(&s, &lanes(&y)));
+            for lane in four.0.to_array() {
+                assert!(
+                    (lane - one).abs() <= 1e-13 * one.abs().max(1.0),
+                    "{lane} vs {one}"
+                );
+            }
             // Timings are not asserted, only that the timers return a number.
-            assert!(rhs_ns(&s, &y, 10, 3).is_finite());
-            assert!(floor_ns(&s, &y, 10, 3).is_finite());
+            for timer in [rhs_ns, floor_ns, rhs_lanes_ns, floor_lanes_ns] {
+                assert!(timer(&s, &y, 10, 3).is_finite());
+            }
         }
     }
 }

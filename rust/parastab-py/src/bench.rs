@@ -30,31 +30,43 @@ fn timed(
 }
 
 /// Median ns per call of the right-hand side of `system` at `y`, over `rounds` rounds of
-/// `n` calls.
+/// `n` calls; with `lanes`, per lane of four SIMD lanes evaluated at once.
 #[pyfunction]
-#[pyo3(signature = (system, y, n, rounds = 5))]
+#[pyo3(signature = (system, y, n, rounds = 5, lanes = false))]
 pub fn _bench_rhs_ns(
     py: Python<'_>,
     system: &CoreSystem,
     y: PyReadonlyArray1<'_, f64>,
     n: usize,
     rounds: usize,
+    lanes: bool,
 ) -> PyResult<f64> {
-    timed(py, system, &y, n, rounds, floor::rhs_ns)
+    let measure = if lanes {
+        floor::rhs_lanes_ns
+    } else {
+        floor::rhs_ns
+    };
+    timed(py, system, &y, n, rounds, measure)
 }
 
 /// Median ns per call of the floor: the sincos, atan2, sqrt calls and divisions that one
-/// right-hand side of `system` makes at `y`, alone.
+/// right-hand side of `system` makes at `y`, alone; with `lanes`, per lane, as above.
 #[pyfunction]
-#[pyo3(signature = (system, y, n, rounds = 5))]
+#[pyo3(signature = (system, y, n, rounds = 5, lanes = false))]
 pub fn _bench_floor_ns(
     py: Python<'_>,
     system: &CoreSystem,
     y: PyReadonlyArray1<'_, f64>,
     n: usize,
     rounds: usize,
+    lanes: bool,
 ) -> PyResult<f64> {
-    timed(py, system, &y, n, rounds, floor::floor_ns)
+    let measure = if lanes {
+        floor::floor_lanes_ns
+    } else {
+        floor::floor_ns
+    };
+    timed(py, system, &y, n, rounds, measure)
 }
 
 /// The calls one right-hand side makes: {"sincos": 9, "atan2": 2, "sqrt": 2, "div": 10}.
