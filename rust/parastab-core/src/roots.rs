@@ -492,8 +492,9 @@ fn initial_guesses7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) 
 ///
 /// Each sweep evaluates p, p' and S(|z|) at every root, freezes the roots whose residual
 /// has reached 4nε S(|z|) (as [`aberth`]), and moves the others by
-/// p/(p' − p Σ_{j≠i} 1/(z_i − z_j)) computed from the previous sweep's roots. The 21
-/// distinct reciprocals 1/(z_i − z_j) are formed once per sweep, by cyclic shifts.
+/// p/(p' − p Σ_{j≠i} 1/(z_i − z_j)) computed from the previous sweep's roots. The sums
+/// take each root z_j against all lanes at once, so every reciprocal is formed twice (once
+/// per sign) but the loop runs in SIMD registers, which is the faster trade.
 ///
 /// On convergence returns, from the last sweep, the terms of each root's inclusion radius:
 /// |p(z_i)| + 4nε S(|z_i|).
@@ -538,7 +539,7 @@ fn aberth7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) -> Option
                 (pr[i] * pr[i] + pi[i] * pi[i]).sqrt() + tol * s[i]
             }));
         }
-        // Σ_{j≠i} 1/(z_i − z_j), from the 21 distinct reciprocals.
+        // Σ_{j≠i} 1/(z_i − z_j); the j = i term has d² = 0 and is skipped.
         let mut sr = [0.0; LANES];
         let mut si = [0.0; LANES];
         for j in 0..7 {
