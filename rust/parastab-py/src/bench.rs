@@ -10,15 +10,21 @@ use pyo3::types::PyDict;
 
 use crate::{error, state_from, CoreSystem};
 
-/// Check the counts, then time `measure` on `system` at `y` with the GIL released.
+/// A timer of `floor.rs`: median ns per call for a system at a state, given n and rounds.
+type Timer = fn(&System, &State<f64>, usize, usize) -> f64;
+
+/// Check the counts, then time `system` at `y` with the GIL released: by the scalar timer
+/// of `timers`, or with `lanes` by the SIMD-lane one.
 fn timed(
     py: Python<'_>,
     system: &CoreSystem,
     y: &PyReadonlyArray1<'_, f64>,
     n: usize,
     rounds: usize,
-    measure: fn(&System, &State<f64>, usize, usize) -> f64,
+    lanes: bool,
+    timers: [Timer; 2],
 ) -> PyResult<f64> {
+    let measure = timers[usize::from(lanes)];
     if n == 0 || rounds == 0 {
         return Err(error::parameter_error(format!(
             "n = {n} and rounds = {rounds} are out of range; both must be >= 1"
@@ -41,12 +47,8 @@ pub fn _bench_rhs_ns(
     rounds: usize,
     lanes: bool,
 ) -> PyResult<f64> {
-    let measure = if lanes {
-        floor::rhs_lanes_ns
-    } else {
-        floor::rhs_ns
-    };
-    timed(py, system, &y, n, rounds, measure)
+    let timers = [floor::rhs_ns as Timer, floor::rhs_lanes_ns];
+    timed(py, system, &y, n, rounds, lanes, timers)
 }
 
 /// Median ns per call of the floor: the sincos, atan2, sqrt calls and divisions that one
@@ -61,12 +63,8 @@ pub fn _bench_floor_ns(
     rounds: usize,
     lanes: bool,
 ) -> PyResult<f64> {
-    let measure = if lanes {
-        floor::floor_lanes_ns
-    } else {
-        floor::floor_ns
-    };
-    timed(py, system, &y, n, rounds, measure)
+    let timers = [floor::floor_ns as Timer, floor::floor_lanes_ns];
+    timed(py, system, &y, n, rounds, lanes, timers)
 }
 
 /// The calls one right-hand side makes: {"sincos": 9, "atan2": 2, "sqrt": 2, "div": 10}.
