@@ -802,9 +802,8 @@ fn polish_lanes(c: &[f64], z: &mut [C64], lanes: &[usize]) {
             };
             let size2 = sr * sr + si * si;
             (nx[l], ny[l]) = (x[l] - sr, y[l] - si);
-            // A step within the rounding of both parts of z cannot help.
-            let moves =
-                sr.abs() > f64::EPSILON * x[l].abs() || si.abs() > f64::EPSILON * y[l].abs();
+            // A step that rounds away in both parts of z leaves nothing to evaluate.
+            let moves = nx[l].to_bits() != x[l].to_bits() || ny[l].to_bits() != y[l].to_bits();
             ok[l] = active[l] && moves && size2 < 0.01 * nearest2[l] && (real[l] || ny[l] > 0.0);
         }
         if !ok.iter().any(|&a| a) {
