@@ -248,6 +248,20 @@ def test_polynomial_roots_of_given_polynomials() -> None:
         (np.ones(7), r"shape \(7,\); it must be \(\.\.\., 8\)"),
         ([[1.0] * 8, [1.0, math.nan, *[1.0] * 6]], r"coefficients\[1\]: .*a\[1\] = NaN"),
         ([0.0, *[1.0] * 7], r"coefficients\[0\]: the leading .* is 0"),
+        # Coefficients over 260 orders of magnitude: an error, not a hang or infinite roots.
+        (
+            [
+                -2.282629581342782e-137,
+                1.5208250618004949e26,
+                -1.3803877256177769e-74,
+                4.561979534581169e74,
+                5.899710898370539e108,
+                -9.179180362173325e46,
+                -3.93214026268408e-53,
+                1.214549159302288e124,
+            ],
+            r"coefficients\[0\]: the roots .* did not converge",
+        ),
     ],
 )
 def test_polynomial_roots_bad_input(coefficients: object, message: str) -> None:

@@ -324,8 +324,10 @@ def polynomial_roots(coefficients: ArrayLike, *, n_threads: int | None = None) -
     Raises
     ------
     ParameterError
-        For a shape other than (..., 8), a coefficient that is not finite, or a zero
-        leading coefficient, naming the polynomial.
+        For a shape other than (..., 8), a coefficient that is not finite, a zero
+        leading coefficient, or a polynomial whose roots do not converge in double
+        precision (coefficients spread over hundreds of orders of magnitude, so that p
+        overflows near its roots), naming the polynomial.
     """
     try:
         a = np.array(coefficients, dtype=np.float64, ndmin=1)

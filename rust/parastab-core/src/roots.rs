@@ -574,6 +574,21 @@ fn aberth7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) -> Option
     None
 }
 
+/// Whether two of the kernel's seven roots coincide exactly (squared distance 0), tested
+/// lane-wise so that it runs in SIMD registers.
+#[inline(always)]
+fn coinciding7(xs: &[f64; LANES], ys: &[f64; LANES]) -> bool {
+    // Each root is at distance 0 from itself; a second 0 is a coincidence.
+    let mut zeros = [0.0; LANES];
+    for j in 0..7 {
+        for i in 0..LANES {
+            let (dx, dy) = (xs[i] - xs[j], ys[i] - ys[j]);
+            zeros[i] += if dx * dx + dy * dy == 0.0 { 1.0 } else { 0.0 };
+        }
+    }
+    zeros[..7].iter().any(|&k| k > 1.0)
+}
+
 /// The eigenvalues of the balanced companion matrix of the monic `c`, by nalgebra's real
 /// Schur form, with a bounded iteration count.
 fn companion_schur(c: &[f64], z: &mut [C64]) -> bool {
@@ -589,17 +604,26 @@ fn companion_schur(c: &[f64], z: &mut [C64]) -> bool {
     for i in 1..n {
         m[(i, i - 1)] = 1.0;
     }
+    // Divide by a power of two near the largest entry, which scales the eigenvalues exactly:
+    // nalgebra's balancing loops without bound once a squared row or column norm overflows.
+    let exponent = m.amax().log2().floor().clamp(-1000.0, 1000.0);
+    let scale = 2f64.powi(exponent as i32);
+    m /= scale;
     nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
     match Schur::try_new(m, f64::EPSILON, SCHUR_SWEEPS_PER_DEGREE * n) {
         Some(schur) => {
             let eig = schur.complex_eigenvalues();
             for (zi, e) in z.iter_mut().zip(eig.iter()) {
-                *zi = *e;
+                *zi = *e * scale;
             }
-            z.iter().all(|w| w.re.is_finite() && w.im.is_finite())
+            all_finite(z)
         }
         None => false,
     }
+}
+
+fn all_finite(z: &[C64]) -> bool {
+    z.iter().all(|w| w.re.is_finite() && w.im.is_finite())
 }
 
 /// All roots of the monic `c` (nonzero constant term) into `z`, without post-processing.
@@ -629,7 +653,12 @@ fn solve_monic(
     // Polish the eigenvalues; if even that stalls, they are still backward-stable roots of
     // the balanced companion matrix, so keep them.
     aberth(c, z, done, MAX_RESTART_SWEEPS);
-    Ok(())
+    if all_finite(z) {
+        Ok(())
+    } else {
+        // p overflows near roots this large.
+        Err(RootError::NoConvergence { degree: n })
+    }
 }
 
 /// Validate `coeffs` and write the monic form of its nonzero-constant part into `monic`;
@@ -932,7 +961,11 @@ fn solve7(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<Solved7, RootError> {
         let mut xs = [0.0; LANES];
         let mut ys = [0.0; LANES];
         initial_guesses7(&monic, &mut xs, &mut ys);
-        if let Some(residual) = aberth7(&monic, &mut xs, &mut ys) {
+        let residual = aberth7(&monic, &mut xs, &mut ys);
+        // Approximations that coincide exactly no longer repel (the sums skip them), so
+        // the iteration can settle with a root missing, as at a triple complex pair;
+        // then the general path starts again.
+        if let (Some(residual), false) = (residual, coinciding7(&xs, &ys)) {
             for (i, zi) in z.iter_mut().enumerate() {
                 *zi = C64::new(xs[i], ys[i]);
             }
@@ -1179,6 +1212,81 @@ mod tests {
         // Without the polish (the λp fast path) the largest root is measurably worse.
         let raw = lambda_p_of_polynomial(&c7).unwrap();
         assert!((raw - 7.0).abs() > 16.0 * f64::EPSILON * 7.0, "{raw}");
+    }
+
+    #[test]
+    fn a_triple_complex_pair_keeps_all_its_roots() {
+        // About (z + 0.39947)(z² + 0.4785)³: two kernel lanes used to settle on the same
+        // real root, one approximation of the triple pair went missing, and symmetrisation
+        // made it a spurious real root with backward error 1.
+        let c = [
+            1.0,
+            0.3994742647157299,
+            1.4354933605776936,
+            0.5734426547210862,
+            0.6868803960875468,
+            0.274391041174722,
+            0.1095569164549611,
+            0.04376516864536823,
+        ];
+        let z = roots7(&c).unwrap();
+        assert_conjugate_closed(&z);
+        assert_eq!(z.iter().filter(|w| w.im == 0.0).count(), 1, "{z:?}");
+        for w in &z {
+            assert!(
+                backward_error(&c, *w) < 1e-13,
+                "{w}: {}",
+                backward_error(&c, *w)
+            );
+        }
+        // A triple root is found to about ε^(1/3) of its size.
+        for w in &z[..6] {
+            assert!((abs(*w) - 0.4785_f64.sqrt()).abs() < 1e-4, "{w}");
+        }
+    }
+
+    #[test]
+    fn extreme_coefficients_give_finite_roots_or_an_error() {
+        // Found by a randomised review: the first made nalgebra's balancing loop forever
+        // (its squared norms overflowed); the second returned infinite roots.
+        let cases = [
+            [
+                -2.282629581342782e-137,
+                1.5208250618004949e26,
+                -1.3803877256177769e-74,
+                4.561979534581169e74,
+                5.899710898370539e108,
+                -9.179180362173325e46,
+                -3.93214026268408e-53,
+                1.214549159302288e124,
+            ],
+            [
+                -5.349151389261472e-10,
+                3.7332811264982564e-42,
+                -1.2287633108557608e98,
+                1.9008021878106203e-19,
+                -5.795931031005081e-149,
+                -7.567644910969177e-72,
+                -5.873132720580461e-84,
+                2.9576071480260266e84,
+            ],
+        ];
+        let (send, receive) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for c in cases {
+                send.send((roots7(&c), roots(&c), lambda_p_of_polynomial(&c)))
+                    .unwrap();
+            }
+        });
+        for _ in cases {
+            let (z7, z, lp) = receive
+                .recv_timeout(std::time::Duration::from_secs(60))
+                .expect("the roots returned");
+            for w in z7.iter().flatten().chain(z.iter().flatten()) {
+                assert!(w.re.is_finite() && w.im.is_finite(), "{w}");
+            }
+            assert!(lp.map_or(true, f64::is_finite));
+        }
     }
 
     #[test]
