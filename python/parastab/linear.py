@@ -330,7 +330,8 @@ def polynomial_roots(coefficients: ArrayLike, *, n_threads: int | None = None) -
         overflows near its roots), naming the polynomial.
     """
     try:
-        a = np.array(coefficients, dtype=np.float64, ndmin=1)
+        # No copy of an array that is already float64 and contiguous.
+        a = np.atleast_1d(np.asarray(coefficients, dtype=np.float64))
     except (TypeError, ValueError):
         raise ParameterError("coefficients must be a real array of shape (..., 8)") from None
     if a.shape[-1] != 8:

@@ -1011,8 +1011,8 @@ impl<T> Batch<T> {
 
 /// `f(i)` for i in 0..n into a [`Batch`], in parallel (see [`map_points`] for `n_threads`).
 ///
-/// The values are written in place in fixed chunks of 256 points, so the memory is one `T`
-/// per point and the results do not depend on the thread count.
+/// The values are written in place (see [`batch_into`]), so the memory is one `T` per
+/// point and the results do not depend on the thread count.
 ///
 /// # Errors
 ///
@@ -1027,9 +1027,33 @@ where
     T: Copy + Send + Sync,
     F: Fn(usize) -> Result<T, LinearError> + Sync,
 {
-    let threads = thread_count(n_threads)?;
-    let threads = if n <= BATCH_CHUNK { 1 } else { threads };
     let mut values = vec![fill; n];
+    let errors = batch_into(&mut values, n_threads, f)?;
+    Ok(Batch { values, errors })
+}
+
+/// `f(i)` into `out[i]` for every i, in parallel (see [`map_points`] for `n_threads`), in
+/// fixed chunks of 256 points; a point that fails keeps its old value and its error is
+/// returned, by index, in increasing order.
+///
+/// Writing into memory the caller owns (a NumPy array, say) saves a copy, and the pages
+/// of fresh memory are first touched by the workers, not serially.
+///
+/// # Errors
+///
+/// As [`map_points`]; the points' own errors are the `Ok` value.
+pub fn batch_into<T, E, F>(
+    out: &mut [T],
+    n_threads: Option<usize>,
+    f: F,
+) -> Result<Vec<(usize, E)>, LinearError>
+where
+    T: Send,
+    E: Send,
+    F: Fn(usize) -> Result<T, E> + Sync,
+{
+    let threads = thread_count(n_threads)?;
+    let threads = if out.len() <= BATCH_CHUNK { 1 } else { threads };
     let run_chunk = |(c, out): (usize, &mut [T])| {
         let mut errors = Vec::new();
         for (k, slot) in out.iter_mut().enumerate() {
@@ -1041,25 +1065,20 @@ where
         }
         errors
     };
-    let errors: Vec<Vec<(usize, LinearError)>> = run_on_pool(threads, || {
+    let errors: Vec<Vec<(usize, E)>> = run_on_pool(threads, || {
         if threads == 1 {
-            values
-                .chunks_mut(BATCH_CHUNK)
+            out.chunks_mut(BATCH_CHUNK)
                 .enumerate()
                 .map(run_chunk)
                 .collect()
         } else {
-            values
-                .par_chunks_mut(BATCH_CHUNK)
+            out.par_chunks_mut(BATCH_CHUNK)
                 .enumerate()
                 .map(run_chunk)
                 .collect()
         }
     })?;
-    Ok(Batch {
-        values,
-        errors: errors.into_iter().flatten().collect(),
-    })
+    Ok(errors.into_iter().flatten().collect())
 }
 
 /// λp at each sweep point, in parallel (see [`map_points`] for `n_threads`); NaN and an

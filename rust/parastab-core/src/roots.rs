@@ -589,6 +589,24 @@ fn coinciding7(xs: &[f64; LANES], ys: &[f64; LANES]) -> bool {
     zeros[..7].iter().any(|&k| k > 1.0)
 }
 
+/// Π_{j≠i} |z_i − z_j|² for each of the kernel's seven roots, lane-wise, if every product
+/// is a normal number: then no two roots coincide, and the products give the inclusion
+/// radii with one square root each. `None` if one underflows or overflows.
+#[inline(always)]
+fn distance_products7(xs: &[f64; LANES], ys: &[f64; LANES]) -> Option<[f64; LANES]> {
+    let mut prod = [1.0; LANES];
+    for j in 0..7 {
+        for i in 0..LANES {
+            let (dx, dy) = (xs[i] - xs[j], ys[i] - ys[j]);
+            prod[i] *= if i == j { 1.0 } else { dx * dx + dy * dy };
+        }
+    }
+    let normal = prod[..7]
+        .iter()
+        .all(|p| (f64::MIN_POSITIVE..=f64::MAX).contains(p));
+    normal.then_some(prod)
+}
+
 /// The eigenvalues of the balanced companion matrix of the monic `c`, by nalgebra's real
 /// Schur form, with a bounded iteration count.
 fn companion_schur(c: &[f64], z: &mut [C64]) -> bool {
@@ -805,14 +823,23 @@ fn polish_lanes(c: &[f64], z: &mut [C64], lanes: &[usize]) {
     let mut nearest2 = [f64::INFINITY; N];
     let mut real = [true; N];
     let mut active = [false; N];
+    let mut index = [usize::MAX; N];
     for (l, &i) in lanes.iter().enumerate() {
         (x[l], y[l]) = (z[i].re, z[i].im);
         real[l] = z[i].im == 0.0;
         active[l] = true;
-        for (j, &zj) in z.iter().enumerate() {
-            if j != i {
-                nearest2[l] = nearest2[l].min(norm_sqr(z[i] - zj));
-            }
+        index[l] = i;
+    }
+    // The squared distance to the nearest other root, lane-wise.
+    for (j, zj) in z.iter().enumerate() {
+        for l in 0..N {
+            let (dx, dy) = (x[l] - zj.re, y[l] - zj.im);
+            let d2 = dx * dx + dy * dy;
+            nearest2[l] = if index[l] == j {
+                nearest2[l]
+            } else {
+                nearest2[l].min(d2)
+            };
         }
     }
     let [mut pr, mut pi, mut dr, mut di] = compensated_horner(c, &x, &y);
@@ -894,6 +921,60 @@ pub fn sort_roots(z: &mut [C64]) {
     }
 }
 
+/// [`sort_roots`] for at most 7 roots, faster where the set is exactly conjugate-closed
+/// (as [`symmetrize`] and [`polish`] leave it): the +Im, −Im and real roots are sorted
+/// apart and interleaved. Any other set goes to [`sort_roots`].
+fn sort_closed(z: &mut [C64]) {
+    let zero = C64::new(0.0, 0.0);
+    let (mut upper, mut lower, mut real) = ([zero; 7], [zero; 7], [zero; 7]);
+    let (mut k, mut l, mut m) = (0, 0, 0);
+    for &w in z.iter() {
+        let (part, count) = if w.im > 0.0 {
+            (&mut upper, &mut k)
+        } else if w.im < 0.0 {
+            (&mut lower, &mut l)
+        } else {
+            (&mut real, &mut m)
+        };
+        if *count == 7 {
+            sort_roots(z);
+            return;
+        }
+        part[*count] = w;
+        *count += 1;
+    }
+    // sort_roots' order within each part: decreasing |Im|, then Re, then Im.
+    let before = |a: &C64, b: &C64| {
+        b.im.abs()
+            .total_cmp(&a.im.abs())
+            .then_with(|| b.re.total_cmp(&a.re))
+            .then_with(|| b.im.total_cmp(&a.im))
+            .is_lt()
+    };
+    for (part, n) in [(&mut upper, k), (&mut lower, l), (&mut real, m)] {
+        for i in 1..n {
+            let mut j = i;
+            while j > 0 && before(&part[j], &part[j - 1]) {
+                part.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+    }
+    if k != l
+        || upper[..k]
+            .iter()
+            .zip(&lower[..l])
+            .any(|(u, w)| *w != u.conj())
+    {
+        sort_roots(z);
+        return;
+    }
+    for i in 0..k {
+        (z[2 * i], z[2 * i + 1]) = (upper[i], lower[i]);
+    }
+    z[2 * k..].copy_from_slice(&real[..m]);
+}
+
 /// Finish the raw roots of the monic `c`, given their inclusion radii: conjugate symmetry,
 /// polishing, order.
 fn finish(c: &[f64], z: &mut [C64], radius: &[f64], flags: &mut [bool]) {
@@ -948,11 +1029,13 @@ struct Solved7 {
     monic: [f64; 8],
     /// From the fast kernel, the residual terms of the roots' inclusion radii ([`aberth7`]).
     residual: Option<[f64; LANES]>,
+    /// From the fast kernel, [`distance_products7`] of the roots.
+    products: Option<[f64; LANES]>,
 }
 
 /// Solve the degree-7 `coeffs` into `z` (unsorted, raw).
 #[inline(always)]
-fn solve7(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<Solved7, RootError> {
+fn solve7<const RADII: bool>(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<Solved7, RootError> {
     let mut monic = [0.0; 8];
     let zeros = normalise(coeffs, &mut monic)?;
     let m = 7 - zeros;
@@ -965,15 +1048,24 @@ fn solve7(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<Solved7, RootError> {
         // Approximations that coincide exactly no longer repel (the sums skip them), so
         // the iteration can settle with a root missing, as at a triple complex pair;
         // then the general path starts again.
-        if let (Some(residual), false) = (residual, coinciding7(&xs, &ys)) {
-            for (i, zi) in z.iter_mut().enumerate() {
-                *zi = C64::new(xs[i], ys[i]);
+        if let Some(residual) = residual {
+            // λp needs only the coincidence test.
+            let products = if RADII {
+                distance_products7(&xs, &ys)
+            } else {
+                None
+            };
+            if products.is_some() || !coinciding7(&xs, &ys) {
+                for (i, zi) in z.iter_mut().enumerate() {
+                    *zi = C64::new(xs[i], ys[i]);
+                }
+                return Ok(Solved7 {
+                    nonzero: m,
+                    monic,
+                    residual: Some(residual),
+                    products,
+                });
             }
-            return Ok(Solved7 {
-                nonzero: m,
-                monic,
-                residual: Some(residual),
-            });
         }
     }
     let mut done = [false; 7];
@@ -990,6 +1082,7 @@ fn solve7(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<Solved7, RootError> {
         nonzero: m,
         monic,
         residual: None,
+        products: None,
     })
 }
 
@@ -1009,20 +1102,26 @@ pub fn roots7(coeffs: &[f64; 8]) -> Result<[C64; 7], RootError> {
         nonzero: m,
         monic,
         residual,
-    } = solve7(coeffs, &mut z)?;
+        products,
+    } = solve7::<true>(coeffs, &mut z)?;
     let (c, nonzero) = (&monic[..=m], &mut z[..m]);
-    let mut radius = [0.0; 7];
-    match residual {
+    let mut radius = [0.0; LANES];
+    match (residual, products) {
         // The kernel's last sweep already evaluated p and S at these roots.
-        Some(r) => inclusion_radii(nonzero, |i| r[i], &mut radius),
-        None => inclusion_radii(nonzero, horner_residual(c, nonzero), &mut radius[..m]),
+        (Some(r), Some(d2)) => {
+            for i in 0..LANES {
+                let ri = 7.0 * r[i] / d2[i].sqrt();
+                radius[i] = if ri.is_finite() { ri } else { f64::INFINITY };
+            }
+        }
+        (Some(r), None) => inclusion_radii(nonzero, |i| r[i], &mut radius[..7]),
+        _ => inclusion_radii(nonzero, horner_residual(c, nonzero), &mut radius[..m]),
     }
     let mut flags = [false; 7];
-    finish(c, nonzero, &radius[..m], &mut flags[..m]);
-    if m < 7 {
-        // The zero roots take their place among the real ones.
-        sort_roots(&mut z);
-    }
+    symmetrize(nonzero, &radius[..m], &mut flags[..m]);
+    polish(c, nonzero);
+    // The zero roots, if any, take their place among the real ones.
+    sort_closed(&mut z);
     Ok(z)
 }
 
@@ -1039,7 +1138,7 @@ pub fn roots7(coeffs: &[f64; 8]) -> Result<[C64; 7], RootError> {
 /// As [`roots`].
 pub fn lambda_p_of_polynomial(coeffs: &[f64; 8]) -> Result<f64, RootError> {
     let mut z = [C64::new(0.0, 0.0); 7];
-    solve7(coeffs, &mut z)?;
+    solve7::<false>(coeffs, &mut z)?;
     // Any zero roots (trailing entries) count too.
     Ok(z.iter().fold(f64::NEG_INFINITY, |m, w| m.max(w.re)))
 }
@@ -1389,6 +1488,53 @@ mod tests {
         let c = from_roots(&[2.0, -1.0, 0.5], &[(0.3, 0.7), (0.3, 0.7)]);
         let z = roots(&c).unwrap();
         assert_conjugate_closed(&z);
+    }
+
+    #[test]
+    fn sorting_a_closed_set_agrees_with_the_general_sort() {
+        // Ties in |Im| and in Re, a double pair, a double real root, zeros; and sets that
+        // are not closed, which go to the general sort.
+        let (a, b, d) = (C64::new(-0.1, 1.0), C64::new(0.2, 1.0), C64::new(0.2, 0.5));
+        let r = |x: f64| C64::new(x, 0.0);
+        let sets: [Vec<C64>; 6] = [
+            vec![a, b.conj(), r(1.0), a.conj(), b, d, d.conj()],
+            vec![r(0.0), a, r(-2.0), a.conj(), r(-2.0), a, a.conj()],
+            vec![r(3.0), r(-1.0), r(0.0), r(0.0), r(5.0), r(-7.0), r(2.5)],
+            vec![d.conj(), d],
+            vec![a, b, r(1.0), a.conj(), b.conj(), d, d],
+            vec![a, r(1.0), C64::new(-0.1, -0.9)],
+        ];
+        for set in sets {
+            let (mut fast, mut general) = (set.clone(), set.clone());
+            sort_closed(&mut fast);
+            sort_roots(&mut general);
+            assert_eq!(fast, general, "{set:?}");
+        }
+    }
+
+    #[test]
+    fn distance_products_give_the_radii_or_step_aside() {
+        let mut xs = [0.5, -1.0, 2.0, 0.1, 0.1, -3.0, 7.0, 0.0];
+        let mut ys = [0.0, 0.0, 0.0, 0.4, -0.4, 1.0, 0.0, 0.0];
+        let z: Vec<C64> = (0..7).map(|i| C64::new(xs[i], ys[i])).collect();
+        let d2 = distance_products7(&xs, &ys).unwrap();
+        for i in 0..7 {
+            let direct: f64 = (0..7)
+                .filter(|&j| j != i)
+                .map(|j| abs(z[i] - z[j]))
+                .product();
+            assert!((d2[i].sqrt() / direct - 1.0).abs() < 1e-14, "root {i}");
+        }
+        // Coinciding roots give a zero product, spread roots an overflow: both step aside
+        // to the exact test and the scalar radii.
+        let (x3, y3) = (xs[3], ys[3]);
+        (xs[3], ys[3]) = (xs[0], ys[0]);
+        assert!(distance_products7(&xs, &ys).is_none());
+        assert!(coinciding7(&xs, &ys));
+        (xs[3], ys[3]) = (x3, y3);
+        xs[6] = 1e60;
+        assert!(distance_products7(&xs, &ys).is_none());
+        assert!(!coinciding7(&xs, &ys));
     }
 
     #[test]

@@ -1,12 +1,12 @@
 //! Bindings of the linear stability engine: conversion, detaching, error mapping.
 
-use numpy::ndarray::Array2;
-use numpy::{Complex64, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{Complex64, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use parastab_core::linear::{
     self, GeneralSolution, LinearAnalysis, LinearError, SweepPoint, N_STATES,
 };
 use parastab_core::model::{self, State, N_DYNAMIC};
 use parastab_core::params::{Froude, I1Convention, Ratios};
+use parastab_core::roots;
 use pyo3::prelude::*;
 
 use crate::error;
@@ -288,31 +288,35 @@ fn convention(name: &str) -> PyResult<I1Convention> {
     }
 }
 
-/// `f` at every point, in parallel, in chunks with a check for Ctrl-C between them.
-fn chunked<T: Send + Sync + Copy>(
+/// `f(i)` into `out[i]` for every i, in parallel, in chunks with a check for Ctrl-C between
+/// them; the first point that fails, if any, by index.
+fn chunked_into<T: Send, E: Send>(
     py: Python<'_>,
-    columns: &Columns<'_>,
+    out: &mut [T],
     n_threads: Option<usize>,
-    fill: T,
-    f: impl Fn(&SweepPoint) -> Result<T, LinearError> + Sync,
-) -> PyResult<Vec<T>> {
-    let mut out = Vec::with_capacity(columns.n);
-    for start in (0..columns.n).step_by(SIGNAL_CHUNK) {
+    f: impl Fn(usize) -> Result<T, E> + Sync,
+) -> PyResult<Option<(usize, E)>> {
+    for start in (0..out.len()).step_by(SIGNAL_CHUNK) {
         py.check_signals()?;
-        let len = SIGNAL_CHUNK.min(columns.n - start);
-        let batch = py
-            .detach(|| linear::batch(len, n_threads, fill, |k| f(&columns.point(start + k))))
+        let end = (start + SIGNAL_CHUNK).min(out.len());
+        let chunk = &mut out[start..end];
+        let errors = py
+            .detach(|| linear::batch_into(chunk, n_threads, |k| f(start + k)))
             .map_err(LinearErr)?;
-        if let Some((i, e)) = batch.errors.into_iter().next() {
-            return Err(LinearErr(LinearError::AtPoint {
-                index: start + i,
-                source: Box::new(e),
-            })
-            .into());
+        if let Some((i, e)) = errors.into_iter().next() {
+            return Ok(Some((start + i, e)));
         }
-        out.extend(batch.values);
     }
-    Ok(out)
+    Ok(None)
+}
+
+/// The error of sweep point `index`.
+fn at_point(index: usize, e: LinearError) -> PyErr {
+    LinearErr(LinearError::AtPoint {
+        index,
+        source: Box::new(e),
+    })
+    .into()
 }
 
 /// λp at every point of a sweep. `columns` are the 15 paper symbols in the order of
@@ -328,8 +332,15 @@ pub fn lambda_p_batch<'py>(
     n_threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let columns = Columns::new(&columns, froude_is_ratio, convention(i1_convention)?)?;
-    let values = chunked(py, &columns, n_threads, f64::NAN, SweepPoint::lambda_p)?;
-    Ok(PyArray1::from_vec(py, values))
+    let array = PyArray1::<f64>::zeros(py, columns.n, false);
+    let mut values = array.readwrite();
+    let failed = chunked_into(py, values.as_slice_mut()?, n_threads, |i| {
+        columns.point(i).lambda_p()
+    })?;
+    match failed {
+        Some((i, e)) => Err(at_point(i, e)),
+        None => Ok(array),
+    }
 }
 
 /// The 7 sorted roots at every point of a sweep, shape (n, 7); arguments as `lambda_p_batch`.
@@ -343,17 +354,14 @@ pub fn roots_batch<'py>(
     n_threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray2<Complex64>>> {
     let columns = Columns::new(&columns, froude_is_ratio, convention(i1_convention)?)?;
-    let nan = [Complex64::new(f64::NAN, f64::NAN); N_STATES];
-    let values = chunked(py, &columns, n_threads, nan, SweepPoint::roots)?;
-    root_rows(py, values.into_iter().flatten().collect())
-}
-
-/// An (n, 7) array from n rows of 7 roots laid end to end, without a copy per row.
-fn root_rows(py: Python<'_>, flat: Vec<Complex64>) -> PyResult<Bound<'_, PyArray2<Complex64>>> {
-    let rows = flat.len() / N_STATES;
-    let array = Array2::from_shape_vec((rows, N_STATES), flat)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    Ok(PyArray2::from_owned_array(py, array))
+    let array = PyArray2::<Complex64>::zeros(py, (columns.n, N_STATES), false);
+    let mut values = array.readwrite();
+    let (rows, _) = values.as_slice_mut()?.as_chunks_mut::<N_STATES>();
+    let failed = chunked_into(py, rows, n_threads, |i| columns.point(i).roots())?;
+    match failed {
+        Some((i, e)) => Err(at_point(i, e)),
+        None => Ok(array),
+    }
 }
 
 /// The 7 sorted roots of each row of `coefficients`, shape (n, 8), highest power first.
@@ -371,25 +379,16 @@ pub fn polynomial_roots<'py>(
             a.ncols()
         )));
     }
-    let polys: Vec<[f64; 8]> = a
-        .rows()
-        .into_iter()
-        .map(|r| std::array::from_fn(|k| r[k]))
-        .collect();
-    let mut flat: Vec<Complex64> = Vec::with_capacity(polys.len() * N_STATES);
-    for (c, chunk) in polys.chunks(SIGNAL_CHUNK).enumerate() {
-        py.check_signals()?;
-        let roots = py
-            .detach(|| linear::roots7_batch(chunk, n_threads))
-            .map_err(LinearErr)?;
-        for (k, r) in roots.into_iter().enumerate() {
-            let z = r.map_err(|e| {
-                error::parameter_error(format!("coefficients[{}]: {e}", c * SIGNAL_CHUNK + k))
-            })?;
-            flat.extend_from_slice(&z);
-        }
+    let a = a.as_standard_layout();
+    let (polys, _) = a.as_slice().unwrap_or_default().as_chunks::<8>();
+    let array = PyArray2::<Complex64>::zeros(py, (polys.len(), N_STATES), false);
+    let mut values = array.readwrite();
+    let (rows, _) = values.as_slice_mut()?.as_chunks_mut::<N_STATES>();
+    let failed = chunked_into(py, rows, n_threads, |i| roots::roots7(&polys[i]))?;
+    match failed {
+        Some((i, e)) => Err(error::parameter_error(format!("coefficients[{i}]: {e}"))),
+        None => Ok(array),
     }
-    root_rows(py, flat)
 }
 
 /// The order of the sweep columns.
