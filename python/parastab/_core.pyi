@@ -134,9 +134,14 @@ def _bench_rhs_ns(
     system: CoreSystem, y: NDArray[np.float64], n: int, rounds: int = 5, lanes: bool = False
 ) -> float: ...
 def _bench_floor_ns(
-    system: CoreSystem, y: NDArray[np.float64], n: int, rounds: int = 5, lanes: bool = False
+    system: CoreSystem,
+    y: NDArray[np.float64],
+    n: int,
+    rounds: int = 5,
+    lanes: bool = False,
+    arithmetic: bool = True,
 ) -> float: ...
-def _bench_floor_counts() -> dict[str, int]: ...
+def _bench_floor_counts() -> dict[str, Any]: ...
 
 _SIMD_REGISTER_BITS: int
 

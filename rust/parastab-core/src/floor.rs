@@ -1,4 +1,4 @@
-//! The floor of the right-hand side: what its transcendental calls and divisions alone cost,
+//! The floor of the right-hand side: what its transcendental calls and its arithmetic cost,
 //! timed on the machine at hand, so that the benchmarks can report [`Model::rhs`] as a
 //! multiple of it.
 //!
@@ -12,13 +12,18 @@
 //! - [`RHS_DIV`] = 10 divisions: q/cos θ for 3 bodies, s²/w², (…)/w and (…)/s for 2 air
 //!   loads, and the riser force's pivot.
 //!
-//! [`floor`] makes the same calls on the same arguments and adds up their results, so the
-//! ratio rhs/floor is what the rest of the right-hand side (about 460 multiplies and adds,
-//! the 3×3 products of the direction cosines) costs on top of calls it cannot avoid.
+//! [`floor`] makes the same calls on the same arguments and adds up their results. Its
+//! arithmetic is the rest: the multiplies, adds and divisions the right-hand side executes
+//! beyond [`floor`]'s own ([`RHS_ARITHMETIC`], [`RHS_ARITHMETIC_LANES`]), counted
+//! instruction by instruction under callgrind by `benches/count_arith.py`.
+//! [`floor_with_arithmetic`] runs them after the calls as independent instructions, six
+//! chains of each kind, so at the rate the machine can issue them: the right-hand side
+//! cannot do the same work faster, whatever the order of its operations. The timers report
+//! the floor with its arithmetic ([`floor_ns`]) and the calls alone ([`calls_ns`]).
 //!
-//! Both are generic over the scalar, like the right-hand side: on [`WideF64x4`] they make
+//! All are generic over the scalar, like the right-hand side: on [`WideF64x4`] they make
 //! the same calls through wide's vectorised functions, four lanes at once, as the SIMD
-//! ensembles do ([`rhs_lanes_ns`], [`floor_lanes_ns`]).
+//! ensembles do ([`rhs_lanes_ns`], [`floor_lanes_ns`], [`calls_lanes_ns`]).
 //!
 //! The timers here use `std::hint::black_box` on inputs and results, so that nothing is
 //! hoisted out of the loop or optimised away.
@@ -41,6 +46,35 @@ pub const RHS_SQRT: usize = 2;
 /// Divisions in one [`Model::rhs`].
 pub const RHS_DIV: usize = 10;
 
+/// Arithmetic instructions (scalar or SIMD, each counted once) of one [`Model::rhs`] beyond
+/// those of [`floor`]: see the module documentation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Arithmetic {
+    /// Multiplies.
+    pub mul: usize,
+    /// Adds and subtracts.
+    pub add: usize,
+    /// Divisions.
+    pub div: usize,
+}
+
+/// [`Arithmetic`] of [`Model::rhs`] on `f64`, counted by `benches/count_arith.py` on an
+/// x86-64-v3 release build at the Fig. 9 state (the right-hand side has no branches that
+/// depend on the state but the aerodynamic coefficients' series).
+pub const RHS_ARITHMETIC: Arithmetic = Arithmetic {
+    mul: 228,
+    add: 118,
+    div: 4,
+};
+
+/// [`Arithmetic`] of [`Model::rhs`] on [`WideF64x4`] (four lanes per instruction), counted
+/// as [`RHS_ARITHMETIC`].
+pub const RHS_ARITHMETIC_LANES: Arithmetic = Arithmetic {
+    mul: 265,
+    add: 145,
+    div: 0,
+};
+
 /// The arguments of the calls [`Model::rhs`] makes at one state, in its scalar: `f64`, or
 /// [`WideF64x4`] for four SIMD lanes.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,6 +85,9 @@ pub struct FloorInputs<T = f64> {
     pub rates: [T; 3],
     /// The air velocity (u, v, w) of the parachute and of the payload's centre of pressure.
     pub air: [[T; 3]; 2],
+    /// The operands of [`arithmetic`], six 1s and a 0: fields, so that behind `black_box`
+    /// the compiler can neither fold the operations nor merge the chains.
+    pub identities: ([WideF64x4; CHAINS], WideF64x4),
 }
 
 impl<T> FloorInputs<T>
@@ -69,6 +106,7 @@ where
                 [y[0], y[1], y[2]],
                 [y[3] + r4 * y[11], y[4] - r4 * y[10], y[5]],
             ],
+            identities: ([WideF64x4::splat(1.0); CHAINS], WideF64x4::splat(0.0)),
         }
     }
 }
@@ -97,6 +135,65 @@ where
     }
     // The riser force's pivot: one more division, by a value of the same size.
     acc / (T::one() + x.air[1][2])
+}
+
+/// Independent chains of each kind in [`arithmetic`]: with two units of each kind and
+/// three cycles of latency, six keep them busy, and three kinds' chains fit in the 16
+/// SIMD registers.
+pub const CHAINS: usize = 6;
+
+/// `ops` as independent instructions, [`CHAINS`] chains of each kind, each chain k starting
+/// from `ones[k]` (1, so that the compiler cannot merge the chains): the products and
+/// quotients multiply or divide by 1, the sums add `zero` (0), so the values stay put.
+/// Returns the sum of the chains.
+///
+/// The chains are four-lane SIMD values whatever the scalar of the right-hand side: on
+/// `f64` the compiler packs independent scalar chains into SIMD instructions, which would
+/// make the count of instructions a quarter of `ops`. Per instruction, x86 cores since
+/// Haswell and Zen issue four-lane multiplies and adds at the rate of scalar ones.
+#[inline]
+pub fn arithmetic(ops: &Arithmetic, ones: &[WideF64x4; CHAINS], zero: WideF64x4) -> WideF64x4 {
+    let (mut products, mut sums, mut quotients) = (*ones, *ones, *ones);
+    let one = ones[0];
+    // The divisions first, as their latency is the longest; then whole rounds of products
+    // and sums side by side, so the chains stay in registers and both kinds
+    // of unit are busy; then the rest.
+    for k in 0..ops.div {
+        quotients[k % CHAINS] /= one;
+    }
+    let (mul_rounds, add_rounds) = (ops.mul / CHAINS, ops.add / CHAINS);
+    for round in 0..mul_rounds.max(add_rounds) {
+        if round < mul_rounds {
+            for product in &mut products {
+                *product *= one;
+            }
+        }
+        if round < add_rounds {
+            for sum in &mut sums {
+                *sum += zero;
+            }
+        }
+    }
+    for product in &mut products[..ops.mul % CHAINS] {
+        *product *= one;
+    }
+    for sum in &mut sums[..ops.add % CHAINS] {
+        *sum += zero;
+    }
+    // A tree of sums, so that the result adds little latency of its own.
+    let [a, b, c, d, e, f] = std::array::from_fn(|k| products[k] + sums[k] + quotients[k]);
+    ((a + b) + (c + d)) + (e + f)
+}
+
+/// [`floor`] and then `ops` ([`arithmetic`]): the right-hand side's calls and arithmetic.
+#[inline]
+pub fn floor_with_arithmetic<T>(x: &FloorInputs<T>, ops: &Arithmetic) -> (T, WideF64x4)
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
+    let (ones, zero) = &x.identities;
+    (floor(x), arithmetic(ops, ones, *zero))
 }
 
 /// `y` in each of four SIMD lanes.
@@ -129,8 +226,17 @@ pub fn rhs_ns(system: &System, y: &State<f64>, n: usize, rounds: usize) -> f64 {
     })
 }
 
-/// Median ns per call of [`floor`] at the arguments of `system` at `y`.
+/// Median ns per call of [`floor_with_arithmetic`] (the calls and [`RHS_ARITHMETIC`]) at
+/// the arguments of `system` at `y`.
 pub fn floor_ns(system: &System, y: &State<f64>, n: usize, rounds: usize) -> f64 {
+    let inputs = FloorInputs::new(system, y);
+    median_ns_per_call(n, rounds, || {
+        black_box(floor_with_arithmetic(black_box(&inputs), &RHS_ARITHMETIC));
+    })
+}
+
+/// Median ns per call of [`floor`] alone (the calls) at the arguments of `system` at `y`.
+pub fn calls_ns(system: &System, y: &State<f64>, n: usize, rounds: usize) -> f64 {
     let inputs = FloorInputs::new(system, y);
     median_ns_per_call(n, rounds, || {
         black_box(floor(black_box(&inputs)));
@@ -147,8 +253,20 @@ pub fn rhs_lanes_ns(system: &System, y: &State<f64>, n: usize, rounds: usize) ->
     per_call / WideF64x4::LANES as f64
 }
 
-/// As [`floor_ns`] on four SIMD lanes (each at `y`), per lane.
+/// As [`floor_ns`] on four SIMD lanes (each at `y`, with [`RHS_ARITHMETIC_LANES`]), per lane.
 pub fn floor_lanes_ns(system: &System, y: &State<f64>, n: usize, rounds: usize) -> f64 {
+    let inputs = FloorInputs::new(system, &lanes(y));
+    let per_call = median_ns_per_call(n, rounds, || {
+        black_box(floor_with_arithmetic(
+            black_box(&inputs),
+            &RHS_ARITHMETIC_LANES,
+        ));
+    });
+    per_call / WideF64x4::LANES as f64
+}
+
+/// As [`calls_ns`] on four SIMD lanes (each at `y`), per lane.
+pub fn calls_lanes_ns(system: &System, y: &State<f64>, n: usize, rounds: usize) -> f64 {
     let inputs = FloorInputs::new(system, &lanes(y));
     let per_call = median_ns_per_call(n, rounds, || {
         black_box(floor(black_box(&inputs)));
@@ -176,8 +294,25 @@ mod tests {
                     "{lane} vs {one}"
                 );
             }
+            // The arithmetic leaves its 3 × CHAINS chains (each kind's) at 1.
+            let x = FloorInputs::new(&s, &y);
+            let (calls, arithmetic) = floor_with_arithmetic(&x, &RHS_ARITHMETIC);
+            assert!((calls - one).abs() <= 1e-15 * one.abs(), "{calls} vs {one}");
+            assert!(arithmetic
+                .0
+                .to_array()
+                .iter()
+                .all(|&a| (a - 3.0 * CHAINS as f64).abs() < 1e-12));
             // Timings are not asserted, only that the timers return a number.
-            for timer in [rhs_ns, floor_ns, rhs_lanes_ns, floor_lanes_ns] {
+            let timers = [
+                rhs_ns,
+                floor_ns,
+                calls_ns,
+                rhs_lanes_ns,
+                floor_lanes_ns,
+                calls_lanes_ns,
+            ];
+            for timer in timers {
                 assert!(timer(&s, &y, 10, 3).is_finite());
             }
         }

@@ -185,6 +185,7 @@ where
 }
 
 /// [`aero_force_shifted`] for any [`Aerodynamics`], C_T(0) given in the same scalar.
+#[inline(always)]
 pub(crate) fn aero_force_with<T, A>(model: &A, ct0: T, u: T, v: T, w: T) -> Vector3<T>
 where
     T: ModelScalar,

@@ -51,10 +51,11 @@ pub fn _bench_rhs_ns(
     timed(py, system, &y, n, rounds, lanes, timers)
 }
 
-/// Median ns per call of the floor: the sincos, atan2, sqrt calls and divisions that one
-/// right-hand side of `system` makes at `y`, alone; with `lanes`, per lane, as above.
+/// Median ns per call of the floor of the right-hand side of `system` at `y`: its sincos,
+/// atan2, sqrt calls and divisions, then its other arithmetic as independent instructions;
+/// without `arithmetic`, the calls alone. With `lanes`, per lane, as above.
 #[pyfunction]
-#[pyo3(signature = (system, y, n, rounds = 5, lanes = false))]
+#[pyo3(signature = (system, y, n, rounds = 5, lanes = false, arithmetic = true))]
 pub fn _bench_floor_ns(
     py: Python<'_>,
     system: &CoreSystem,
@@ -62,12 +63,19 @@ pub fn _bench_floor_ns(
     n: usize,
     rounds: usize,
     lanes: bool,
+    arithmetic: bool,
 ) -> PyResult<f64> {
-    let timers = [floor::floor_ns as Timer, floor::floor_lanes_ns];
+    let timers = if arithmetic {
+        [floor::floor_ns as Timer, floor::floor_lanes_ns]
+    } else {
+        [floor::calls_ns as Timer, floor::calls_lanes_ns]
+    };
     timed(py, system, &y, n, rounds, lanes, timers)
 }
 
-/// The calls one right-hand side makes: {"sincos": 9, "atan2": 2, "sqrt": 2, "div": 10}.
+/// What the floor counts: the calls of one right-hand side ({"sincos": 9, "atan2": 2,
+/// "sqrt": 2, "div": 10}), and its other arithmetic instructions, scalar and on SIMD lanes
+/// ({"mul": …, "add": …, "div": …}).
 #[pyfunction]
 pub fn _bench_floor_counts(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let out = PyDict::new(py);
@@ -75,6 +83,16 @@ pub fn _bench_floor_counts(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     out.set_item("atan2", floor::RHS_ATAN2)?;
     out.set_item("sqrt", floor::RHS_SQRT)?;
     out.set_item("div", floor::RHS_DIV)?;
+    for (key, ops) in [
+        ("arithmetic", floor::RHS_ARITHMETIC),
+        ("arithmetic_lanes", floor::RHS_ARITHMETIC_LANES),
+    ] {
+        let counts = PyDict::new(py);
+        counts.set_item("mul", ops.mul)?;
+        counts.set_item("add", ops.add)?;
+        counts.set_item("div", ops.div)?;
+        out.set_item(key, counts)?;
+    }
     Ok(out)
 }
 
