@@ -14,7 +14,9 @@ use std::time::{Duration, Instant};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use nalgebra::SimdValue;
 use parastab_core::batch::{simulate_batch, BatchOptions};
-use parastab_core::floor::{floor, FloorInputs};
+use parastab_core::floor::{
+    floor, floor_with_arithmetic, FloorInputs, RHS_ARITHMETIC, RHS_ARITHMETIC_LANES,
+};
 use parastab_core::integrate::{solve, Options, Output};
 use parastab_core::linear::{characteristic_polynomial, Polynomial, SweepPoint};
 use parastab_core::model::{pitched_state, Model, State};
@@ -123,18 +125,28 @@ fn bench_rhs(c: &mut Criterion) {
     group.finish();
 }
 
-/// The sincos, atan2, sqrt calls and divisions of one rhs alone (see `floor.rs`).
+/// The floor of one rhs (see `floor.rs`): its sincos, atan2, sqrt calls and divisions, then
+/// as many multiplies, adds and divisions as the rhs executes besides; `calls_*`, the calls
+/// alone.
 fn bench_floor(c: &mut Criterion) {
     let system = fig9();
     let mut group = c.benchmark_group("floor");
     for (name, y) in [("fig9_5deg", fig9_state()), ("fig9_3d", three_d_state())] {
         let inputs = FloorInputs::new(&system, &y);
-        group.bench_function(name, |b| b.iter(|| floor(black_box(&inputs))));
+        group.bench_function(name, |b| {
+            b.iter(|| floor_with_arithmetic(black_box(&inputs), &RHS_ARITHMETIC))
+        });
+        group.bench_function(format!("calls_{name}"), |b| {
+            b.iter(|| floor(black_box(&inputs)))
+        });
     }
-    // The same calls on four SIMD lanes, per lane, against `rhs/wide_f64x4`.
+    // The same on four SIMD lanes, per lane, against `rhs/wide_f64x4`.
     let packed = FloorInputs::new(&system, &lane_states());
     group.throughput(Throughput::Elements(WideF64x4::LANES as u64));
-    group.bench_function("wide_f64x4", |b| b.iter(|| floor(black_box(&packed))));
+    group.bench_function("wide_f64x4", |b| {
+        b.iter(|| floor_with_arithmetic(black_box(&packed), &RHS_ARITHMETIC_LANES))
+    });
+    group.bench_function("calls_wide_f64x4", |b| b.iter(|| floor(black_box(&packed))));
     group.finish();
 }
 

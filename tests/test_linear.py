@@ -262,6 +262,23 @@ def test_polynomial_roots_of_given_polynomials() -> None:
             ],
             r"coefficients\[0\]: the roots .* did not converge",
         ),
+        # a_1/a_0 overflows: an error, not a hang.
+        (
+            [
+                [1.0] * 8,
+                [
+                    2.578828171056816e-146,
+                    2.3616596644256833e104,
+                    9.011255539253459e-32,
+                    -3.346624586358535e58,
+                    1.699904697307038e-252,
+                    -1.1281238428904668e-88,
+                    -1.4668478418313726e238,
+                    3.165939426077914e103,
+                ],
+            ],
+            r"coefficients\[1\]: the roots .* did not converge",
+        ),
     ],
 )
 def test_polynomial_roots_bad_input(coefficients: object, message: str) -> None:

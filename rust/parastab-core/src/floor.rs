@@ -58,17 +58,18 @@ pub struct Arithmetic {
     pub div: usize,
 }
 
-/// [`Arithmetic`] of [`Model::rhs`] on `f64`, counted by `benches/count_arith.py` on an
-/// x86-64-v3 release build at the Fig. 9 state (the right-hand side has no branches that
-/// depend on the state but the aerodynamic coefficients' series).
+/// [`Arithmetic`] of [`Model::rhs`] on `f64` beyond [`floor`]'s, set so that
+/// [`floor_with_arithmetic`] executes as many multiply, add and divide instructions as the
+/// rhs (325, 228 and 12), as `benches/count_arith.py` counts them in an x86-64-v3 release
+/// build at both states of `benches/run.py` (the counts do not depend on the state).
 pub const RHS_ARITHMETIC: Arithmetic = Arithmetic {
     mul: 228,
     add: 118,
     div: 4,
 };
 
-/// [`Arithmetic`] of [`Model::rhs`] on [`WideF64x4`] (four lanes per instruction), counted
-/// as [`RHS_ARITHMETIC`].
+/// [`Arithmetic`] of [`Model::rhs`] on [`WideF64x4`] (four lanes per instruction), set as
+/// [`RHS_ARITHMETIC`]: the rhs executes 326 multiplies, 207 adds and 16 divisions.
 pub const RHS_ARITHMETIC_LANES: Arithmetic = Arithmetic {
     mul: 265,
     add: 145,

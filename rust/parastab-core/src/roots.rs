@@ -590,21 +590,23 @@ fn coinciding7(xs: &[f64; LANES], ys: &[f64; LANES]) -> bool {
 }
 
 /// Π_{j≠i} |z_i − z_j|² for each of the kernel's seven roots, lane-wise, if every product
-/// is a normal number: then no two roots coincide, and the products give the inclusion
-/// radii with one square root each. `None` if one underflows or overflows.
+/// and partial product is a normal number: then no two roots coincide, and the products
+/// give the inclusion radii with one square root each. `None` if one underflows or
+/// overflows.
 #[inline(always)]
 fn distance_products7(xs: &[f64; LANES], ys: &[f64; LANES]) -> Option<[f64; LANES]> {
     let mut prod = [1.0; LANES];
+    // Every partial product must stay normal too: one that passed through the subnormals
+    // has lost precision.
+    let mut normal = [true; LANES];
     for j in 0..7 {
         for i in 0..LANES {
             let (dx, dy) = (xs[i] - xs[j], ys[i] - ys[j]);
             prod[i] *= if i == j { 1.0 } else { dx * dx + dy * dy };
+            normal[i] &= (f64::MIN_POSITIVE..=f64::MAX).contains(&prod[i]);
         }
     }
-    let normal = prod[..7]
-        .iter()
-        .all(|p| (f64::MIN_POSITIVE..=f64::MAX).contains(p));
-    normal.then_some(prod)
+    normal[..7].iter().all(|&ok| ok).then_some(prod)
 }
 
 /// The eigenvalues of the balanced companion matrix of the monic `c`, by nalgebra's real
@@ -697,6 +699,14 @@ fn normalise(coeffs: &[f64], monic: &mut [f64]) -> Result<usize, RootError> {
         *m = a * inv_lead;
     }
     monic[0] = 1.0;
+    // A ratio a_k/a_0 past f64's range (coefficients spread over some 600 orders of
+    // magnitude) leaves nothing to iterate on, and nalgebra's balancing of a companion
+    // matrix with an infinite entry never ends.
+    if !monic.iter().all(|m| m.is_finite()) {
+        return Err(RootError::NoConvergence {
+            degree: coeffs.len() - 1,
+        });
+    }
     Ok(zeros)
 }
 
@@ -921,9 +931,11 @@ pub fn sort_roots(z: &mut [C64]) {
     }
 }
 
-/// [`sort_roots`] for at most 7 roots, faster where the set is exactly conjugate-closed
-/// (as [`symmetrize`] and [`polish`] leave it): the +Im, −Im and real roots are sorted
-/// apart and interleaved. Any other set goes to [`sort_roots`].
+/// [`sort_roots`] for at most 7 roots, faster where the set is exactly conjugate-closed,
+/// bit for bit (as [`symmetrize`] and [`polish`] leave it): the +Im, −Im and real roots are
+/// sorted apart and interleaved. Any other set goes to [`sort_roots`]. (The two differ
+/// only for a double pair with |Im| near 5e-324, where [`sort_roots`]' distances
+/// underflow; [`symmetrize`] has made such roots real.)
 fn sort_closed(z: &mut [C64]) {
     let zero = C64::new(0.0, 0.0);
     let (mut upper, mut lower, mut real) = ([zero; 7], [zero; 7], [zero; 7]);
@@ -960,11 +972,14 @@ fn sort_closed(z: &mut [C64]) {
             }
         }
     }
+    // Bit for bit, so that ±0 real parts count as different.
+    let conjugate =
+        |u: &C64, w: &C64| u.re.to_bits() == w.re.to_bits() && (-u.im).to_bits() == w.im.to_bits();
     if k != l
-        || upper[..k]
+        || !upper[..k]
             .iter()
             .zip(&lower[..l])
-            .any(|(u, w)| *w != u.conj())
+            .all(|(u, w)| conjugate(u, w))
     {
         sort_roots(z);
         return;
@@ -1346,9 +1361,21 @@ mod tests {
 
     #[test]
     fn extreme_coefficients_give_finite_roots_or_an_error() {
-        // Found by a randomised review: the first made nalgebra's balancing loop forever
-        // (its squared norms overflowed); the second returned infinite roots.
+        // Found by randomised reviews: the first two made nalgebra's balancing loop forever
+        // (an infinite monic coefficient, squared norms that overflowed); the third
+        // returned infinite roots.
         let cases = [
+            // Here a_1/a_0 overflows: nalgebra's balancing of the infinite entry hung.
+            [
+                2.578828171056816e-146,
+                2.3616596644256833e104,
+                9.011255539253459e-32,
+                -3.346624586358535e58,
+                1.699904697307038e-252,
+                -1.1281238428904668e-88,
+                -1.4668478418313726e238,
+                3.165939426077914e103,
+            ],
             [
                 -2.282629581342782e-137,
                 1.5208250618004949e26,
@@ -1496,13 +1523,15 @@ mod tests {
         // are not closed, which go to the general sort.
         let (a, b, d) = (C64::new(-0.1, 1.0), C64::new(0.2, 1.0), C64::new(0.2, 0.5));
         let r = |x: f64| C64::new(x, 0.0);
-        let sets: [Vec<C64>; 6] = [
+        let sets: [Vec<C64>; 7] = [
             vec![a, b.conj(), r(1.0), a.conj(), b, d, d.conj()],
             vec![r(0.0), a, r(-2.0), a.conj(), r(-2.0), a, a.conj()],
             vec![r(3.0), r(-1.0), r(0.0), r(0.0), r(5.0), r(-7.0), r(2.5)],
             vec![d.conj(), d],
             vec![a, b, r(1.0), a.conj(), b.conj(), d, d],
             vec![a, r(1.0), C64::new(-0.1, -0.9)],
+            // Not closed bit for bit: −0 against +0.
+            vec![r(-2.0), r(1.0), C64::new(-0.0, 1.0), C64::new(0.0, -1.0)],
         ];
         for set in sets {
             let (mut fast, mut general) = (set.clone(), set.clone());
@@ -1535,6 +1564,9 @@ mod tests {
         xs[6] = 1e60;
         assert!(distance_products7(&xs, &ys).is_none());
         assert!(!coinciding7(&xs, &ys));
+        // A partial product through the subnormals (1e-320) that comes back normal.
+        let xs = [0.0, 1e-160, 1e3, 2e3, 3e3, 4e3, 5e3, 0.0];
+        assert!(distance_products7(&xs, &[0.0; LANES]).is_none());
     }
 
     #[test]
