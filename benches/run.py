@@ -342,10 +342,10 @@ def case_rhs(
     report.extra["floor_counts"] = counts
     calls = {k: counts[k] for k in ("sincos", "atan2", "sqrt", "div")}
     print(
-        f"  one rhs makes {calls}, and executes besides {counts['arithmetic']} arithmetic "
-        f"instructions ({counts['arithmetic_lanes']} on SIMD lanes; benches/count_arith.py). "
-        "The floor makes the same calls, then as many independent multiplies, adds and "
-        "divisions; 'calls' is the calls alone"
+        f"  one rhs makes {calls}. The floor makes the same calls, then "
+        f"{counts['arithmetic']} independent instructions ({counts['arithmetic_lanes']} on "
+        "SIMD lanes), so that it executes as many multiplies, adds and divisions as the rhs "
+        "(benches/count_arith.py checks it); 'calls' is the calls alone"
     )
     n = sizes.rhs_calls
     # Scalar, as one trajectory runs it; then four SIMD lanes at once, as the batches and

@@ -12,14 +12,20 @@
 //! - [`RHS_DIV`] = 10 divisions: q/cos θ for 3 bodies, s²/w², (…)/w and (…)/s for 2 air
 //!   loads, and the riser force's pivot.
 //!
-//! [`floor`] makes the same calls on the same arguments and adds up their results. Its
-//! arithmetic is the rest: the multiplies, adds and divisions the right-hand side executes
-//! beyond [`floor`]'s own ([`RHS_ARITHMETIC`], [`RHS_ARITHMETIC_LANES`]), counted
-//! instruction by instruction under callgrind by `benches/count_arith.py`.
-//! [`floor_with_arithmetic`] runs them after the calls as independent instructions, six
-//! chains of each kind, so at the rate the machine can issue them: the right-hand side
-//! cannot do the same work faster, whatever the order of its operations. The timers report
-//! the floor with its arithmetic ([`floor_ns`]) and the calls alone ([`calls_ns`]).
+//! [`floor`] makes the same calls on the same arguments and adds up their results. The
+//! floor's arithmetic is the rest: [`floor_with_arithmetic`] runs, after the calls, as many
+//! more multiplies, adds and divisions ([`RHS_ARITHMETIC`], [`RHS_ARITHMETIC_LANES`]) as
+//! make it execute the right-hand side's count of each, as independent chains, so at about
+//! the rate the machine issues them. `benches/count_arith.py` counts both under callgrind,
+//! inside these timers, and checks that they agree. The timers report the floor with its
+//! arithmetic ([`floor_ns`]) and the calls alone ([`calls_ns`]).
+//!
+//! The count is of the instructions the compiled right-hand side executes, so it includes
+//! what a leaner one would not (on `f64`, both sides of each lane select): the floor grows
+//! with the rhs's own arithmetic, and the ratio rhs/floor measures how far the rhs is from
+//! issuing its own instructions at the machine's rate, not whether it needs them all. Nor
+//! is it a strict bound: the calls' latency leaves the arithmetic units idle, and an rhs
+//! could in principle hide some arithmetic under it.
 //!
 //! All are generic over the scalar, like the right-hand side: on [`WideF64x4`] they make
 //! the same calls through wide's vectorised functions, four lanes at once, as the SIMD
@@ -46,8 +52,8 @@ pub const RHS_SQRT: usize = 2;
 /// Divisions in one [`Model::rhs`].
 pub const RHS_DIV: usize = 10;
 
-/// Arithmetic instructions (scalar or SIMD, each counted once) of one [`Model::rhs`] beyond
-/// those of [`floor`]: see the module documentation.
+/// Instructions (scalar or SIMD, each counted once) that [`floor_with_arithmetic`] adds to
+/// [`floor`]: see the module documentation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Arithmetic {
     /// Multiplies.
@@ -58,21 +64,22 @@ pub struct Arithmetic {
     pub div: usize,
 }
 
-/// [`Arithmetic`] of [`Model::rhs`] on `f64` beyond [`floor`]'s, set so that
-/// [`floor_with_arithmetic`] executes as many multiply, add and divide instructions as the
-/// rhs (325, 228 and 12), as `benches/count_arith.py` counts them in an x86-64-v3 release
-/// build at both states of `benches/run.py` (the counts do not depend on the state).
+/// The padding of [`floor_with_arithmetic`] on `f64`: set so that the floor executes as many
+/// multiply, add and divide instructions as [`Model::rhs`], as `benches/count_arith.py`
+/// counts them in the x86-64-v3 release build of the extension, inside the timers. At the
+/// Fig. 9 state both execute 325, 228 and 12 (libm's included; 439, 330 and 12 at the
+/// 3-D state of `benches/run.py`, where the padding is the same).
 pub const RHS_ARITHMETIC: Arithmetic = Arithmetic {
     mul: 228,
     add: 118,
     div: 4,
 };
 
-/// [`Arithmetic`] of [`Model::rhs`] on [`WideF64x4`] (four lanes per instruction), set as
-/// [`RHS_ARITHMETIC`]: the rhs executes 326 multiplies, 207 adds and 16 divisions.
+/// The padding of [`floor_with_arithmetic`] on [`WideF64x4`] (four lanes per instruction),
+/// set as [`RHS_ARITHMETIC`]: both execute 324 multiplies, 204 adds and 16 divisions.
 pub const RHS_ARITHMETIC_LANES: Arithmetic = Arithmetic {
-    mul: 265,
-    add: 145,
+    mul: 263,
+    add: 142,
     div: 0,
 };
 
@@ -139,8 +146,8 @@ where
 }
 
 /// Independent chains of each kind in [`arithmetic`]: with two units of each kind and
-/// three cycles of latency, six keep them busy, and three kinds' chains fit in the 16
-/// SIMD registers.
+/// three cycles of latency (Zen), six keep them busy. (With four, as on Intel, the
+/// multiplies' last rounds run at their latency: a few per cent of the floor.)
 pub const CHAINS: usize = 6;
 
 /// `ops` as independent instructions, [`CHAINS`] chains of each kind, each chain k starting
@@ -150,8 +157,10 @@ pub const CHAINS: usize = 6;
 ///
 /// The chains are four-lane SIMD values whatever the scalar of the right-hand side: on
 /// `f64` the compiler packs independent scalar chains into SIMD instructions, which would
-/// make the count of instructions a quarter of `ops`. Per instruction, x86 cores since
-/// Haswell and Zen issue four-lane multiplies and adds at the rate of scalar ones.
+/// make the count of instructions a quarter of `ops`. Per instruction, Zen 2 and later and
+/// Intel's big cores since Haswell issue four-lane multiplies and adds at the rate of
+/// scalar ones; Zen 1 and Intel's E-cores split them, and Intel before Ice Lake divides
+/// four lanes at about half the scalar rate, so there the floor comes out high.
 #[inline]
 pub fn arithmetic(ops: &Arithmetic, ones: &[WideF64x4; CHAINS], zero: WideF64x4) -> WideF64x4 {
     let (mut products, mut sums, mut quotients) = (*ones, *ones, *ones);
