@@ -911,20 +911,6 @@ pub(crate) fn run_on_pool<R: Send>(
     Ok(pool.install(work))
 }
 
-/// The 7 sorted roots ([`roots::roots7`]) of every degree-7 polynomial of `polys`
-/// (coefficients highest power first), in order, in parallel on a local pool of
-/// `n_threads` threads. A polynomial that has no roots to give keeps its own error.
-///
-/// # Errors
-///
-/// As [`map_points`].
-pub fn roots7_batch(
-    polys: &[[f64; 8]],
-    n_threads: Option<usize>,
-) -> Result<Vec<Result<[C64; 7], RootError>>, LinearError> {
-    map_points(polys.len(), n_threads, |i| roots::roots7(&polys[i]))
-}
-
 /// `f(i)` for i in 0..n, in parallel on a local pool of `n_threads` threads (`None`: all
 /// available cores), in order. Each point is computed independently, so the results do not
 /// depend on the thread count. Batches of at most 256 points run on the calling thread.
