@@ -48,16 +48,15 @@ CLASSES = {
 # the calls, so those must agree as they are.
 PADDED = ("mul", "add", "div")
 
-# The states of benches/run.py: the Fig. 9 state, and the same moved off the pitch plane.
+# The states of benches/run.py, from run.py itself: the Fig. 9 state, and the same moved off
+# the pitch plane.
 SCRIPT = """
+import sys
+sys.path.insert(0, {benches!r})
 import parastab as ps, parastab._core as core
+from run import PITCH_DEG, three_d_state
 system = ps.paper_sample(aero="cubic")
-y = ps.pitched_state(system, 5.0)
-if {state!r} == "3d":
-    for k, v in {{1: 0.02, 4: -0.01, 6: 0.01, 8: 0.02, 10: -0.01}}.items():
-        y[k] = v
-    for k, v in {{12: 0.1, 14: 0.05, 15: -0.1, 17: 0.08, 18: 0.2, 20: -0.07}}.items():
-        y[k] = v
+y = three_d_state(system) if {state!r} == "3d" else ps.pitched_state(system, PITCH_DEG)
 timer = core._bench_rhs_ns if {what!r} == "rhs" else core._bench_floor_ns
 timer(system._core, y, {n}, 1, lanes={lanes})
 """
@@ -138,7 +137,9 @@ def executed(
                 f"--callgrind-out-file={out}",
                 sys.executable,
                 "-c",
-                SCRIPT.format(what=what, lanes=lanes, state=state, n=n),
+                SCRIPT.format(
+                    benches=str(ROOT / "benches"), what=what, lanes=lanes, state=state, n=n
+                ),
             ],
             check=True,
             capture_output=True,

@@ -74,8 +74,9 @@ pub fn _bench_floor_ns(
 }
 
 /// What the floor counts: the calls of one right-hand side ({"sincos": 9, "atan2": 2,
-/// "sqrt": 2, "div": 10}), and its other arithmetic instructions, scalar and on SIMD lanes
-/// ({"mul": …, "add": …, "div": …}).
+/// "sqrt": 2, "div": 10}), and the arithmetic instructions it adds after them, scalar and on
+/// SIMD lanes ({"mul": …, "add": …, "div": …}), so that it executes as many of each kind as
+/// the right-hand side.
 #[pyfunction]
 pub fn _bench_floor_counts(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let out = PyDict::new(py);
