@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import signal
-import threading
 
 import numpy as np
 import pandas as pd
@@ -14,7 +11,10 @@ import pytest
 from scipy import stats
 
 import parastab as ps
+from parastab import _core
 from parastab.montecarlo import wilson_interval
+
+from .interrupt_child import arm
 
 FIG9 = ps.paper_sample("cubic")
 DISPERSIONS = {"CNa1": ps.dist.Normal(1.0, 0.1), "initial_pitch_deg": ps.dist.Uniform(0.0, 12.0)}
@@ -148,18 +148,19 @@ def test_dask_cluster_gives_the_local_results() -> None:
 
 
 def test_ctrl_c_keeps_the_finished_samples() -> None:
-    # SIGINT half a second into a study of ~30 s: it must stop, keep what finished, and
-    # say so. (How fast it stops is measured by benches, not asserted here.)
-    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
-    try:
-        with pytest.warns(RuntimeWarning, match="interrupted: keeping the"):
-            mc = run(n=20_000, t_span=(0.0, 800.0), chunk_size=64)
-    finally:
-        timer.cancel()
+    # SIGINT half a second into the Rust work of a ~30 s study (never before it starts): it
+    # stops, keeps what finished, those of the chunk in flight too, and says so.
+    arm(_core.simulate_batch)
+    with pytest.warns(RuntimeWarning, match="interrupted: keeping the"):
+        mc = run(n=20_000, t_span=(0.0, 800.0), chunk_size=64)
     assert mc.interrupted
-    assert 0 < len(mc.summary) < 20_000
-    assert list(mc.summary["sample"]) == list(range(len(mc.summary)))
+    kept = mc.summary
+    assert 0 < len(kept) < 20_000
+    assert list(kept["sample"]) == sorted(set(kept["sample"]))
+    # Each kept row is the row an uninterrupted study gives that sample.
+    full = run(n=int(kept["sample"].iloc[-1]) + 1, t_span=(0.0, 800.0), chunk_size=64).summary
+    same = full[full["sample"].isin(kept["sample"])].reset_index(drop=True)
+    pd.testing.assert_frame_equal(kept, same)
 
 
 def test_trajectories_are_kept_only_when_asked() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple, overload
 
@@ -18,7 +19,10 @@ from .system import System
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["BatchResult", "simulate_batch"]
+__all__ = ["INTERRUPTED", "BatchResult", "simulate_batch"]
+
+#: The ``status`` of a run that Ctrl-C stopped before it finished.
+INTERRUPTED = -2
 
 
 class BatchResult(NamedTuple):
@@ -33,7 +37,7 @@ class BatchResult(NamedTuple):
     y : ndarray, shape (n, 24, m)
         Each run's states at ``t``, laid out as :func:`parastab.simulate`'s ``y``; NaN
         after the time where a run stopped (divergence, the guard), and all NaN for a run
-        that failed (status −1).
+        that failed (status −1) or was interrupted (−2).
     """
 
     summary: pd.DataFrame
@@ -139,16 +143,19 @@ def simulate_batch(
     -------
     pandas.DataFrame or BatchResult
         Without ``t_eval``, a DataFrame with one row per run: ``status`` (0 completed,
-        1 stopped by divergence or the guard, −1 failed), ``diverged``, ``t_divergence``
-        (NaN if not), ``max_abs_th1`` and ``max_abs_th3`` (radians, over the accepted
-        steps), ``final_th1..3``, ``t_final``, ``min_riser_force``, ``slack`` (the riser
-        force went negative) and ``nfev``.
+        1 stopped by divergence or the guard, −1 failed, −2 interrupted), ``diverged``,
+        ``t_divergence`` (NaN if not), ``max_abs_th1`` and ``max_abs_th3`` (radians, over
+        the accepted steps), ``final_th1..3``, ``t_final``, ``min_riser_force``,
+        ``slack`` (the riser force went negative) and ``nfev``.
         With ``t_eval``, a :class:`BatchResult` of that DataFrame, the times and the states.
 
     Notes
     -----
     Without ``t_eval`` only summaries are kept, so memory does not grow with the length of
-    the runs. Ctrl-C stops the batch between chunks of 256 runs.
+    the runs. Ctrl-C stops the batch within a step of every run in progress and returns it,
+    with a RuntimeWarning: the runs finished by then keep their rows, the others have
+    ``status`` −2 (:data:`INTERRUPTED`) and NaN values, and ``summary.attrs["interrupted"]``
+    is True.
     """
     import pandas as pd
 
@@ -225,9 +232,18 @@ def simulate_batch(
             "nfev": out["nfev"],
         }
     )
+    if out["interrupted"]:
+        finished = int(np.count_nonzero(frame["status"] != INTERRUPTED))
+        frame.attrs["interrupted"] = True
+        warnings.warn(
+            f"interrupted: keeping the {finished} of {n} runs finished; the others have "
+            f"status {INTERRUPTED} and NaN values",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     if times is None:
         return frame
-    return BatchResult(frame, times, np.ascontiguousarray(np.asarray(states).transpose(0, 2, 1)))
+    return BatchResult(frame, times, states)
 
 
 def _times(t_eval: ArrayLike, t0: float, t1: float) -> NDArray[np.float64]:

@@ -20,7 +20,7 @@ from scipy import stats
 from scipy.stats import qmc
 
 from ._errors import ParameterError
-from .batch import BatchResult, _times, simulate_batch
+from .batch import INTERRUPTED, BatchResult, _times, simulate_batch
 from .dist import Distribution
 from .model import pitched_state
 from .simulate import _span
@@ -102,19 +102,31 @@ class MonteCarloResult:
         self.summary.to_json(path, orient="records", indent=1)
 
 
-def _unit_samples(sampling: str, n: int, d: int, seed: int) -> NDArray[np.float64]:
+def _unit_samples(
+    sampling: str, n: int, d: int, seed: int
+) -> Callable[[int, int], NDArray[np.float64]]:
+    """``draw(start, count)``: the unit-cube points of samples start, …, start + count − 1.
+
+    Random points are drawn chunk by chunk, each sample from its own stream, so any chunking
+    or worker gives the same draws and Ctrl-C while drawing loses no finished chunk. The
+    quasi-random designs are drawn whole, as their points depend on one another.
+    """
     if sampling == "random":
-        # Every sample has its own stream, so any chunking or worker gives the same draws.
-        return np.array([np.random.default_rng([seed, i]).random(d) for i in range(n)])
+        return lambda start, count: np.array(
+            [np.random.default_rng([seed, i]).random(d) for i in range(start, start + count)]
+        ).reshape(count, d)
     if sampling == "lhs":
-        return np.asarray(qmc.LatinHypercube(d=d, seed=seed).random(n), dtype=np.float64)
-    if sampling == "sobol":
+        design = np.asarray(qmc.LatinHypercube(d=d, seed=seed).random(n), dtype=np.float64)
+    elif sampling == "sobol":
         m = max(0, math.ceil(math.log2(max(n, 1))))
-        sobol = qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(m)
-        return np.asarray(sobol[:n], dtype=np.float64)
-    raise ParameterError(
-        f"sampling = {sampling!r} is out of range; it must be 'random', 'lhs' or 'sobol'"
-    )
+        design = np.asarray(
+            qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(m)[:n], dtype=np.float64
+        )
+    else:
+        raise ParameterError(
+            f"sampling = {sampling!r} is out of range; it must be 'random', 'lhs' or 'sobol'"
+        )
+    return lambda start, count: design[start : start + count]
 
 
 def _sample_system(system: System, values: Mapping[str, float], index: int) -> System:
@@ -164,21 +176,31 @@ def _run_chunk(
         for i in range(count)
     ]
     y0 = np.array([pitched_state(s, float(p)) for s, p in zip(systems, pitch, strict=True)])
-    result = simulate_batch(
-        systems,
-        settings.t_span,
-        y0.reshape(count, 24),
-        rtol=settings.rtol,
-        atol=settings.atol,
-        max_steps=max_steps,
-        divergence_deg=settings.divergence_deg,
-        n_threads=settings.n_threads,
-        simd=settings.simd,
-        t_eval=settings.t_eval,
-    )
+    # A Ctrl-C inside the batch returns its finished runs; the study reports it, once.
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "interrupted:", RuntimeWarning)
+        result = simulate_batch(
+            systems,
+            settings.t_span,
+            y0.reshape(count, 24),
+            rtol=settings.rtol,
+            atol=settings.atol,
+            max_steps=max_steps,
+            divergence_deg=settings.divergence_deg,
+            n_threads=settings.n_threads,
+            simd=settings.simd,
+            t_eval=settings.t_eval,
+        )
     if isinstance(result, BatchResult):
         return _with_inputs(result.summary, start, columns), result.y
     return _with_inputs(result, start, columns), None
+
+
+def _finished_only(done: _Chunk, finished: NDArray[np.bool_]) -> _Chunk:
+    """The rows (and trajectories) of an interrupted chunk's finished samples."""
+    frame, y = done
+    kept = frame[finished].reset_index(drop=True)
+    return kept, None if y is None else y[finished]
 
 
 def _with_inputs(
@@ -259,8 +281,9 @@ def monte_carlo(
     Returns
     -------
     MonteCarloResult
-        Ctrl-C stops the study within a chunk's time (local) or at once (dask, whose
-        pending chunks are cancelled), and keeps the samples finished by then.
+        Ctrl-C stops the study at once, at any moment, and keeps the samples finished
+        by then, those of the chunk in flight included (on dask, pending chunks are
+        cancelled and finished ones kept); ``interrupted`` is then True.
     """
     import pandas as pd
     from tqdm.auto import tqdm
@@ -293,11 +316,10 @@ def monte_carlo(
         if not callable(getattr(dispersions[name], "ppf", None)):
             raise ParameterError(f"dispersions[{name!r}] has no ppf; use parastab.dist")
 
-    units = _unit_samples(sampling, n, len(names), seed)
-    columns = {
-        name: np.asarray(dispersions[name].ppf(units[:, j]), dtype=np.float64)
-        for j, name in enumerate(names)
-    }
+    if sampling not in ("random", "lhs", "sobol"):
+        raise ParameterError(
+            f"sampling = {sampling!r} is out of range; it must be 'random', 'lhs' or 'sobol'"
+        )
     span = _span(t_span)
     settings = _Settings(
         t_span=span,
@@ -311,20 +333,32 @@ def monte_carlo(
     )
     starts = list(range(0, n, chunk_size))
 
-    def chunk(start: int) -> dict[str, NDArray[np.float64]]:
-        return {k: v[start : start + chunk_size] for k, v in columns.items()}
-
     def size(start: int) -> int:
         return min(chunk_size, n - start)
 
     frames: dict[int, _Chunk] = {}
     interrupted = False
     bar = tqdm(total=n, disable=not progress, desc="monte carlo", unit="run")
+    # Everything after validation is inside the try: Ctrl-C at any moment keeps the samples
+    # finished by then.
     try:
+        draw = _unit_samples(sampling, n, len(names), seed)
+
+        def chunk(start: int) -> dict[str, NDArray[np.float64]]:
+            units = draw(start, size(start))
+            return {
+                name: np.asarray(dispersions[name].ppf(units[:, j]), dtype=np.float64)
+                for j, name in enumerate(names)
+            }
+
         if backend == "local":
             for start in starts:
-                frames[start] = _run_chunk(system, start, size(start), chunk(start), settings)
+                done = _run_chunk(system, start, size(start), chunk(start), settings)
+                finished = done[0]["status"].to_numpy() != INTERRUPTED
+                frames[start] = done if finished.all() else _finished_only(done, finished)
                 bar.update(len(frames[start][0]))
+                if not finished.all():
+                    raise KeyboardInterrupt
         else:
             _run_on_dask(system, starts, size, chunk, settings, client, frames, bar)
     except KeyboardInterrupt:

@@ -9,8 +9,10 @@ use rayon::prelude::*;
 use crate::ensemble::summarise_lanes;
 use crate::error::ParamError;
 use crate::integrate::{
-    solve_with_observer, validate_times, Direction, Event, OdeProblem, Options, Output, Status,
+    solve_with_observer, validate_times, Direction, Event, IntegrateError, OdeProblem, Options,
+    Output, Status,
 };
+use crate::interrupt::Interrupt;
 use crate::linear::{run_on_pool, thread_count, LinearError};
 use crate::model::{Model, State, EULER, N_STATES};
 use crate::params::System;
@@ -26,10 +28,15 @@ const RUNS_PER_LANE_TASK: usize = 32;
 const TH1: usize = EULER[0] + 1;
 const TH3: usize = EULER[2] + 1;
 
+/// [`RunSummary::status`] of a run that [`BatchOptions::interrupt`] stopped, or kept from
+/// starting.
+pub const INTERRUPTED: i32 = -2;
+
 /// What one run of a batch reports.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunSummary {
-    /// 0 reached the end, 1 stopped by divergence or the Euler guard, −1 failed.
+    /// 0 reached the end, 1 stopped by divergence or the Euler guard, −1 failed,
+    /// [`INTERRUPTED`] not finished.
     pub status: i32,
     /// Whether the payload pitch |θ3| passed the divergence threshold.
     pub diverged: bool,
@@ -51,6 +58,25 @@ pub struct RunSummary {
     pub nfev: usize,
 }
 
+impl RunSummary {
+    /// The summary of a run that was interrupted after `nfev` evaluations: nothing of it is
+    /// kept, so every measure is NaN.
+    pub fn interrupted(nfev: usize) -> Self {
+        Self {
+            status: INTERRUPTED,
+            diverged: false,
+            t_divergence: f64::NAN,
+            max_theta1: f64::NAN,
+            max_theta3: f64::NAN,
+            final_theta: [f64::NAN; 3],
+            t_final: f64::NAN,
+            min_riser_force: f64::NAN,
+            slack: false,
+            nfev,
+        }
+    }
+}
+
 /// Settings shared by every run of a batch.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BatchOptions {
@@ -69,6 +95,8 @@ pub struct BatchOptions {
     /// Integrate four runs at a time in SIMD lanes ([`crate::ensemble`]); otherwise one
     /// at a time with the scalar integrator.
     pub simd: bool,
+    /// Once set, runs in progress stop and no new run starts; they report [`INTERRUPTED`].
+    pub interrupt: Interrupt,
 }
 
 impl BatchOptions {
@@ -144,6 +172,7 @@ impl Default for BatchOptions {
             divergence: 60f64.to_radians(),
             euler_guard: DEFAULT_EULER_GUARD,
             simd: true,
+            interrupt: Interrupt::default(),
         }
     }
 }
@@ -199,6 +228,9 @@ pub fn summarise_sampled(
     options: &BatchOptions,
     t_eval: &[f64],
 ) -> Sampled {
+    if options.interrupt.is_set() {
+        return (RunSummary::interrupted(0), Vec::new());
+    }
     let mut problem = Remembering {
         model: Model::new(system),
         last_y: State::from_element(f64::NAN),
@@ -209,6 +241,7 @@ pub fn summarise_sampled(
         rtol: options.rtol,
         atol: options.atol,
         max_steps: options.max_steps,
+        interrupt: options.interrupt.clone(),
         output: if t_eval.is_empty() {
             Output::Final
         } else {
@@ -247,7 +280,11 @@ pub fn summarise_sampled(
             last = (t, *y);
         },
     );
+    let nfev = problem.calls;
     let (status, t_divergence) = match &result {
+        Err(IntegrateError::Interrupted { .. }) => {
+            return (RunSummary::interrupted(nfev), Vec::new())
+        }
         Ok(sol) => match sol.status {
             Status::Success => (0, f64::NAN),
             Status::TerminalEvent { event: 0 } => (1, sol.t_final),
@@ -255,7 +292,6 @@ pub fn summarise_sampled(
         },
         Err(_) => (-1, f64::NAN),
     };
-    let nfev = problem.calls;
     let (t_final, y_final) = last;
     let summary = RunSummary {
         status,

@@ -398,6 +398,15 @@ pub fn summarise_lanes(
     };
 
     loop {
+        if options.interrupt.is_set() {
+            for run in lanes.iter_mut().filter_map(Option::take) {
+                out[run.index] = Some((RunSummary::interrupted(run.nfev), Vec::new()));
+            }
+            for slot in &mut out[queue..] {
+                *slot = Some((RunSummary::interrupted(0), Vec::new()));
+            }
+            break;
+        }
         for (lane, slot) in lanes.iter_mut().enumerate() {
             while slot.is_none() && queue < runs.len() {
                 let (system, y0) = &runs[queue];

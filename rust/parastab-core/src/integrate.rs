@@ -42,6 +42,7 @@ use nalgebra::SVector;
 use thiserror::Error;
 
 use crate::error::ParamError;
+use crate::interrupt::Interrupt;
 
 // The Dormand–Prince 5(4) tableau (Hairer I, Table II.5.2), named as in `dopri5.f`: nodes
 // cᵢ, stage weights aᵢⱼ (the 7th row is also the 5th-order solution, which makes the method
@@ -197,6 +198,9 @@ pub struct Options {
     pub output: Output,
     /// Whether to keep every step's interpolant, returned as [`Solution::dense`].
     pub dense_output: bool,
+    /// Checked before every step: once set, the integration stops with
+    /// [`IntegrateError::Interrupted`].
+    pub interrupt: Interrupt,
 }
 
 impl Default for Options {
@@ -212,6 +216,7 @@ impl Default for Options {
             control: StepControl::default(),
             output: Output::Steps,
             dense_output: false,
+            interrupt: Interrupt::default(),
         }
     }
 }
@@ -536,6 +541,12 @@ pub enum IntegrateError {
         /// Time reached (the start of the step that failed).
         t: f64,
     },
+    /// [`Options::interrupt`] was set.
+    #[error("interrupted at t = {t:e}")]
+    Interrupted {
+        /// Time reached.
+        t: f64,
+    },
 }
 
 /// Integrate y' = f(t, y), y(t0) = y0 over `t_span` = (t0, tf), t0 < tf, with DOPRI5.
@@ -700,6 +711,9 @@ where
     };
 
     loop {
+        if options.interrupt.is_set() {
+            return Err(IntegrateError::Interrupted { t });
+        }
         if stats.n_steps >= options.max_steps {
             return Err(fail(
                 t,

@@ -21,6 +21,7 @@ pub mod ensemble;
 pub mod error;
 pub mod floor;
 pub mod integrate;
+pub mod interrupt;
 pub mod linear;
 pub mod model;
 pub mod params;

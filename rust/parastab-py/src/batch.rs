@@ -1,22 +1,20 @@
 //! Bindings of the batch of nonlinear runs: conversion, detaching, Ctrl-C, error mapping.
 
-use numpy::ndarray::Array3;
+use numpy::ndarray::{Array3, Axis};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use parastab_core::batch::{self, BatchOptions, RunSummary};
 use parastab_core::model::{State, N_STATES};
 use parastab_core::System;
+use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::error;
+use crate::interrupt;
 use crate::linear::LinearErr;
 use crate::CoreSystem;
-
-/// Runs per detached chunk (at least; 64 per thread on larger machines): about a third of
-/// a second on two cores, so Ctrl-C is prompt.
-const SIGNAL_CHUNK: usize = 256;
 
 /// Summaries of runs i = 0..n of `systems[i]` from `y0[i]` (shape (n, 24)), as a dict of
 /// arrays (see `parastab.simulate_batch`).
@@ -63,29 +61,37 @@ pub fn simulate_batch<'py>(
         divergence,
         euler_guard,
         simd,
+        interrupt: Default::default(),
     };
     batch::validate(&options, &t_eval).map_err(|e| error::parameter_error(e.to_string()))?;
-    // Enough runs per detached chunk to keep every thread's lanes busy.
-    let threads =
-        n_threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let per_chunk = SIGNAL_CHUNK.max(64 * threads);
+    let runs: Vec<(&System, State<f64>)> = owned.iter().zip(states).collect();
+    let (sampled, raised) = interrupt::run(py, |stop| {
+        let options = BatchOptions {
+            interrupt: stop.clone(),
+            ..options.clone()
+        };
+        batch::simulate_batch_sampled(&runs, &options, &t_eval, n_threads)
+    });
+    let interrupted = match raised {
+        Some(e) if !e.is_instance_of::<PyKeyboardInterrupt>(py) => return Err(e),
+        raised => raised.is_some(),
+    };
+    let sampled = sampled.map_err(LinearErr)?;
+    // (run, state, time), as the Python result lays it out, NaN past where a run stopped.
+    // Zeroed pages are only mapped when written, and each run's states are freed once
+    // copied, so the peak stays near one copy of the output.
+    let mut samples = Array3::<f64>::zeros((owned.len(), N_STATES, t_eval.len()));
     let mut summaries: Vec<RunSummary> = Vec::with_capacity(owned.len());
-    // (run, time, state), NaN past where a run stopped; only when output times are asked.
-    let mut samples = Array3::<f64>::from_elem((owned.len(), t_eval.len(), N_STATES), f64::NAN);
-    for start in (0..owned.len()).step_by(per_chunk) {
-        py.check_signals()?;
-        let end = (start + per_chunk).min(owned.len());
-        let runs: Vec<(&System, State<f64>)> =
-            (start..end).map(|i| (&owned[i], states[i])).collect();
-        let chunk = py
-            .detach(|| batch::simulate_batch_sampled(&runs, &options, &t_eval, n_threads))
-            .map_err(LinearErr)?;
-        for (i, (summary, states)) in chunk.into_iter().enumerate() {
-            summaries.push(summary);
-            for (j, state) in states.iter().enumerate() {
-                for k in 0..N_STATES {
-                    samples[(start + i, j, k)] = state[k];
-                }
+    for (i, (summary, states)) in sampled.into_iter().enumerate() {
+        summaries.push(summary);
+        if t_eval.is_empty() {
+            continue;
+        }
+        let mut run = samples.index_axis_mut(Axis(0), i);
+        run.fill(f64::NAN);
+        for (j, state) in states.iter().enumerate() {
+            for k in 0..N_STATES {
+                run[(k, j)] = state[k];
             }
         }
     }
@@ -134,5 +140,6 @@ pub fn simulate_batch<'py>(
         "nfev",
         PyArray1::from_vec(py, summaries.iter().map(|s| s.nfev as u64).collect()),
     )?;
+    out.set_item("interrupted", interrupted)?;
     Ok(out)
 }

@@ -18,6 +18,7 @@ use pyo3::types::PyDict;
 mod batch;
 mod bench;
 mod error;
+mod interrupt;
 mod linear;
 
 use error::{missing, CoreError};
@@ -379,10 +380,10 @@ fn simulate<'py>(
         euler_guard,
     };
     let inner = &system.inner;
-    // A Python event function runs with the GIL retaken; its first error stops being
-    // evaluated (NaN is never a crossing) and is raised once the integration returns.
+    // A Python event function runs with the GIL retaken; its first error stops the
+    // integration (through the interrupt) and is raised once it returns.
     let failure: Mutex<Option<PyErr>> = Mutex::new(None);
-    let result = py.detach(|| {
+    let result = interrupt::run_or_raise(py, |stop| {
         let extra = callables
             .iter()
             .map(|(function, terminal, direction)| {
@@ -400,6 +401,7 @@ fn simulate<'py>(
                             Ok(value) => value,
                             Err(e) => {
                                 *first = Some(e);
+                                stop.set();
                                 f64::NAN
                             }
                         }
@@ -413,8 +415,10 @@ fn simulate<'py>(
                 }
             })
             .collect();
+        let mut options = options.clone();
+        options.integrator.interrupt = stop.clone();
         sim::simulate_with(inner, (t0, tf), &y0, &options, &specs, extra)
-    });
+    })?;
     if let Some(e) = failure.into_inner().ok().flatten() {
         return Err(e);
     }
