@@ -40,7 +40,9 @@ def test_summaries_match_single_runs() -> None:
         assert row.max_abs_th3 == np.max(np.abs(one.y[TH[2]]))
         assert row.max_abs_th1 == np.max(np.abs(one.y[TH[0]]))
         np.testing.assert_array_equal([row.final_th1, row.final_th2, row.final_th3], one.y[TH, -1])
-        assert row.min_riser_force == np.min(one.riser_force)
+        # Except the force: the batch takes it from the step's last stage, at the state
+        # before the constraint projection moved it by rounding (~1e-16).
+        assert row.min_riser_force == pytest.approx(np.min(one.riser_force), rel=1e-13)
         assert row.slack == (np.min(one.riser_force) < 0)
         assert row.nfev == one.nfev
     # model.md §6 item 6: 5° holds, 10° diverges.

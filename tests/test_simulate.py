@@ -174,3 +174,20 @@ def test_python_callable_events_like_solve_ivp() -> None:
 
     with pytest.raises(ZeroDivisionError, match="user bug"):
         ps.simulate(FIG9, (0.0, 5.0), y0, events=[broken])
+
+
+@pytest.mark.parametrize("t_end", [100.0, 800.0, 5000.0])
+def test_the_riser_constraint_holds_to_rounding_over_any_span(t_end: float) -> None:
+    # Issue 13: without projection the residual grew with the span (4.6e-11 at t* = 100,
+    # 3.6e-10 at 800, 2.1e-9 at 5000). Projected after each step it stays at rounding, a few
+    # ulps of the O(1) velocities, at the steps and at the output times alike.
+    y0 = ps.pitched_state(FIG9, 5.0)
+    r = ps.simulate(FIG9, (0.0, t_end), y0, rtol=1e-10)
+    assert r.success and np.max(r.constraint_residual) < 1e-14
+    t = np.linspace(0.0, t_end, 97)
+    e = ps.simulate(FIG9, (0.0, t_end), y0, rtol=1e-10, t_eval=t, dense_output=True)
+    assert np.max(e.constraint_residual) < 1e-14
+    assert e.sol is not None
+    between = e.sol(0.5 * (t[1:] + t[:-1]))
+    worst = max(np.max(np.abs(ps.constraint_residual(FIG9, y))) for y in between.T)
+    assert worst < 1e-14

@@ -14,7 +14,7 @@ use crate::integrate::{
 };
 use crate::interrupt::Interrupt;
 use crate::linear::{run_on_pool, thread_count, LinearError};
-use crate::model::{Model, State, EULER, N_STATES};
+use crate::model::{self, Model, State, EULER, N_STATES};
 use crate::params::System;
 use crate::simulate::DEFAULT_EULER_GUARD;
 
@@ -195,6 +195,17 @@ impl OdeProblem<N_STATES> for Remembering<'_> {
         self.last_y = *y;
         self.last_force = d.riser_force;
         self.calls += 1;
+    }
+
+    /// As in `simulate`. The force remembered from f(y_new) stands for the projected state
+    /// too: the projection moves it by rounding (~1e-16), and a fresh evaluation per step
+    /// would cost a sixth of the step.
+    fn project(&mut self, _t: f64, y: &mut State<f64>) {
+        let before = *y;
+        model::project_onto_constraint(self.model.system(), y);
+        if before == self.last_y {
+            self.last_y = *y;
+        }
     }
 }
 

@@ -22,7 +22,8 @@ use crate::integrate::{
     MAX_NONFINITE_RETRIES, UROUND,
 };
 use crate::model::{
-    evaluate, reference_state, Aerodynamics, Constants, Model, State, EULER, N_STATES,
+    evaluate, project_velocities, reference_state, Aerodynamics, Constants, Model, State, EULER,
+    N_STATES,
 };
 use crate::params::System;
 use crate::simulate::Trajectory;
@@ -501,9 +502,11 @@ pub fn summarise_lanes(
                 *slot = None;
             }
         }
-        // Accepted lanes move to y_new, with k1 = k7 (FSAL).
+        // Accepted lanes move to y_new, projected onto the riser constraint as in the
+        // scalar integrator, with k1 = k7 (FSAL).
         let mask = Lanes::from(accepted.map(f64::from)).simd_gt(Lanes::splat(0.0));
         if mask.any() {
+            project_velocities(model.constants.constraint_lengths(), &mut stages.y_new);
             for i in 0..N_STATES {
                 y[i] = stages.y_new[i].select(mask, y[i]);
                 k1[i] = stages.k[5][i].select(mask, k1[i]);

@@ -109,6 +109,12 @@ const MAX_ROOT_ITERATIONS: usize = 200;
 pub trait OdeProblem<const N: usize> {
     /// Write f(t, y) into `dy`, overwriting every component.
     fn rhs(&mut self, t: f64, y: &SVector<f64, N>, dy: &mut SVector<f64, N>);
+
+    /// Move `y`, the state after an accepted step, back onto an invariant manifold the
+    /// problem keeps (a constraint the integration error lets drift). The default does
+    /// nothing. The move must be far below the error tolerance: the next step starts from
+    /// the projected state but reuses f at the unprojected one (FSAL).
+    fn project(&mut self, _t: f64, _y: &mut SVector<f64, N>) {}
 }
 
 impl<F, const N: usize> OdeProblem<N> for F
@@ -831,15 +837,20 @@ where
             }
         }
 
-        let (t_end, y_end) = match terminal {
+        let (t_end, mut y_end) = match terminal {
             Some((_, t_root, y_root)) => (t_root, y_root),
             None => (t_new, stages.y_new),
         };
+        problem.project(t_end, &mut y_end);
         while next_eval < t_eval.len() && t_eval[next_eval] <= t_end {
             let te = t_eval[next_eval];
             let ye = match &dense {
-                Some(step) if te < t_new => step.eval(te),
-                _ => stages.y_new,
+                Some(step) if te < t_new => {
+                    let mut ye = step.eval(te);
+                    problem.project(te, &mut ye);
+                    ye
+                }
+                _ => y_end,
             };
             out_t.push(te);
             out_y.push(ye);

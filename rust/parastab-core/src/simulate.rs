@@ -22,6 +22,10 @@ impl OdeProblem<N_STATES> for Trajectory<'_> {
     fn rhs(&mut self, _t: f64, y: &State<f64>, dy: &mut State<f64>) {
         *dy = self.model.rhs(y).dy;
     }
+
+    fn project(&mut self, _t: f64, y: &mut State<f64>) {
+        model::project_onto_constraint(self.model.system(), y);
+    }
 }
 
 /// A built-in event. Angles are in radians.
@@ -147,7 +151,29 @@ pub struct SimResult {
     /// Work counters.
     pub stats: Stats,
     /// The continuous solution, when asked for.
-    pub dense: Option<DenseSolution<N_STATES>>,
+    pub dense: Option<ContinuousSolution>,
+}
+
+/// A simulation's continuous solution: the integrator's interpolant, projected onto the
+/// riser constraint as the steps and the output times are, so that it agrees with them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContinuousSolution {
+    dense: DenseSolution<N_STATES>,
+    system: System,
+}
+
+impl ContinuousSolution {
+    /// The state at `t`, or `None` outside [t0, t_end] (see [`DenseSolution::eval`]).
+    pub fn eval(&self, t: f64) -> Option<State<f64>> {
+        let mut y = self.dense.eval(t)?;
+        model::project_onto_constraint(&self.system, &mut y);
+        Some(y)
+    }
+
+    /// The interval [t0, t_end] it covers.
+    pub fn t_span(&self) -> (f64, f64) {
+        self.dense.t_span()
+    }
 }
 
 /// The payload CG's position in units of L: the parachute CG plus r1, r2, r3 along the body
@@ -308,7 +334,11 @@ pub fn simulate_with<'a>(
                 },
             };
             let hits = sol.events;
-            (outcome, sol.t, sol.y, hits, sol.stats, sol.dense)
+            let dense = sol.dense.map(|dense| ContinuousSolution {
+                dense,
+                system: system.clone(),
+            });
+            (outcome, sol.t, sol.y, hits, sol.stats, dense)
         }
         Err(e) => {
             let (t, y) = steps.into_iter().unzip();
@@ -384,6 +414,57 @@ mod tests {
             "{:?}",
             r.events[0][0].0
         );
+    }
+
+    /// A 3-D state off the constraint: every angle and rate non-zero.
+    fn tumbling() -> State<f64> {
+        let mut y = model::pitched_state(0.3);
+        for (k, v) in y.iter_mut().enumerate().take(21) {
+            *v += 0.01 * (k as f64 + 1.0).sin();
+        }
+        y
+    }
+
+    #[test]
+    fn projection_zeroes_the_residual_with_the_least_move() {
+        let s = cubic();
+        let mut on = tumbling();
+        assert!(model::constraint_residual(&s, &on).amax() > 1e-3);
+        model::project_onto_constraint(&s, &mut on);
+        // Rounding: a few ulps of the velocities, which are O(1).
+        let r = model::constraint_residual(&s, &on).amax();
+        assert!(r < 1e-15, "{r:e}");
+        // From a point `off` near `on`: the move is no longer than the way back to `on`,
+        // which is one feasible point, and a second projection does not move it.
+        let mut off = on;
+        for k in 0..12 {
+            off[k] += 1e-6 * (k as f64).cos();
+        }
+        let mut back = off;
+        model::project_onto_constraint(&s, &mut back);
+        assert!(model::constraint_residual(&s, &back).amax() < 1e-15);
+        assert!((back - off).norm() <= (on - off).norm());
+        let mut again = back;
+        model::project_onto_constraint(&s, &mut again);
+        assert!((again - back).amax() < 1e-15);
+        assert!(
+            back.rows(12, 12) == off.rows(12, 12),
+            "angles and position stay"
+        );
+    }
+
+    #[test]
+    fn the_constraint_holds_to_rounding_over_a_long_span() {
+        // Unprojected, the residual grew with the span: 3.6e-10 at t* = 800 (issue 13).
+        let s = cubic();
+        let options = SimOptions {
+            integrator: Options::with_tolerances(1e-10, 1e-9),
+            ..SimOptions::default()
+        };
+        let y0 = model::pitched_state(5f64.to_radians());
+        let r = simulate(&s, (0.0, 800.0), &y0, &options, &[]).unwrap();
+        let worst = r.constraint_residual.iter().fold(0.0_f64, |a, &b| a.max(b));
+        assert!(worst < 1e-14, "{worst:e}");
     }
 
     #[test]

@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
 use std::sync::Mutex;
 
-use parastab_core::integrate::{DenseSolution, Direction, Event, IntegrateError, Options, Output};
+use parastab_core::integrate::{Direction, Event, IntegrateError, Options, Output};
 use parastab_core::model::{self, State, N_STATES, STATE_NAMES};
 use parastab_core::simulate::{self as sim, EventKind, EventSpec, Outcome, SimOptions};
 use parastab_core::{AeroModel, Dimensionless, Froude, I1Convention, Physical, Ratios, System};
@@ -279,7 +279,7 @@ fn aero_eval(
 /// The continuous solution of a simulation (`res.sol`): call it at times in its span.
 #[pyclass(frozen, module = "parastab._core")]
 struct DenseOutput {
-    inner: DenseSolution<N_STATES>,
+    inner: sim::ContinuousSolution,
 }
 
 #[pymethods]
