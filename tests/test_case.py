@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
 import pickle
 import re
+import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -309,3 +312,173 @@ def test_case_file_error_pickles_and_keeps_its_parts(tmp_path: Path) -> None:
         error.detail,
         str(error),
     )
+
+
+# --- inputs that once gave tracebacks or hung: each class, bounded before it costs --------
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        ("Fr = 19.7", "Fr = 1" + "0" * 400, "system.ratios.Fr"),
+        ("cn = [1.0, 2.5]", "cn = [1.0, -1" + "0" * 320 + "]", "aero.parachute.cn[1]"),
+        ("t_end = 800.0", "t_end = 0x" + "f" * 300, "integration.t_end"),
+    ],
+)
+def test_an_integer_too_large_for_a_float_names_its_key(
+    tmp_path: Path, old: str, new: str, key: str
+) -> None:
+    error = load_error(tmp_path, edited(old, new))
+    assert error.key == key and "too large" in error.detail, str(error)
+    assert len(str(error)) < 200  # the digits are not all shown
+
+
+def test_an_integer_that_fits_a_float_is_converted(tmp_path: Path) -> None:
+    case = ps.load_case(write(tmp_path, edited("Fr = 19.7", "Fr = 10000000000000000000")))
+    assert case.system.Fr == 1e19
+
+
+def test_an_integer_of_too_many_digits(tmp_path: Path) -> None:
+    error = load_error(tmp_path, edited("Fr = 19.7", "Fr = " + "1" * 5000))
+    assert error.key is None and "digits" in error.detail
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "bound"),
+    [
+        (
+            "rtol = 1e-8",
+            "rtol = 1e-8\nmax_steps = " + "9" * 30,
+            "integration.max_steps",
+            "MAX_STEPS",
+        ),
+        (
+            "rtol = 1e-8",
+            "rtol = 1e-8\nn_output = 10000000000000",
+            "integration.n_output",
+            "MAX_OUTPUT",
+        ),
+    ],
+)
+def test_sizes_are_bounded_before_anything_is_allocated(
+    tmp_path: Path, old: str, new: str, key: str, bound: str
+) -> None:
+    error = load_error(tmp_path, edited(old, new))
+    limit = getattr(ps.case, bound)
+    assert error.key == key and f"{limit:_}" in error.detail, str(error)
+    # The largest allowed loads; one more does not.
+    value = new.rsplit("= ", 1)[1]
+    case = ps.load_case(write(tmp_path, edited(old, new.replace(value, str(limit)))))
+    assert limit in (case.integration.max_steps, case.integration.n_output)
+    error = load_error(tmp_path, edited(old, new.replace(value, str(limit + 1))))
+    assert error.key == key
+
+
+def test_montecarlo_n_is_bounded(tmp_path: Path) -> None:
+    text = (ROOT / "examples" / "montecarlo.toml").read_text()
+    for n in (ps.case.MAX_SAMPLES + 1, 10**12, 10**30):
+        error = load_error(tmp_path, edited("n = 400", f"n = {n}", text))
+        assert error.key == "montecarlo.n" and f"{ps.case.MAX_SAMPLES:_}" in error.detail
+    case = ps.load_case(write(tmp_path, edited("n = 400", f"n = {ps.case.MAX_SAMPLES}", text)))
+    assert case.montecarlo is not None and case.montecarlo.n == ps.case.MAX_SAMPLES
+
+
+@pytest.mark.parametrize("huge", ["1e308", "-1.7976931348623157e308", "1e300, 1e308"])
+def test_a_table_whose_values_overflow_its_spline(tmp_path: Path, huge: str) -> None:
+    text = (ROOT / "examples" / "tabulated.toml").read_text()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # and no RuntimeWarning on the way
+        error = load_error(tmp_path, edited("0.09, 0.17,", f"0.09, {huge},", text))
+    assert error.key is not None and error.key.startswith("aero.parachute"), str(error)
+
+
+@pytest.mark.parametrize(
+    "value",
+    [
+        "[" * 5000 + "]" * 5000,
+        "{a = " * 5000 + "1" + "}" * 5000,
+        "[{a = " * 3000 + "1" + "}]" * 3000,
+    ],
+    ids=["arrays", "inline tables", "both"],
+)
+def test_values_nested_thousands_deep(tmp_path: Path, value: str) -> None:
+    error = load_error(tmp_path, edited("Fr = 19.7", f"Fr = {value}"))
+    assert error.key is None and "nests arrays or inline tables too deeply" in error.detail
+
+
+def test_values_nested_a_few_hundred_deep_are_shown_short(tmp_path: Path) -> None:
+    error = load_error(tmp_path, edited("Fr = 19.7", "Fr = " + "[" * 300 + "]" * 300))
+    assert error.key == "system.ratios.Fr" and "must be a number" in error.detail
+    assert len(str(error)) < 200
+
+
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom", "/dev/null"])
+def test_a_device_is_not_a_case_file(device: str) -> None:
+    if not Path(device).exists():
+        pytest.skip(f"no {device} here")
+    with pytest.raises(ps.CaseFileError, match="not a regular file") as info:
+        ps.load_case(device)
+    assert info.value.key is None
+
+
+def test_a_directory_and_a_huge_file_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(ps.CaseFileError, match="is a directory"):
+        ps.load_case(tmp_path)
+    big = tmp_path / "big.toml"
+    with big.open("wb") as f:
+        f.truncate(ps.case.MAX_FILE_BYTES + 1)  # sparse: nothing is written
+    with pytest.raises(ps.CaseFileError, match="more than a case file's"):
+        ps.load_case(big)
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs here")
+def test_a_fifo_is_refused_without_waiting_for_a_writer(tmp_path: Path) -> None:
+    fifo = tmp_path / "case.toml"
+    os.mkfifo(fifo)
+    # In a subprocess so that a regression cannot hang the suite: the timeout is only a
+    # safety net, since the check never waits (opening a FIFO would wait for a writer).
+    code = "\n".join(
+        [
+            "import parastab as ps",
+            "try:",
+            f"    ps.load_case({str(fifo)!r})",
+            "except ps.CaseFileError as e:",
+            "    print(e)",
+        ]
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert (
+        out.stdout.strip()
+        == f"{fifo}: cannot read the case file: it is not a regular file (a pipe, socket or device)"
+    )
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        ("t_end = 800.0", "t_end = 800.0\neuler_guard_deg = 3.0", "initial.pitch_deg"),
+        ("pitch_deg = 5.0", "pitch_deg = 89.5", "initial.pitch_deg"),
+        ("pitch_deg = 5.0", "pitch_deg = -89.0", "initial.pitch_deg"),
+        (
+            "pitch_deg = 5.0",
+            "[initial.state]\nth3 = 1.56\nth1 = 1.56\nth2 = 1.56\n"
+            "u1 = -0.9999417202299663\nw1 = 0.010796117058267154\nu3 = -0.9999417202299663\n"
+            "w3 = 0.010796117058267154",
+            "initial.state.th1",
+        ),
+    ],
+)
+def test_an_initial_pitch_past_the_euler_guard(
+    tmp_path: Path, old: str, new: str, key: str
+) -> None:
+    error = load_error(tmp_path, edited(old, new))
+    assert error.key == key and "euler_guard_deg" in error.detail, str(error)
+
+
+def test_messages_are_one_line_and_short(tmp_path: Path) -> None:
+    error = load_error(tmp_path, edited("r1g = 0.05", '"r1g\\nx\\u0007" = 0.05'))
+    assert error.key == "system.ratios.r1g\nx\a" and "unknown key" in error.detail
+    assert "\n" not in str(error) and "\a" not in str(error) and "r1g\\nx\\x07" in str(error)
+    error = load_error(tmp_path, edited("r1g = 0.05", f'r1g = "{"x" * 100_000}"'))
+    assert error.key == "system.ratios.r1g" and len(str(error)) < 200

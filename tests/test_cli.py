@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import os
 import re
 import subprocess
 import sys
@@ -13,6 +14,8 @@ import numpy as np
 import pandas as pd
 import pytest
 from matplotlib import image
+
+from parastab.__main__ import main
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -256,3 +259,127 @@ def test_the_readme_figure_is_there() -> None:
     readme = (ROOT / "README.md").read_text()
     assert "(docs/fig9.png)" in readme and "parastab paper" in readme
     assert_not_blank(ROOT / "docs" / "fig9.png")
+
+
+# --- the exit-code contract, in process ----------------------------------------------------
+
+
+def run_main(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    """``parastab ARGS`` through ``main(argv)``: its exit code, stdout and stderr."""
+    try:
+        code = main(list(args))
+    except SystemExit as exc:  # argparse's own usage errors
+        code = exc.code if isinstance(exc.code, int) else 2
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_line(err: str) -> None:
+    assert "Traceback" not in err, err
+    assert err.startswith("parastab") and err.count("\n") == 1 and err.endswith("\n"), err
+
+
+def test_threads_past_the_pool_limit_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
+    case = str(EXAMPLES / "montecarlo.toml")
+    code, _, err = run_main(capsys, "montecarlo", case, "--threads", "257", "--no-progress")
+    assert code == 2 and "from 1 to 256" in err and "Traceback" not in err, err
+    assert err.splitlines()[-1].startswith("parastab montecarlo: error: argument --threads")
+
+
+def test_a_pitch_past_the_euler_guard_is_a_usage_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = (EXAMPLES / "paper_sample.toml").read_text()
+    case = tmp_path / "guard.toml"
+    case.write_text(text.replace("t_end = 800.0", "t_end = 800.0\neuler_guard_deg = 3.0"))
+    code, _, err = run_main(capsys, "simulate", str(case), "--out", str(tmp_path / "g.csv"))
+    assert code == 2, err
+    assert_one_line(err)
+    assert f"{case}: initial.pitch_deg: = 5.0 is out of range" in err
+    assert not (tmp_path / "g.csv").exists()
+
+
+@pytest.mark.parametrize(
+    ("edit", "command"),
+    [
+        (("Fr = 19.7", "Fr = 1" + "0" * 400), "simulate"),
+        (("rtol = 1e-8", "rtol = 1e-8\nmax_steps = " + "9" * 40), "simulate"),
+        (("rtol = 1e-8", "rtol = 1e-8\nn_output = 10000000000000"), "simulate"),
+        (("Fr = 19.7", "Fr = " + "[" * 5000 + "]" * 5000), "simulate"),
+        (("Fr = 19.7", "Fr = " + "{a = " * 5000 + "1" + "}" * 5000), "simulate"),
+    ],
+    ids=["huge int", "huge max_steps", "huge n_output", "deep arrays", "deep tables"],
+)
+def test_bad_case_files_that_gave_tracebacks_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], edit: tuple[str, str], command: str
+) -> None:
+    text = (EXAMPLES / "paper_sample.toml").read_text()
+    assert edit[0] in text
+    case = tmp_path / "bad.toml"
+    case.write_text(text.replace(*edit))
+    code, _, err = run_main(capsys, command, str(case), "--out", str(tmp_path / "x.csv"))
+    assert code == 2, err
+    assert_one_line(err)
+    assert err.startswith(f"parastab: error: {case}: ")
+
+
+def test_montecarlo_n_past_the_maximum_exits_2_at_once(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = (EXAMPLES / "montecarlo.toml").read_text()
+    case = tmp_path / "huge.toml"
+    case.write_text(text.replace("n = 400", "n = 1000000000000"))
+    code, _, err = run_main(capsys, "montecarlo", str(case), "--out", str(tmp_path / "m.csv"))
+    assert code == 2, err
+    assert_one_line(err)
+    assert "montecarlo.n: = 1000000000000 is out of range" in err
+
+
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom"])
+def test_a_device_as_the_case_file_exits_2(capsys: pytest.CaptureFixture[str], device: str) -> None:
+    if not Path(device).exists():
+        pytest.skip(f"no {device} here")
+    code, _, err = run_main(capsys, "analyze", device)
+    assert code == 2
+    assert_one_line(err)
+    assert "not a regular file" in err
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs here")
+def test_a_fifo_as_the_case_file_exits_2_without_waiting(tmp_path: Path) -> None:
+    fifo = tmp_path / "case.toml"
+    os.mkfifo(fifo)
+    # run()'s timeout is a safety net only: the regular-file check never opens the FIFO.
+    out = run("analyze", str(fifo))
+    assert_usage_error(out, f"{fifo}: cannot read the case file: it is not a regular file")
+
+
+@pytest.mark.parametrize("where", ["parsing", "loading", "running"])
+def test_ctrl_c_at_any_moment_exits_130_with_one_line(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], where: str
+) -> None:
+    def interrupt(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    import parastab.__main__ as cli
+
+    target = {"parsing": "_parser", "loading": "load_case", "running": "linear_analysis"}
+    monkeypatch.setattr(cli, target[where], interrupt)
+    code, _, err = run_main(capsys, "analyze", str(EXAMPLES / "paper_sample.toml"))
+    assert code == 130
+    assert err == "parastab: error: interrupted\n"
+
+
+def test_running_out_of_memory_is_a_failed_analysis(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def exhausted(*args: object, **kwargs: object) -> None:
+        raise MemoryError
+
+    import parastab.__main__ as cli
+
+    monkeypatch.setattr(cli, "linear_analysis", exhausted)
+    code, _, err = run_main(capsys, "analyze", str(EXAMPLES / "paper_sample.toml"))
+    assert code == 1
+    assert_one_line(err)
+    assert "out of memory" in err

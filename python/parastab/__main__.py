@@ -21,8 +21,8 @@ import numpy as np
 from . import __version__
 from ._errors import ParameterError, SimulationError
 from ._text import linear_report, table
-from .case import Case, CaseFileError, load_case
-from .linear import linear_analysis
+from .case import Case, CaseFileError, _one_line, load_case
+from .linear import MAX_THREADS, linear_analysis
 from .model import STATE_NAMES
 
 #: Output formats by file extension, and the modules each needs beyond pandas.
@@ -197,13 +197,15 @@ _FORMATTER = argparse.RawDescriptionHelpFormatter
 
 
 def _threads(text: str) -> int:
-    """An argparse type: a thread count >= 1, else a usage error (exit code 2)."""
+    """An argparse type: a thread count in [1, MAX_THREADS], else a usage error (exit 2)."""
     try:
         n = int(text)
     except ValueError:
         n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a thread count; give an integer >= 1")
+    if not 1 <= n <= MAX_THREADS:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a thread count; give an integer from 1 to {MAX_THREADS}"
+        )
     return n
 
 
@@ -283,7 +285,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _error(message: object) -> None:
-    print(f"parastab: error: {message}", file=sys.stderr)
+    print(f"parastab: error: {_one_line(str(message))}", file=sys.stderr)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -300,18 +302,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         0 success, 1 a failed analysis, 2 a usage error (argparse exits with 2 itself),
         130 interrupted.
     """
-    parser = _parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return 2
+    # Ctrl-C is caught around the whole command, from parsing the arguments on.
     try:
+        parser = _parser()
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 2
         code: int = args.run(args)
     except (CaseFileError, UsageError) as exc:
         _error(exc)
         return 2
     except (ParameterError, SimulationError, OSError) as exc:
         _error(exc)
+        return 1
+    except MemoryError:
+        # The case file's sizes are bounded before anything is allocated; this is the
+        # machine running out while the analysis runs.
+        _error("out of memory")
         return 1
     except KeyboardInterrupt:
         _error("interrupted")

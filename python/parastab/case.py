@@ -11,8 +11,11 @@ from __future__ import annotations
 import difflib
 import inspect
 import math
+import os
+import stat
 import sys
 import typing
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import partial
@@ -43,6 +46,24 @@ __all__ = ["Case", "CaseFileError", "Integration", "MonteCarloSettings", "load_c
 #: motions of a riser that changes length.
 CONSTRAINT_TOLERANCE = 1e-9
 
+#: The largest case file read, in bytes. Case files are a few kB; this refuses a wrong
+#: file (a log, a data dump) before reading it whole.
+MAX_FILE_BYTES = 4 * 2**20
+
+#: The most steps ``integration.max_steps`` may allow. Without ``n_output`` every step is
+#: kept (26 numbers each), so this bounds the output at about 2 GB.
+MAX_STEPS = 10_000_000
+
+#: The most output times ``integration.n_output`` may ask for (26 numbers each: 2 GB).
+MAX_OUTPUT = 10_000_000
+
+#: The most samples ``montecarlo.n`` may ask for. Larger studies fit in memory only in
+#: pieces: run them from Python, as several studies with different seeds.
+MAX_SAMPLES = 1_000_000
+
+#: The longest value shown in a message; longer ones are cut with "...".
+_SHOWN_CHARS = 60
+
 
 class CaseFileError(ParameterError):
     """A case file cannot be read, or says something parastab cannot accept.
@@ -66,7 +87,8 @@ class CaseFileError(ParameterError):
         self.key = key
         self.detail = detail
         where = f"{self.path}: {key}" if key else self.path
-        super().__init__(f"{where}: {detail}")
+        # One line whatever the file holds: a key or a path may contain a newline.
+        super().__init__(_one_line(f"{where}: {detail}"))
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (CaseFileError, (self.path, self.key, self.detail))
@@ -263,16 +285,37 @@ class _Reader:
         value = self._get(name, required)
         if value is None:
             return default
+        return self._float(name, value)
+
+    def _float(self, name: str, value: object) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.error(name, f"must be a number, got {_shown(value)}")
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # an integer past float's range (about 1.8e308)
+            assert isinstance(value, int)
+            raise self.error(
+                name, f"= {_shown_int(value)} is too large; a number must be within ±1.8e308"
+            ) from None
 
-    def integer(self, name: str, default: int | None = None, required: bool = False) -> Any:
+    def integer(
+        self,
+        name: str,
+        default: int | None = None,
+        required: bool = False,
+        *,
+        low: int = 0,
+        high: int | None = None,
+    ) -> Any:
+        """An integer in [low, high]; the range is checked here, before anything is sized."""
         value = self._get(name, required)
         if value is None:
             return default
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(name, f"must be an integer, got {_shown(value)}")
+        if value < low or (high is not None and value > high):
+            allowed = f"an integer in [{low}, {high:_}]" if high is not None else f">= {low}"
+            raise self.error(name, f"= {_shown_int(value)} is out of range; it must be {allowed}")
         return value
 
     def string(self, name: str, choices: typing.Sequence[str], default: str | None = None) -> Any:
@@ -301,10 +344,7 @@ class _Reader:
             return None
         if not isinstance(value, list) or not value:
             raise self.error(name, f"must be a non-empty array of numbers, got {_shown(value)}")
-        for i, v in enumerate(value):
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise self.error(f"{name}[{i}]", f"must be a number, got {_shown(v)}")
-        return [float(v) for v in value]
+        return [self._float(f"{name}[{i}]", v) for i, v in enumerate(value)]
 
     def sub(self, name: str, required: bool = False) -> _Reader | None:
         value = self._get(name, required)
@@ -329,12 +369,77 @@ class _Reader:
             first = message.split(" ", 1)[0].split("[", 1)[0]
             key = first if first in self.table else name
             raise self.error(key, message) from None
+        except (ValueError, ArithmeticError) as exc:
+            # Values the library's checks let through but its arithmetic cannot use (scipy's
+            # spline of a table with huge values, say) are still the file's mistake.
+            raise self.error(name, f"these values cannot be used: {exc}") from None
 
 
 def _shown(value: object) -> str:
+    """A value of the file as a message shows it: its repr, cut short, and its TOML type."""
     kinds = {bool: "a boolean", str: "a string", int: "an integer", float: "a number"}
     kinds.update({list: "an array", dict: "a table"})
-    return f"{value!r} ({kinds.get(type(value), type(value).__name__)})"
+    kind = kinds.get(type(value), type(value).__name__)
+    if isinstance(value, int) and not isinstance(value, bool):
+        return f"{_shown_int(value)} ({kind})"
+    # Arrays and tables are cut as they are written: the repr of a deep one would recurse.
+    text = _short_repr(value, _SHOWN_CHARS + 3) if isinstance(value, (list, dict)) else repr(value)
+    if len(text) > _SHOWN_CHARS:
+        text = text[: _SHOWN_CHARS - 3] + "..."
+    return f"{text} ({kind})"
+
+
+def _shown_int(value: int) -> str:
+    """An integer's digits, or its size when it has too many to show (or to convert)."""
+    if value.bit_length() <= 200:
+        return str(value)
+    sign = "-" if value < 0 else ""
+    return f"{sign}2**{value.bit_length() - 1} or more"
+
+
+def _short_repr(value: object, limit: int) -> str:
+    """repr of nested lists and dicts, stopping once ``limit`` characters are written."""
+    out: list[str] = []
+    size = 0
+    stack: list[object] = [value]
+    while stack and size <= limit:
+        item = stack.pop()
+        if isinstance(item, _Literal):
+            piece = item.text
+        elif isinstance(item, list):
+            piece = "["
+            stack.append(_Literal("]"))
+            for i, v in enumerate(reversed(item)):
+                stack.append(v)
+                if i < len(item) - 1:
+                    stack.append(_Literal(", "))
+        elif isinstance(item, dict):
+            piece = "{"
+            stack.append(_Literal("}"))
+            entries = list(item.items())
+            for i, (k, v) in enumerate(reversed(entries)):
+                stack.extend((v, _Literal(f"{k!r}: ")))
+                if i < len(entries) - 1:
+                    stack.append(_Literal(", "))
+        elif isinstance(item, int) and not isinstance(item, bool):
+            piece = _shown_int(item)
+        else:
+            piece = repr(item)
+        out.append(piece)
+        size += len(piece)
+    return "".join(out)
+
+
+@dataclass(frozen=True)
+class _Literal:
+    text: str
+
+
+def _one_line(text: str) -> str:
+    """``text`` with every character that would break the line (or the terminal) escaped."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 # --- the tables -------------------------------------------------------------------------
@@ -416,13 +521,23 @@ def _aero_model(table: _Reader) -> AeroModel:
         alpha = [float(a) for a in np.radians(table.numbers("alpha_deg"))]
     cn, ct = table.numbers("cn"), table.numbers("ct")
     try:
-        return Table(alpha=alpha, cn=cn, ct=ct)
+        # Huge values overflow in the spline's arithmetic: reported below, not warned.
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            model = Table(alpha=alpha, cn=cn, ct=ct)
     except ParameterError as exc:
         # The library names the angles "alpha", in radians.
         name = str(exc).split("[", 1)[0].split(" ", 1)[0]
         if name == "alpha" and "alpha_deg" in table.table:
             raise table.error("alpha_deg", f"{exc} (alpha in radians, from alpha_deg)") from None
         raise table.error(name if name in table.table else None, str(exc)) from None
+    except (ValueError, ArithmeticError) as exc:  # e.g. scipy's spline of huge values
+        raise table.error(None, f"the table cannot be splined: {exc}") from None
+    # The splines of finite values can still overflow; the model then evaluates to NaN.
+    slope = model.cn_alpha0
+    if not math.isfinite(slope):
+        raise table.error("cn", f"the spline's slope at alpha = 0 is {slope}; it must be finite")
+    return model
 
 
 def _initial(root: _Reader, system: System) -> tuple[float, NDArray[np.float64]]:
@@ -460,18 +575,33 @@ def _integration(root: _Reader) -> Integration:
     t1 = table.number("t_end", d.t_span[1])
     rtol, atol = table.number("rtol", d.rtol), table.number("atol", d.atol)
     max_step = table.number("max_step", d.max_step)
-    max_steps, n_output = table.integer("max_steps", d.max_steps), table.integer("n_output")
+    max_steps = table.integer("max_steps", d.max_steps, low=1, high=MAX_STEPS)
+    n_output = table.integer("n_output", low=2, high=MAX_OUTPUT)
     guard = table.number("euler_guard_deg", d.euler_guard_deg)
     _in_range(table, "t_start", t0, math.isfinite(t0), "finite")
     _in_range(table, "t_end", t1, math.isfinite(t1) and t1 > t0, f"finite and > t_start = {t0}")
     _in_range(table, "rtol", rtol, math.isfinite(rtol) and rtol > 0, "finite and > 0")
     _in_range(table, "atol", atol, math.isfinite(atol) and atol >= 0, "finite and >= 0")
     _in_range(table, "max_step", max_step, max_step > 0, "> 0")
-    _in_range(table, "max_steps", max_steps, max_steps >= 1, ">= 1")
-    if n_output is not None:
-        _in_range(table, "n_output", n_output, n_output >= 2, ">= 2")
     _in_range(table, "euler_guard_deg", guard, 0 < guard < 90, "in (0, 90)")
     return Integration((t0, t1), rtol, atol, max_step, max_steps, n_output, guard)
+
+
+def _check_guard(root: _Reader, pitch: float, y: NDArray[np.float64], guard: float) -> None:
+    """Every pitch of the initial state must be inside the Euler guard, as simulate asks."""
+    state = (root.table.get("initial") or {}).get("state") or {}
+    for name in ("th1", "th2", "th3"):
+        value = float(y[STATE_NAMES.index(name)])
+        if abs(value) < math.radians(guard):
+            continue
+        allowed = f"smaller in magnitude than integration.euler_guard_deg = {guard:g}"
+        if name in state:
+            key = f"initial.state.{name}"
+            detail = f"= {value!r} rad is out of range; it must be {allowed} degrees"
+        else:
+            key = "initial.pitch_deg"
+            detail = f"= {pitch!r} is out of range; it must be {allowed}"
+        raise CaseFileError(root.path, key, detail)
 
 
 def _events(root: _Reader) -> tuple[tuple[ev.Event, ...], tuple[str, ...]]:
@@ -503,9 +633,8 @@ def _montecarlo(root: _Reader, system: System) -> MonteCarloSettings | None:
     if table is None:
         return None
     table.only(("n", "seed", "sampling", "divergence_deg", "dispersions"))
-    n, seed = table.integer("n", required=True), table.integer("seed", required=True)
-    _in_range(table, "n", n, n >= 1, ">= 1")
-    _in_range(table, "seed", seed, seed >= 0, ">= 0")
+    n = table.integer("n", required=True, low=1, high=MAX_SAMPLES)
+    seed = table.integer("seed", required=True, low=0)
     sampling = table.string("sampling", _SAMPLINGS, "random")
     divergence = table.number("divergence_deg", 60.0)
     _in_range(table, "divergence_deg", divergence, 0 < divergence < 90, "in (0, 90)")
@@ -538,6 +667,64 @@ def _montecarlo(root: _Reader, system: System) -> MonteCarloSettings | None:
     return MonteCarloSettings(n, seed, sampling, divergence, dispersions)
 
 
+def _read(file: Path) -> bytes:
+    """The file's bytes: a regular file of at most MAX_FILE_BYTES, read without blocking.
+
+    A FIFO, a terminal or a device such as /dev/zero is refused before it is read (a FIFO
+    before it is even opened, which would wait for a writer), and so is a file too large.
+    """
+
+    def cannot(reason: object) -> CaseFileError:
+        return CaseFileError(file, None, f"cannot read the case file: {reason}")
+
+    def check(info: os.stat_result) -> None:
+        if stat.S_ISDIR(info.st_mode):
+            raise cannot("it is a directory")
+        if not stat.S_ISREG(info.st_mode):
+            raise cannot("it is not a regular file (a pipe, socket or device)")
+        if info.st_size > MAX_FILE_BYTES:
+            raise cannot(f"it has {info.st_size} bytes, more than a case file's {MAX_FILE_BYTES}")
+
+    try:
+        check(os.stat(file))
+        # O_NONBLOCK: should the path become a FIFO between the check and the open, the
+        # open returns at once instead of waiting for a writer; fstat then refuses it.
+        fd = os.open(file, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
+        with os.fdopen(fd, "rb") as handle:
+            check(os.fstat(handle.fileno()))
+            data = handle.read(MAX_FILE_BYTES + 1)
+    except CaseFileError:
+        raise
+    except OSError as exc:
+        raise cannot(exc.strerror or exc) from None
+    except ValueError as exc:  # a path with a NUL byte
+        raise cannot(exc) from None
+    if len(data) > MAX_FILE_BYTES:  # it grew after the check
+        raise cannot(f"it has more than a case file's {MAX_FILE_BYTES} bytes")
+    return data
+
+
+def _parse(file: Path, data: bytes) -> dict[str, Any]:
+    """The TOML of a case file's bytes; every way it can fail is a CaseFileError."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise CaseFileError(file, None, f"is not UTF-8 text: {exc}") from None
+    try:
+        tables: dict[str, Any] = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseFileError(file, None, f"is not valid TOML: {exc}") from None
+    except RecursionError:  # the parser recurses into nested arrays and inline tables
+        detail = "nests arrays or inline tables too deeply to read (a case needs 3 levels)"
+        raise CaseFileError(file, None, detail) from None
+    except ValueError as exc:  # int() refuses more than sys.get_int_max_str_digits() digits
+        if "digits" not in str(exc):
+            raise CaseFileError(file, None, f"is not valid TOML: {exc}") from None
+        limit = getattr(sys, "get_int_max_str_digits", lambda: 4300)()
+        raise CaseFileError(file, None, f"has an integer of more than {limit} digits") from None
+    return tables
+
+
 def load_case(path: str | Path) -> Case:
     """Read a case file (TOML) and build its system, initial state and settings.
 
@@ -566,16 +753,7 @@ def load_case(path: str | Path) -> Case:
     0.038
     """
     file = Path(path)
-    try:
-        text = file.read_bytes().decode("utf-8")
-    except OSError as exc:
-        raise CaseFileError(file, None, f"cannot read the case file: {exc.strerror}") from None
-    except UnicodeDecodeError as exc:
-        raise CaseFileError(file, None, f"is not UTF-8 text: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseFileError(file, None, f"is not valid TOML: {exc}") from None
+    data = _parse(file, _read(file))
     root = _Reader(file, "", data)
     root.only(("title", "system", "aero", "initial", "integration", "events", "montecarlo"))
     title = data.get("title", file.stem)
@@ -584,6 +762,7 @@ def load_case(path: str | Path) -> Case:
     system = _system(root)
     pitch, y0 = _initial(root, system)
     integration = _integration(root)
+    _check_guard(root, pitch, y0, integration.euler_guard_deg)
     events, labels = _events(root)
     return Case(
         path=file,
