@@ -2,20 +2,35 @@
 
 from __future__ import annotations
 
+import contextlib
+import copy
 import importlib.util
+import io
 import json
+import math
 import os
 import re
 import subprocess
 import sys
+import tempfile
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
 from matplotlib import image
 
 from parastab.__main__ import main
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:
+    import tomli as tomllib
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -383,3 +398,226 @@ def test_running_out_of_memory_is_a_failed_analysis(
     assert code == 1
     assert_one_line(err)
     assert "out of memory" in err
+
+
+# --- a fuzz of malformed case files against the exit-code contract ----------------------
+#
+# Each example is a small valid case (one of the examples, with a short span and a tiny
+# Monte Carlo table) with one to three mistakes: a value replaced by junk (wrong types,
+# huge, negative, NaN and infinite numbers, strings, arrays and tables nested deep), a
+# key deleted or added where it does not belong, a table replaced, or the file's text
+# emptied, cut short or mixed with binary junk. Whatever the mistake, `parastab` must
+# exit 0, 1 or 2, print no traceback, and say what is wrong in one line.
+# PARASTAB_FUZZ_EXAMPLES scales the run (default 50, a few seconds).
+
+FUZZ_EXAMPLES = int(os.environ.get("PARASTAB_FUZZ_EXAMPLES", "50"))
+
+
+@dataclass(frozen=True)
+class Raw:
+    """TOML text written as it is: dates, times, hex integers, odd spellings."""
+
+    text: str
+
+
+@dataclass(frozen=True)
+class Deep:
+    """An array (or an inline table) nested ``depth`` deep, built only when written."""
+
+    depth: int
+    table: bool
+
+
+def toml_string(text: str) -> str:
+    # TOML basic strings take \uXXXX escapes for every control character and DEL.
+    escaped = "".join(c if c.isprintable() and c not in '"\\' else f"\\U{ord(c):08x}" for c in text)
+    return f'"{escaped}"'
+
+
+def toml_value(value: object) -> str:
+    if isinstance(value, Raw):
+        return value.text
+    if isinstance(value, Deep):
+        if value.table:
+            return "{a = " * value.depth + "1" + "}" * value.depth
+        return "[" * value.depth + "]" * value.depth
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        return {math.inf: "inf", -math.inf: "-inf"}.get(value, repr(value))
+    if isinstance(value, str):
+        return toml_string(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    assert isinstance(value, dict), value
+    return "{" + ", ".join(f"{toml_string(k)} = {toml_value(v)}" for k, v in value.items()) + "}"
+
+
+def toml_document(tables: dict[str, object]) -> str:
+    lines = []
+    for key, value in tables.items():
+        if isinstance(value, dict):
+            lines.append(f"[{toml_string(key)}]")
+            lines.extend(f"{toml_string(k)} = {toml_value(v)}" for k, v in value.items())
+        else:
+            lines.insert(0, f"{toml_string(key)} = {toml_value(value)}")
+    return "\n".join(lines) + "\n"
+
+
+def fuzz_bases() -> list[dict[str, Any]]:
+    """The examples, each with a short span and a small [montecarlo] table."""
+    bases = []
+    for name in ("paper_sample.toml", "tabulated.toml", "physical_units.toml"):
+        case = tomllib.loads((EXAMPLES / name).read_text())
+        case["integration"].update(t_end=2.0, max_steps=2000)
+        case["integration"].pop("n_output", None)
+        case["montecarlo"] = {
+            "n": 2,
+            "seed": 1,
+            "sampling": "random",
+            "divergence_deg": 60.0,
+            "dispersions": {"initial_pitch_deg": {"dist": "uniform", "low": 0.0, "high": 5.0}},
+        }
+        bases.append(case)
+    return bases
+
+
+def get(tree: dict[str, Any], path: tuple[str, ...]) -> Any:
+    for key in path:
+        tree = tree[key]
+    return tree
+
+
+def paths(tree: dict[str, Any], prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
+    found = []
+    for key, value in tree.items():
+        found.append((*prefix, key))
+        if isinstance(value, dict):
+            found += paths(value, (*prefix, key))
+    return found
+
+
+BASES = fuzz_bases()
+KEYS = sorted({path[-1] for base in BASES for path in paths(base)})
+HUGE_INTS = [2**31, 2**53 + 1, 2**63, 2**64, 10**19, 10**308, 10**309, -(10**400), 10**4000]
+EDGE_FLOATS = [0.0, -0.0, 1e-308, 5e-324, -5e-324, 1e308, -1e308, 1.7976931348623157e308]
+RAW = [
+    "1979-05-27T07:32:00Z",
+    "1979-05-27",
+    "07:32:00",
+    "0xff",
+    "0o777",
+    "0b101",
+    "+inf",
+    "-nan",
+    "1_000",
+    '"""two\nlines"""',
+    "'literal'",
+    "[]",
+    "{}",
+    "[1, 'a', 2.0]",
+    "1" * 5000,  # more digits than int() takes
+]
+
+junk_scalars = st.one_of(
+    st.integers(-20, 300),
+    st.sampled_from(HUGE_INTS),
+    st.floats(),
+    st.sampled_from(EDGE_FLOATS),
+    st.booleans(),
+    st.text(max_size=12),
+    st.sampled_from(["1.0", "nan", "paper", "consistent", "normal", "table", "sobol", ""]),
+    st.sampled_from(RAW).map(Raw),
+    st.builds(Deep, st.integers(1, 3000), st.booleans()),
+)
+junk = st.recursive(
+    junk_scalars,
+    lambda inner: (
+        st.lists(inner, max_size=4)
+        | st.dictionaries(st.sampled_from(KEYS) | st.text(max_size=6), inner, max_size=3)
+    ),
+    max_leaves=8,
+)
+
+
+@st.composite
+def malformed_case(draw: st.DrawFn) -> bytes:
+    """A case file's bytes with one to three mistakes."""
+    tree = copy.deepcopy(draw(st.sampled_from(BASES)))
+    for _ in range(draw(st.sampled_from([1, 1, 1, 2, 3]))):
+        every = paths(tree) or [("title",)]
+        leaves = [p for p in every if not isinstance(get(tree, p), dict)] or every
+        # Mostly a value, sometimes a table; leaves last-first, as shrinking goes to 0.
+        where = draw(st.sampled_from(leaves[::-1]) | st.sampled_from(every))
+        parent = tree
+        for key in where[:-1]:
+            parent = parent[key]
+        kind = draw(st.sampled_from(["number", "number", "replace", "replace", "delete", "add"]))
+        value = parent.get(where[-1])
+        number = isinstance(value, float) or (type(value) is int and abs(value) < 2**53)
+        if kind == "number" and number:
+            # A number where a number goes, but scaled, negated, zero, tiny, huge or NaN:
+            # what passes the types and reaches the library's checks and the analysis.
+            scale = float(f"1e{draw(st.integers(-320, 320) | st.integers(-3, 3))}")
+            parent[where[-1]] = draw(
+                st.sampled_from([value * scale, -value * scale])
+                | st.sampled_from([0, -1, 1, 2, math.nan, math.inf, -math.inf, *EDGE_FLOATS])
+                | st.integers(-20, 300)
+                | st.sampled_from(HUGE_INTS)
+                | st.floats()
+            )
+        elif kind in ("replace", "number"):
+            parent[where[-1]] = draw(junk)
+        elif kind == "delete":
+            parent.pop(where[-1], None)
+        else:
+            target = parent[where[-1]] if isinstance(parent.get(where[-1]), dict) else parent
+            target[draw(st.sampled_from(KEYS) | st.text(min_size=1, max_size=8))] = draw(junk)
+    text = toml_document(tree).encode()
+    damage = draw(st.sampled_from(["none"] * 12 + ["empty", "cut", "binary", "prefix"]))
+    if damage == "empty":
+        return b""
+    if damage == "cut":
+        return text[: draw(st.integers(0, len(text)))]
+    if damage == "binary":
+        return draw(st.binary(max_size=200))
+    if damage == "prefix":
+        return draw(st.binary(min_size=1, max_size=20)) + text
+    return text
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck))
+@given(data=malformed_case(), command=st.sampled_from(["analyze", "simulate", "montecarlo"]))
+def test_fuzz_malformed_case_files_keep_the_exit_code_contract(data: bytes, command: str) -> None:
+    with tempfile.TemporaryDirectory() as folder:
+        case = Path(folder) / "case.toml"
+        case.write_bytes(data)
+        args = [command, str(case)]
+        if command == "simulate":
+            args += ["--out", str(Path(folder) / "out.csv")]
+        elif command == "montecarlo":
+            args += ["--out", str(Path(folder) / "out.csv"), "--no-progress", "--threads", "1"]
+        out, err = io.StringIO(), io.StringIO()
+        with (
+            contextlib.redirect_stdout(out),
+            contextlib.redirect_stderr(err),
+            warnings.catch_warnings(record=True) as caught,
+        ):
+            warnings.simplefilter("always")
+            code = main(args)
+    stderr = err.getvalue()
+    event(f"exit {code}")
+    assert code in (0, 1, 2), (code, stderr)
+    assert "Traceback" not in stderr, stderr
+    if code == 0:
+        assert stderr == "", stderr
+    else:
+        # One line: "parastab: error: ...", naming the file when the file is to blame.
+        assert stderr.count("\n") == 1 and stderr.startswith("parastab: error: "), stderr
+        if code == 2:
+            assert stderr.startswith(f"parastab: error: {case}: "), stderr
+            assert not caught, [str(w.message) for w in caught]
