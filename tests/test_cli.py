@@ -234,6 +234,21 @@ def test_simulate_output_formats(tmp_path: Path) -> None:
         assert not parquet.exists()
 
 
+def test_an_output_that_cannot_be_placed_is_a_usage_error_before_the_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    case = str(EXAMPLES / "paper_sample.toml")
+    (tmp_path / "folder.csv").mkdir()
+    for out, phrase in [
+        (tmp_path / "missing" / "x.csv", "does not exist"),
+        (tmp_path / "folder.csv", "is a directory"),
+    ]:
+        code, stdout, err = run_main(capsys, "simulate", case, "--out", str(out))
+        assert code == 2 and stdout == "", err  # nothing was run
+        assert_one_line(err)
+        assert f"--out {out}: " in err and phrase in err
+
+
 def test_a_failed_integration_exits_1(tmp_path: Path) -> None:
     text = (EXAMPLES / "paper_sample.toml").read_text()
     case = tmp_path / "short.toml"

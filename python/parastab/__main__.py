@@ -50,6 +50,12 @@ def _table_path(path: Path, allowed: Sequence[str]) -> Path:
             f"use one of {', '.join(allowed)}"
         )
     _need(f"writing {path.name}", TABLE_FORMATS[suffix], "pip install pyarrow")
+    # Checked before the run, which may be long, rather than when it is over.
+    if path.is_dir():
+        raise UsageError(f"--out {path}: is a directory; give a file name")
+    folder = path.parent
+    if not folder.is_dir():
+        raise UsageError(f"--out {path}: the directory {folder} does not exist")
     return path
 
 
