@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import copy
 import importlib.util
@@ -300,6 +301,8 @@ def run_main(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, 
         code = main(list(args))
     except SystemExit as exc:  # argparse's own usage errors
         code = exc.code if isinstance(exc.code, int) else 2
+    except KeyboardInterrupt:  # would stop pytest itself
+        pytest.fail("KeyboardInterrupt escaped main()")
     out, err = capsys.readouterr()
     return code, out, err
 
@@ -426,6 +429,8 @@ def test_running_out_of_memory_is_a_failed_analysis(
 # PARASTAB_FUZZ_EXAMPLES scales the run (default 50, a few seconds).
 
 FUZZ_EXAMPLES = int(os.environ.get("PARASTAB_FUZZ_EXAMPLES", "50"))
+#: The exit codes seen, for a report of a long run (call the test from a script).
+FUZZ_OUTCOMES: collections.Counter[int] = collections.Counter()
 
 
 @dataclass(frozen=True)
@@ -626,6 +631,7 @@ def test_fuzz_malformed_case_files_keep_the_exit_code_contract(data: bytes, comm
             code = main(args)
     stderr = err.getvalue()
     event(f"exit {code}")
+    FUZZ_OUTCOMES[code] += 1
     assert code in (0, 1, 2), (code, stderr)
     assert "Traceback" not in stderr, stderr
     if code == 0:
