@@ -482,3 +482,12 @@ def test_messages_are_one_line_and_short(tmp_path: Path) -> None:
     assert "\n" not in str(error) and "\a" not in str(error) and "r1g\\nx\\x07" in str(error)
     error = load_error(tmp_path, edited("r1g = 0.05", f'r1g = "{"x" * 100_000}"'))
     assert error.key == "system.ratios.r1g" and len(str(error)) < 200
+
+
+@pytest.mark.parametrize("bounds", ["low = 0.0, high = 95.0", "low = -90.0, high = 3.0"])
+def test_a_uniform_initial_pitch_must_stay_a_pitch(tmp_path: Path, bounds: str) -> None:
+    text = (ROOT / "examples" / "montecarlo.toml").read_text()
+    error = load_error(tmp_path, edited("low = 0.0, high = 12.0", bounds, text))
+    assert error.key is not None
+    assert error.key.startswith("montecarlo.dispersions.initial_pitch_deg.")
+    assert "(-90, 90)" in error.detail

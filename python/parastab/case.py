@@ -662,6 +662,11 @@ def _montecarlo(root: _Reader, system: System) -> MonteCarloSettings | None:
         first, second = spec.number(a, required=True), spec.number(b, required=True)
         make = dist.Normal if law == "normal" else dist.Uniform
         dispersions[name] = spec.build(partial(make, first, second))
+        if name == "initial_pitch_deg" and law == "uniform":
+            # Every sample of this law is a pitch, which must be in (-90, 90): a file
+            # whose bounds are not would fail sample by sample, mid-study.
+            for bound, value in ((a, first), (b, second)):
+                _in_range(spec, bound, value, -90 < value < 90, "in (-90, 90), a pitch")
     if not dispersions:
         raise tables.error(None, "needs at least one dispersed input")
     return MonteCarloSettings(n, seed, sampling, divergence, dispersions)
