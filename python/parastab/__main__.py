@@ -112,6 +112,9 @@ def _simulate(args: argparse.Namespace) -> int:
 
     res = case.simulate()
     _header(case)
+    if res.t.size == 0:  # failed before its first output: nothing to report or write
+        print(f"parastab: error: the integration failed: {res.message}", file=sys.stderr)
+        return 1
     t0, t1 = case.integration.t_span
     print(f"integrated t* from {t0:g} to {res.t[-1]:.6g} (asked for {t1:g}): {res.message}")
     steps = f"{res.naccept} steps, {res.nreject} rejected, {res.nfev} evaluations"

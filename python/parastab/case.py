@@ -29,7 +29,7 @@ from . import dist
 from . import events as ev
 from ._errors import ParameterError
 from .aero import AeroModel, Linear, Polynomial, Table
-from .model import STATE_NAMES, constraint_residual, pitched_state
+from .model import STATE_NAMES, constraint_residual, pitched_state, rhs
 from .montecarlo import INITIAL_CONDITIONS, MonteCarloResult, Sampling, monte_carlo
 from .simulate import SimulationResult, simulate
 from .system import System
@@ -604,6 +604,26 @@ def _check_guard(root: _Reader, pitch: float, y: NDArray[np.float64], guard: flo
         raise CaseFileError(root.path, key, detail)
 
 
+def _check_finite_motion(root: _Reader, system: System, y: NDArray[np.float64]) -> None:
+    """The model must evaluate to finite numbers at the initial state.
+
+    Extreme values the system's own checks let through (a diameter of 5e-324, say) can
+    give derived quantities that overflow, and then a right-hand side of NaN: the file's
+    mistake, named here rather than as an integration that fails at t = 0.
+    """
+    with np.errstate(all="ignore"):
+        derivative = rhs(system, y)
+    bad = [STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(derivative))]
+    if bad:
+        shown = ", ".join(bad[:4]) + (", ..." if len(bad) > 4 else "")
+        raise CaseFileError(
+            root.path,
+            f"system.{system.kind}",
+            f"the model is not finite at the initial state (d/dt of {shown}); "
+            "some value of the system is too large or too small",
+        )
+
+
 def _events(root: _Reader) -> tuple[tuple[ev.Event, ...], tuple[str, ...]]:
     table = root.sub("events") or _Reader(root.path, "events", {})
     table.only(("divergence_deg", "riser_slack", "ground_altitude", "angle_deg"))
@@ -768,6 +788,7 @@ def load_case(path: str | Path) -> Case:
     pitch, y0 = _initial(root, system)
     integration = _integration(root)
     _check_guard(root, pitch, y0, integration.euler_guard_deg)
+    _check_finite_motion(root, system, y0)
     events, labels = _events(root)
     return Case(
         path=file,
