@@ -61,6 +61,11 @@ class Linear:
         return {"kind": self.kind, "cn_alpha": self.cn_alpha, "ct": self.ct}
 
 
+def _short(values: tuple[float, ...]) -> str:
+    text = repr(list(values))
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def _coefficients(name: str, values: ArrayLike) -> tuple[float, ...]:
     seq = np.atleast_1d(np.asarray(values, dtype=object))
     if seq.ndim != 1 or seq.size == 0:
@@ -171,7 +176,27 @@ class Table:
         object.__setattr__(self, "alpha", alpha)
         object.__setattr__(self, "cn", cn)
         object.__setattr__(self, "ct", ct)
-        object.__setattr__(self, "_cn_alpha0", float(self.splines()[0](0.0, 1)))
+        for label, values in (("cn", cn), ("ct", ct)):
+            try:
+                with np.errstate(all="ignore"):
+                    spline = self._spline(label)
+                ok = bool(np.all(np.isfinite(spline.c)))
+            except ValueError:  # scipy: the slopes are not finite
+                ok = False
+            if not ok:
+                raise ParameterError(
+                    f"{label} = {_short(values)} is out of range: the table's spline is not "
+                    "finite in double precision; the values and their slopes between nodes "
+                    "must stay well inside the range of a float"
+                )
+        with np.errstate(all="ignore"):
+            slope = float(self._spline("cn")(0.0, 1))
+        if not math.isfinite(slope):
+            raise ParameterError(
+                f"alpha[1] = {alpha[1]!r} is out of range: the table's slope C_Na at alpha = 0 "
+                f"is {slope!r}, not finite; the first interval is too short for its values"
+            )
+        object.__setattr__(self, "_cn_alpha0", slope)
 
     @property
     def reaches_pi(self) -> bool:
@@ -181,13 +206,16 @@ class Table:
 
     def splines(self) -> tuple[Any, Any]:
         """The scipy ``CubicSpline`` objects (C_N, C_T) that define this table."""
+        return self._spline("cn"), self._spline("ct")
+
+    def _spline(self, which: str) -> Any:
         from scipy.interpolate import CubicSpline
 
-        end_n: tuple[int, float] = (2, 0.0)
+        if which == "cn":
+            end_n: tuple[int, float] = (2, 0.0)
+            return CubicSpline(self.alpha, self.cn, bc_type=cast(Any, ((2, 0.0), end_n)))
         end_t: tuple[int, float] = (1, 0.0) if self.reaches_pi else (2, 0.0)
-        cn = CubicSpline(self.alpha, self.cn, bc_type=cast(Any, ((2, 0.0), end_n)))
-        ct = CubicSpline(self.alpha, self.ct, bc_type=cast(Any, ((1, 0.0), end_t)))
-        return cn, ct
+        return CubicSpline(self.alpha, self.ct, bc_type=cast(Any, ((1, 0.0), end_t)))
 
     @property
     def alpha_array(self) -> NDArray[np.float64]:

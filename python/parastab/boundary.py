@@ -9,13 +9,39 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
-from ._errors import ParameterError, check_finite
+from ._errors import ParameterError, check_finite, check_int, check_positive, check_real_array
 from .linear import lambda_p, linear_analysis
+from .model import _system
 from .system import System
 
 __all__ = ["lambda_p_map", "stability_boundary"]
 
 _AERO_SYMBOLS = ("CNa1", "CT1", "CNa3", "CT3")
+
+
+#: The most grid points of :func:`stability_boundary`.
+MAX_GRID = 10_000_000
+
+
+def _check_name(label: str, name: object) -> str:
+    if not isinstance(name, str):
+        raise ParameterError(f"{label} = {name!r} is out of range; it must be a parameter's name")
+    return name
+
+
+def _pair(label: str, value: object) -> tuple[float, float]:
+    """A (lo, hi) pair of finite reals."""
+    items: list[Any] = [] if isinstance(value, (str, bytes)) else list(_iterable(value))
+    if len(items) != 2:
+        raise ParameterError(f"{label} = {value!r} is out of range; it must be a pair (lo, hi)")
+    return check_finite(f"{label}[0]", items[0]), check_finite(f"{label}[1]", items[1])
+
+
+def _iterable(value: object) -> Sequence[Any]:
+    try:
+        return tuple(value)  # type: ignore[arg-type]
+    except TypeError:
+        return ()
 
 
 def _check_names(system: System, names: Sequence[str]) -> None:
@@ -81,11 +107,13 @@ def stability_boundary(
     >>> ps.stability_boundary(ps.paper_sample(), "CNa1", (0.05, 2.0))  # doctest: +SKIP
     array([0.287..., 1.13...])
     """
-    lo, hi = check_finite("bounds[0]", bounds[0]), check_finite("bounds[1]", bounds[1])
+    system = _system(system)
+    _check_name("name", name)
+    lo, hi = _pair("bounds", bounds)
     if not hi > lo:
         raise ParameterError(f"bounds = {bounds!r} is out of range; it must have hi > lo")
-    if isinstance(n_grid, bool) or not isinstance(n_grid, int) or n_grid < 3:
-        raise ParameterError(f"n_grid = {n_grid!r} is out of range; it must be an int >= 3")
+    n_grid = check_int("n_grid", n_grid, minimum=3, maximum=MAX_GRID)
+    xtol = check_positive("xtol", xtol)
     evaluate = _evaluator(system, [name])
     grid = np.linspace(lo, hi, n_grid)
     values = evaluate(**{name: grid})
@@ -115,9 +143,18 @@ def lambda_p_map(
     x, y : (name, values)
         Parameters of the system's entry point or CNa1, CT1, CNa3, CT3, and their values.
     """
-    (xn, xv), (yn, yv) = x, y
+    system = _system(system)
+    axes = []
+    for label, axis in (("x", x), ("y", y)):
+        if isinstance(axis, (str, bytes)) or not hasattr(axis, "__len__") or len(axis) != 2:
+            raise ParameterError(
+                f"{label} = {axis!r} is out of range; it must be a pair (name, values)"
+            )
+        axis_name, values = axis
+        axes.append((_check_name(f"{label}[0]", axis_name), values))
+    (xn, xv), (yn, yv) = axes
     if xn == yn:
         raise ParameterError(f"x and y must be different parameters, both are {xn!r}")
-    xs = np.asarray(xv, dtype=np.float64).reshape(1, -1)
-    ys = np.asarray(yv, dtype=np.float64).reshape(-1, 1)
+    xs = check_real_array(f"x[1] ({xn})", xv).reshape(1, -1)
+    ys = check_real_array(f"y[1] ({yn})", yv).reshape(-1, 1)
     return _evaluator(system, [xn, yn])(**{xn: xs, yn: ys})

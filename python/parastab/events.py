@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ._errors import ParameterError, check_positive
+from ._errors import ParameterError, check_bool, check_positive
 from .model import STATE_NAMES
 
 __all__ = ["Event", "angle", "divergence", "ground", "riser_slack"]
@@ -53,23 +53,27 @@ def _degrees(name: str, degrees: float, upper: float) -> float:
 
 def divergence(degrees: float = 60.0, *, terminal: bool = True) -> Event:
     """Any body's |θj|, or the payload's total angle from the vertical, reaches ``degrees``."""
-    return Event("divergence", _degrees("degrees", degrees, 90.0), -1, bool(terminal), 1)
+    return Event(
+        "divergence", _degrees("degrees", degrees, 90.0), -1, check_bool("terminal", terminal), 1
+    )
 
 
 def angle(state: str, degrees: float, *, terminal: bool = True) -> Event:
     """|y[state]| reaches ``degrees``; ``state`` is an angle's name, e.g. "th3" or "phi1"."""
-    if state not in _STATES[12:21]:
+    if not isinstance(state, str) or state not in _STATES[12:21]:
         raise ParameterError(
             f"state = {state!r} is out of range; it must be one of {_STATES[12:21]}"
         )
-    return Event("angle", _degrees("degrees", degrees, 360.0), _STATES.index(state), terminal, 1)
+    limit = _degrees("degrees", degrees, 360.0)
+    return Event("angle", limit, _STATES.index(state), check_bool("terminal", terminal), 1)
 
 
 def riser_slack(*, terminal: bool = False) -> Event:
     """The riser force falls through zero: the rigid riser would be pushing (model.md §7)."""
-    return Event("riser_slack", 0.0, -1, bool(terminal), -1)
+    return Event("riser_slack", 0.0, -1, check_bool("terminal", terminal), -1)
 
 
 def ground(altitude: float, *, terminal: bool = True) -> Event:
     """The payload CG reaches the ground, ``altitude`` (units of L) below the start."""
-    return Event("ground", check_positive("altitude", altitude), -1, bool(terminal), 1)
+    altitude = check_positive("altitude", altitude)
+    return Event("ground", altitude, -1, check_bool("terminal", terminal), 1)

@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -12,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core, _sample
-from ._errors import ParameterError
+from ._errors import ParameterError, SimulationError, check_int, check_real_array
 from .model import _state, _system
 from .system import I1Convention, System
 
@@ -48,10 +49,7 @@ def _readonly(a: Any) -> Any:
 
 
 def _x0(x0: ArrayLike) -> list[float]:
-    try:
-        arr = np.asarray(x0, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ParameterError("x0 must be an array of 7 real numbers") from None
+    arr = check_real_array("x0", x0)
     if arr.shape != (len(LINEAR_STATE_NAMES),):
         raise ParameterError(
             f"x0 has shape {arr.shape}; it must have shape (7,), ordered as LINEAR_STATE_NAMES"
@@ -60,10 +58,24 @@ def _x0(x0: ArrayLike) -> list[float]:
 
 
 def _times(t: ArrayLike) -> list[float]:
-    arr = np.atleast_1d(np.asarray(t, dtype=np.float64))
+    arr = np.atleast_1d(check_real_array("t", t))
     if arr.ndim != 1 or not np.all(np.isfinite(arr)):
         raise ParameterError("t must be a 1-D array of finite times")
     return [float(v) for v in arr]
+
+
+def _finite_response(x: Any, t: list[float], x0: list[float]) -> FloatArray:
+    """``x`` (7, len(t)), or a ParameterError if it overflowed double precision."""
+    out: FloatArray = np.asarray(x)
+    bad = np.argwhere(~np.isfinite(out))
+    if bad.size:
+        i, j = (int(v) for v in bad[0])
+        raise ParameterError(
+            f"the linear response at t[{j}] = {t[j]!r} from x0 = {x0!r} is "
+            f"{float(out[i, j])!r} in {LINEAR_STATE_NAMES[i]}, past double precision; "
+            "t or x0 is out of range: use a shorter time or a smaller initial state"
+        )
+    return out
 
 
 class ModeTerm(NamedTuple):
@@ -78,7 +90,7 @@ class ModeTerm(NamedTuple):
     B: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class GeneralSolution:
     """x(t*) = Σ_k c_k v_k e^{λ_k t*} for one initial state (Eq. 35).
 
@@ -96,15 +108,36 @@ class GeneralSolution:
     amplitudes: ComplexArray
     x0: FloatArray
     _terms: tuple[tuple[ModeTerm, ...], ...]
-    _core: Any
+    _analysis: LinearAnalysis
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Rebuilt from the analysis (which pickles) and the initial state.
+        return (_general_solution, (self._analysis, self.x0.tolist()))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, GeneralSolution):
+            return NotImplemented
+        return (
+            self._analysis == other._analysis
+            and np.array_equal(self.x0, other.x0)
+            and np.array_equal(self.roots, other.roots)
+            and np.array_equal(self.amplitudes, other.amplitudes)
+            and self._terms == other._terms
+        )
+
+    __hash__ = None  # type: ignore[assignment]
 
     def terms(self, state: str | int) -> list[ModeTerm]:
         """The Eq. 35 terms of ``state`` (a name of LINEAR_STATE_NAMES or an index): one
         per complex pair (its +Im root) and one per real root, in the order of ``roots``."""
         if isinstance(state, str) and state in LINEAR_STATE_NAMES:
             index = LINEAR_STATE_NAMES.index(state)
-        elif isinstance(state, int) and not isinstance(state, bool) and 0 <= state < 7:
-            index = state
+        elif (
+            isinstance(state, numbers.Integral)
+            and not isinstance(state, (bool, np.bool_))
+            and 0 <= int(state) < 7
+        ):
+            index = int(state)
         else:
             raise ParameterError(
                 f"state = {state!r} is out of range; it must be one of {LINEAR_STATE_NAMES} "
@@ -114,7 +147,8 @@ class GeneralSolution:
 
     def evaluate(self, t: ArrayLike) -> FloatArray:
         """The modal response at times ``t``, shape (7, len(t))."""
-        return self._core.evaluate(self.x0.tolist(), _times(t))  # type: ignore[no-any-return]
+        times, x0 = _times(t), self.x0.tolist()
+        return _finite_response(self._analysis._core.evaluate(x0, times), times, x0)
 
     __call__ = evaluate
 
@@ -128,7 +162,16 @@ class LinearAnalysis:
     real part), ``lambda_p``, ``state_matrix`` (7×7), ``axial_root`` (−G15, Eq. 30).
     """
 
-    __slots__ = ("G", "_core", "axial_root", "lambda_p", "polynomial", "roots", "state_matrix")
+    __slots__ = (
+        "G",
+        "_core",
+        "_system",
+        "axial_root",
+        "lambda_p",
+        "polynomial",
+        "roots",
+        "state_matrix",
+    )
 
     G: FloatArray
     polynomial: FloatArray
@@ -137,8 +180,9 @@ class LinearAnalysis:
     state_matrix: FloatArray
     axial_root: float
 
-    def __init__(self, core: Any) -> None:
+    def __init__(self, core: Any, system: System) -> None:
         self._core = core
+        self._system = system
         self.G = _readonly(core.g)
         self.polynomial = _readonly(core.polynomial)
         self.roots = _readonly(core.roots)
@@ -175,16 +219,40 @@ class LinearAnalysis:
             amplitudes=_readonly(amplitudes),
             x0=_readonly(np.array(x)),
             _terms=tuple(tuple(ModeTerm(*term) for term in state) for state in terms),
-            _core=self._core,
+            _analysis=self,
         )
 
     def response(self, t: ArrayLike, x0: ArrayLike) -> FloatArray:
         """The linear response from ``x0`` at times ``t``, shape (7, len(t)), by the matrix
         exponential (so it holds for defective matrices too)."""
-        return self._core.response(_times(t), _x0(x0))  # type: ignore[no-any-return]
+        times, x = _times(t), _x0(x0)
+        return _finite_response(self._core.response(times, x), times, x)
+
+    @property
+    def system(self) -> System:
+        """The system analysed."""
+        return self._system
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # The analysis is a deterministic function of the system, which pickles.
+        return (linear_analysis, (self._system,))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, LinearAnalysis):
+            return NotImplemented
+        return self._system == other._system and all(
+            np.array_equal(getattr(self, k), getattr(other, k))
+            for k in ("G", "polynomial", "roots", "lambda_p", "state_matrix", "axial_root")
+        )
+
+    __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
         return f"LinearAnalysis(lambda_p={self.lambda_p:+.6g}, roots={np.round(self.roots, 6)})"
+
+
+def _general_solution(analysis: LinearAnalysis, x0: list[float]) -> GeneralSolution:
+    return analysis.general_solution(x0)
 
 
 def linear_analysis(system: System) -> LinearAnalysis:
@@ -192,7 +260,23 @@ def linear_analysis(system: System) -> LinearAnalysis:
 
     Uses the slopes C_Nα and the values C_T at α = 0 of the system's coefficient models.
     """
-    return LinearAnalysis(_core.linear_analysis(_system(system)._core))
+    system = _system(system)
+    if system.inputs.get("equilibrium", True) is False:
+        raise ParameterError(
+            "system was built with equilibrium = False: steady vertical descent is not an "
+            "equilibrium of it, so the linear analysis about it does not apply"
+        )
+    try:
+        core = _core.linear_analysis(system._core)
+    except SimulationError as exc:
+        # Finite inputs whose G coefficients or polynomial leave double precision's range:
+        # the inputs are out of range for the analysis, not a failure of it.
+        symbols = ", ".join(f"{k} = {v!r}" for k, v in system.symbols.items())
+        raise ParameterError(
+            f"system is out of range for the linear analysis ({symbols}, Fr = {system.Fr!r}): "
+            f"{exc}; its coefficients are too large or too small for double precision"
+        ) from None
+    return LinearAnalysis(core, system)
 
 
 def jacobian(system: System, y: ArrayLike) -> FloatArray:
@@ -222,10 +306,7 @@ def _sweep_columns(arrays: dict[str, ArrayLike]) -> tuple[list[FloatArray], bool
     }
     values[froude_key] = np.asarray(_sample.PAPER_SAMPLE_FR)  # replaced below when given
     for name, value in arrays.items():
-        try:
-            arr = np.asarray(value, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ParameterError(f"{name} must be an array of real numbers") from None
+        arr = check_real_array(name, value)
         bad = np.flatnonzero(~np.isfinite(arr))
         if bad.size:
             index = [int(i) for i in np.unravel_index(bad[0], arr.shape)]
@@ -329,11 +410,8 @@ def polynomial_roots(coefficients: ArrayLike, *, n_threads: int | None = None) -
         precision (coefficients spread over hundreds of orders of magnitude, so that p
         overflows near its roots), naming the polynomial.
     """
-    try:
-        # No copy of an array that is already float64 and contiguous.
-        a = np.atleast_1d(np.asarray(coefficients, dtype=np.float64))
-    except (TypeError, ValueError):
-        raise ParameterError("coefficients must be a real array of shape (..., 8)") from None
+    # No copy of an array that is already float64 and contiguous.
+    a = np.atleast_1d(check_real_array("coefficients", coefficients))
     if a.shape[-1] != 8:
         raise ParameterError(f"coefficients has shape {a.shape}; it must be (..., 8)")
     shape = a.shape[:-1]
@@ -353,12 +431,4 @@ def _check_convention(value: object) -> str:
 def _threads(n_threads: object) -> int | None:
     if n_threads is None:
         return None
-    if (
-        isinstance(n_threads, bool)
-        or not isinstance(n_threads, int)
-        or not 1 <= n_threads <= MAX_THREADS
-    ):
-        raise ParameterError(
-            f"n_threads = {n_threads!r} is out of range; it must be an int in [1, {MAX_THREADS}]"
-        )
-    return n_threads
+    return check_int("n_threads", n_threads, minimum=1, maximum=MAX_THREADS)

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._errors import ParameterError, check_finite
+from ._errors import ParameterError, check_finite, check_real_array
 from .system import System
 
 __all__ = [
@@ -31,10 +31,7 @@ STATE_NAMES: tuple[str, ...] = tuple(_core.STATE_NAMES)
 
 
 def _state(y: ArrayLike, name: str = "y") -> NDArray[np.float64]:
-    try:
-        arr = np.ascontiguousarray(y, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be an array of 24 real numbers") from None
+    arr = check_real_array(name, y, contiguous=True, what="an array of 24 real numbers")
     if arr.shape != (len(STATE_NAMES),):
         raise ParameterError(
             f"{name} has shape {arr.shape}; it must have shape (24,), ordered as STATE_NAMES"

@@ -11,7 +11,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._errors import ParameterError, check_finite
+from ._errors import (
+    ParameterError,
+    check_bool,
+    check_finite,
+    check_int,
+    check_positive,
+    check_real,
+    check_real_array,
+)
 from .events import Event
 from .model import _state, _system
 from .system import System
@@ -79,6 +87,31 @@ def _span(t_span: object) -> tuple[float, float]:
     return t0, t1
 
 
+def _tolerances(rtol: object, atol: object) -> tuple[float, float]:
+    """rtol and atol, both finite and > 0.
+
+    atol = 0 is rejected: a state that passes through zero (every angle and lateral
+    velocity of a pitched run does) then has no error allowance at all, and the step size
+    collapses (the Fig. 9 run fails at t* = 9e-6).
+    """
+    r = check_positive("rtol", rtol)
+    a = check_finite("atol", atol)
+    if not a > 0.0:
+        raise ParameterError(
+            f"atol = {a!r} is out of range; it must be > 0 (states that pass through zero "
+            "need an absolute tolerance)"
+        )
+    return r, a
+
+
+def _max_step(max_step: object) -> float:
+    """max_step: > 0, inf for no limit."""
+    h = check_real("max_step", max_step)
+    if not h > 0.0:  # NaN too
+        raise ParameterError(f"max_step = {h!r} is out of range; it must be > 0 (inf: no limit)")
+    return h
+
+
 def simulate(
     system: System,
     t_span: tuple[float, float],
@@ -107,7 +140,8 @@ def simulate(
     y0 : array_like, shape (24,)
         Initial state, e.g. ``parastab.pitched_state(system, 5.0)``.
     rtol, atol : float
-        Relative (> 0) and absolute (>= 0) tolerances.
+        Relative and absolute tolerances, both finite and > 0 (atol = 0 leaves states
+        that pass through zero without an error allowance, so it is rejected).
     t_eval : array_like, optional
         Strictly increasing output times within ``t_span``; default: every step.
     dense_output : bool
@@ -118,7 +152,8 @@ def simulate(
         ``terminal`` (bool) and ``direction`` attributes, which are called back with the
         GIL held and so cost more.
     max_step, first_step, max_steps
-        Step limits: largest step, first step (default automatic), most steps.
+        Step limits: largest step (> 0, inf for none), first step (> 0, default
+        automatic), most steps (an int in [1, sys.maxsize]).
     euler_guard_deg : float, default 89
         The run stops with status 1 when any |θj| reaches it, before the Euler angles'
         singularity at 90°.
@@ -135,12 +170,18 @@ def simulate(
     core = _system(system)._core
     t0, t1 = _span(t_span)
     y = _state(y0, "y0")
+    rtol, atol = _tolerances(rtol, atol)
+    dense_output = check_bool("dense_output", dense_output)
+    max_step = _max_step(max_step)
+    first_step = None if first_step is None else check_positive("first_step", first_step)
     times = None
     if t_eval is not None:
-        arr = np.asarray(t_eval, dtype=np.float64)
+        arr = check_real_array("t_eval", t_eval)
         if arr.ndim != 1:
             raise ParameterError(f"t_eval has shape {arr.shape}; it must be 1-D")
         times = arr.tolist()
+    if not isinstance(events, Sequence) or isinstance(events, str):
+        raise ParameterError(f"events = {events!r} must be a sequence of events")
     builtin: list[int] = []
     custom: list[int] = []
     for i, e in enumerate(events):
@@ -152,8 +193,7 @@ def simulate(
             raise ParameterError(
                 f"events[{i}] = {e!r} is neither a parastab.events.Event nor a callable"
             )
-    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
-        raise ParameterError(f"max_steps = {max_steps!r} is out of range; it must be an int >= 1")
+    max_steps = check_int("max_steps", max_steps, minimum=1)
     out: dict[str, Any] = _core.simulate(
         core,
         t0,
@@ -182,8 +222,5 @@ def _callable_event(function: object) -> tuple[object, bool, int]:
     """solve_ivp's convention: optional ``terminal`` and ``direction`` attributes."""
     terminal = getattr(function, "terminal", False)
     direction = getattr(function, "direction", 0.0)
-    try:
-        sign = int(np.sign(float(direction)))
-    except (TypeError, ValueError):
-        raise ParameterError(f"event direction = {direction!r} must be a real number") from None
+    sign = int(np.sign(check_finite("event direction", direction)))
     return function, bool(terminal), sign

@@ -6,12 +6,13 @@ The conversions and range checks run in the Rust core (``parastab-core``'s ``par
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from types import MappingProxyType
 from typing import Any, Literal
 
 from . import _core, _sample
-from ._errors import ParameterError, check_finite
+from ._errors import ParameterError, check_bool, check_finite, check_real
 from .aero import AeroModel, Linear, Polynomial, Table, aero_from_dict, as_model
 
 __all__ = ["I1Convention", "System", "paper_sample"]
@@ -45,13 +46,20 @@ STANDARD_GRAVITY = 9.80665
 
 
 def _as_float(name: str, value: object) -> float:
-    # Only the conversion: finiteness and ranges are checked once, in the Rust core.
-    if isinstance(value, bool):
-        raise ParameterError(f"{name} must be a real number, got {value!r}")
-    try:
-        return float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+    # Only the conversion (no bools, no complex): finiteness and ranges are checked once,
+    # in the Rust core.
+    return check_real(name, value)
+
+
+def _check_derived(values: Mapping[str, float], origin: str) -> None:
+    """A system that is accepted evaluates to finite numbers: reject one whose derived
+    values overflow (or underflow into a division by zero), naming the value."""
+    for key, value in values.items():
+        if not math.isfinite(value):
+            raise ParameterError(
+                f"the {origin} value {key} = {value!r} is not finite; the inputs are finite "
+                "but too large or too small for double precision"
+            )
 
 
 def _with_linear_terms(
@@ -159,6 +167,8 @@ class System:
             check_equilibrium,
         )
         derived = core.derived()
+        _check_derived(dimensionless, "dimensionless")
+        _check_derived(derived, "derived")
         self = object.__new__(cls)
         values = {
             "kind": kind,
@@ -350,6 +360,7 @@ class System:
         ``equilibrium=False``: then CT0 is free, steady descent is no longer an equilibrium
         and the linear analysis does not apply (free fall, studies of other trims).
         """
+        equilibrium = check_bool("equilibrium", equilibrium)
         chute = _with_linear_terms("parachute", aero_parachute, CNa1, CT1)
         payload = _with_linear_terms("payload", aero_payload, CNa3, CT3)
         given = {"k1": k1, "i1": i1, "k3": k3, "i3": i3, "r1": r1, "r2": r2, "r3": r3}
@@ -365,7 +376,7 @@ class System:
         if not equilibrium:
             inputs["equilibrium"] = False
         return cls._build(
-            "dimensionless", inputs, d, chute, payload, "consistent", None, bool(equilibrium)
+            "dimensionless", inputs, d, chute, payload, "consistent", None, equilibrium
         )
 
     # --- derived values -------------------------------------------------------------
@@ -407,16 +418,30 @@ class System:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> System:
         """Rebuild a system from :meth:`to_dict`'s output."""
+        if not isinstance(data, Mapping):
+            raise ParameterError(
+                f"data = {data!r} is out of range; it must be a mapping with 'kind' and "
+                "'inputs', as System.to_dict() returns"
+            )
         kind = data.get("kind")
         if kind not in _ENTRY:
             raise ParameterError(
                 f"kind = {kind!r} is out of range; it must be one of {sorted(_ENTRY)}"
             )
-        inputs = dict(data.get("inputs", {}))
+        given = data.get("inputs", {})
+        if not isinstance(given, Mapping):
+            raise ParameterError(
+                f"data['inputs'] = {given!r} is out of range; it must be a mapping of the "
+                f"keyword arguments of System.from_{kind}"
+            )
+        inputs = dict(given)
         for key in ("aero_parachute", "aero_payload"):
             if isinstance(inputs.get(key), Mapping):
                 inputs[key] = aero_from_dict(inputs[key])
-        return _ENTRY[kind](**inputs)
+        try:
+            return _ENTRY[kind](**inputs)
+        except TypeError as exc:
+            raise ParameterError(f"data['inputs'] does not fit System.from_{kind}: {exc}") from None
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (System.from_dict, (self.to_dict(),))
