@@ -156,10 +156,11 @@ def check_real_array(
     except (TypeError, ValueError, OverflowError):
         raise ParameterError(f"{name} must be {what}") from None
     kind = arr.dtype.kind
-    if kind in "iu" and not isinstance(value, np.ndarray):
-        # numpy turns True into 1 beside ints: look at the Python objects themselves.
-        kind = "O"
-        arr = np.asarray(value, dtype=object)
+    if kind in "iuf" and not isinstance(value, np.ndarray):
+        # numpy turns True into 1 beside numbers: look at the Python objects themselves.
+        objects = np.asarray(value, dtype=object)
+        if any(isinstance(v, (bool, np.bool_)) for v in objects.flat):
+            kind, arr = "O", objects
     if kind == "O":
         # Mixed Python objects: check them one by one, so that a bool or complex is named.
         for index in np.ndindex(arr.shape):

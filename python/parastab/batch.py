@@ -10,9 +10,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._errors import ParameterError, check_finite
+from ._errors import ParameterError, check_bool, check_finite, check_int, check_real_array
 from .linear import _threads
-from .simulate import _span
+from .simulate import _span, _tolerances
 from .system import System
 
 if TYPE_CHECKING:
@@ -39,6 +39,28 @@ class BatchResult(NamedTuple):
     summary: pd.DataFrame
     t: NDArray[np.float64]
     y: NDArray[np.float64]
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, BatchResult):
+            return NotImplemented
+        return (
+            _same_frame(self.summary, other.summary)
+            and np.array_equal(self.t, other.t)
+            and self.y.shape == other.y.shape
+            and bool(np.array_equal(self.y, other.y, equal_nan=True))
+        )
+
+    def __ne__(self, other: object) -> bool:
+        equal = self.__eq__(other)
+        return equal if equal is NotImplemented else not equal
+
+    def __hash__(self) -> int:
+        raise TypeError("unhashable type: 'BatchResult' (it holds arrays)")
+
+
+def _same_frame(a: pd.DataFrame, b: pd.DataFrame) -> bool:
+    """Same columns, dtypes and values (NaN equal to NaN)."""
+    return bool(a.equals(b)) and list(a.columns) == list(b.columns)
 
 
 @overload
@@ -117,7 +139,7 @@ def simulate_batch(
     y0 : array_like, shape (24,) or (n, 24)
         One initial state for every run, or one per run.
     rtol, atol, max_steps
-        Integrator settings, as in :func:`parastab.simulate`.
+        Integrator settings, as in :func:`parastab.simulate` (rtol and atol > 0).
     divergence_deg : float, default 60
         A run whose payload pitch |θ3| reaches this has diverged, and stops there.
     euler_guard_deg : float, default 89
@@ -152,14 +174,19 @@ def simulate_batch(
     """
     import pandas as pd
 
-    chosen: list[System] = [systems] if isinstance(systems, System) else list(systems)
+    try:
+        chosen: list[System] = [systems] if isinstance(systems, System) else list(systems)
+    except TypeError:
+        raise ParameterError(
+            f"systems is a {type(systems).__name__}; it must be a parastab.System or a "
+            "sequence of them"
+        ) from None
     for i, s in enumerate(chosen):
         if not isinstance(s, System):
             raise ParameterError(f"systems[{i}] is a {type(s).__name__}, not a parastab.System")
-    try:
-        states = np.array(y0, dtype=np.float64, ndmin=2)
-    except (TypeError, ValueError):
-        raise ParameterError("y0 must be an array of shape (24,) or (n, 24)") from None
+    states = np.array(
+        check_real_array("y0", y0, what="an array of shape (24,) or (n, 24)"), ndmin=2
+    )
     if states.ndim != 2 or states.shape[1] != 24:
         raise ParameterError(f"y0 has shape {np.shape(y0)}; it must be (24,) or (n, 24)")
     n = states.shape[0] if len(chosen) == 1 else len(chosen)
@@ -172,12 +199,9 @@ def simulate_batch(
     if bad.size:
         i, k = (int(v) for v in bad[0])
         raise ParameterError(f"y0[{i}, {k}] = {float(states[i, k])!r} is not finite")
-    if not float(rtol) > 0 or not math.isfinite(float(rtol)):
-        raise ParameterError(f"rtol = {rtol!r} is out of range; it must be finite and > 0")
-    if not float(atol) >= 0 or not math.isfinite(float(atol)):
-        raise ParameterError(f"atol = {atol!r} is out of range; it must be finite and >= 0")
-    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
-        raise ParameterError(f"max_steps = {max_steps!r} is out of range; it must be an int >= 1")
+    rtol, atol = _tolerances(rtol, atol)
+    max_steps = check_int("max_steps", max_steps, minimum=1)
+    simd = check_bool("simd", simd)
     divergence = check_finite("divergence_deg", divergence_deg)
     guard = check_finite("euler_guard_deg", euler_guard_deg)
     if not 0 < divergence < 90 or not 0 < guard < 90:

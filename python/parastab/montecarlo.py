@@ -19,11 +19,12 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import stats
 from scipy.stats import qmc
 
-from ._errors import ParameterError
-from .batch import BatchResult, _times, simulate_batch
+from ._errors import ParameterError, check_bool, check_finite, check_int
+from .batch import BatchResult, _same_frame, _times, simulate_batch
 from .dist import Distribution
+from .linear import _threads
 from .model import pitched_state
-from .simulate import _span
+from .simulate import _span, _tolerances
 from .system import System
 
 if TYPE_CHECKING:
@@ -40,9 +41,26 @@ _AERO_SYMBOLS = ("CNa1", "CT1", "CNa3", "CT3")
 
 Sampling = Literal["random", "lhs", "sobol"]
 
+#: The most samples a study may have: beyond it the summary alone (about 150 bytes a
+#: sample) would not fit in memory, and drawing the samples would take minutes.
+MAX_SAMPLES = 10_000_000
+
+#: The most trajectory values (samples × 24 × len(t_eval)) a study may keep: 8 GB.
+MAX_TRAJECTORY_VALUES = 1_000_000_000
+
+#: |initial_pitch_deg| must stay below the Euler guard of the runs (simulate_batch's 89°).
+_EULER_GUARD_DEG = 89.0
+
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float, float]:
-    """(p, lo, hi): the proportion and its Wilson score interval."""
+    """(p, lo, hi): the proportion and its Wilson score interval.
+
+    ``successes`` and ``n`` are ints with 0 <= successes <= n, ``confidence`` is in (0, 1).
+    With n = 0 every value is NaN.
+    """
+    n = check_int("n", n, minimum=0)
+    successes = check_int("successes", successes, minimum=0, maximum=n)
+    confidence = _confidence(confidence)
     if n <= 0:
         return (math.nan, math.nan, math.nan)
     z = float(stats.norm.ppf(0.5 + confidence / 2))
@@ -53,7 +71,14 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     return (p, max(0.0, centre - half), min(1.0, centre + half))
 
 
-@dataclass(frozen=True)
+def _confidence(confidence: object) -> float:
+    c = check_finite("confidence", confidence)
+    if not 0.0 < c < 1.0:
+        raise ParameterError(f"confidence = {c!r} is out of range; it must be in (0, 1)")
+    return c
+
+
+@dataclass(frozen=True, eq=False)
 class MonteCarloResult:
     """The outcome of :func:`monte_carlo`.
 
@@ -71,6 +96,8 @@ class MonteCarloResult:
     trajectories : ndarray or None
         Shape (len(summary), 24, len(t)): each finished sample's states at ``t``, NaN after
         it stopped; None unless ``t_eval`` was given.
+
+    Results pickle and compare by value.
     """
 
     summary: pd.DataFrame
@@ -80,8 +107,30 @@ class MonteCarloResult:
     t: NDArray[np.float64] | None = None
     trajectories: NDArray[np.float64] | None = None
 
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, MonteCarloResult):
+            return NotImplemented
+
+        def same(a: NDArray[np.float64] | None, b: NDArray[np.float64] | None) -> bool:
+            if a is None or b is None:
+                return a is b
+            return a.shape == b.shape and bool(np.array_equal(a, b, equal_nan=True))
+
+        return (
+            _same_frame(self.summary, other.summary)
+            and (self.seed, self.sampling, self.interrupted)
+            == (other.seed, other.sampling, other.interrupted)
+            and same(self.t, other.t)
+            and same(self.trajectories, other.trajectories)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
     def probability_of_divergence(self, confidence: float = 0.95) -> tuple[float, float, float]:
         """(p, lo, hi): the fraction of samples that diverged, with its Wilson interval."""
+        confidence = _confidence(confidence)
+        if len(self.summary) == 0:
+            return (math.nan, math.nan, math.nan)
         diverged = int(self.summary["diverged"].sum())
         return wilson_interval(diverged, len(self.summary), confidence)
 
@@ -219,7 +268,7 @@ def monte_carlo(
     system : System
         The nominal system.
     n : int
-        Number of samples.
+        Number of samples, in [1, MAX_SAMPLES] (10⁷).
     dispersions : mapping of name to distribution
         Any input of the system's entry point (paper symbols for ``paper_sample`` and
         ``from_ratios``), the aerodynamic symbols CNa1, CT1, CNa3, CT3, and
@@ -229,7 +278,7 @@ def monte_carlo(
         The study's seed. Results are identical for any ``n_threads``, ``chunk_size`` or
         backend.
     t_span, divergence_deg, rtol, atol
-        As in :func:`parastab.simulate_batch`.
+        As in :func:`parastab.simulate_batch` (rtol and atol > 0).
     sampling : {"random", "lhs", "sobol"}
         Independent draws, a Latin hypercube, or a scrambled Sobol sequence.
     initial_pitch_deg : float
@@ -254,7 +303,8 @@ def monte_carlo(
         Run four samples at a time in SIMD lanes (see :func:`parastab.simulate_batch`).
     t_eval : array_like, optional
         Keep every sample's trajectory at these times (``result.trajectories``). Memory
-        then grows with n; without it, only the summary rows are kept.
+        then grows with n (at most MAX_TRAJECTORY_VALUES = 10⁹ values in all); without
+        it, only the summary rows are kept.
 
     Returns
     -------
@@ -267,16 +317,41 @@ def monte_carlo(
 
     if not isinstance(system, System):
         raise ParameterError(f"system must be a parastab.System, got {type(system).__name__}")
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ParameterError(f"n = {n!r} is out of range; it must be an int >= 1")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ParameterError(f"seed = {seed!r} is out of range; it must be an int >= 0")
+    n = check_int("n", n, minimum=1, maximum=MAX_SAMPLES)
+    seed = check_int("seed", seed, minimum=0)
+    if sampling not in ("random", "lhs", "sobol"):
+        raise ParameterError(
+            f"sampling = {sampling!r} is out of range; it must be 'random', 'lhs' or 'sobol'"
+        )
+    rtol, atol = _tolerances(rtol, atol)
+    divergence_deg = check_finite("divergence_deg", divergence_deg)
+    initial_pitch_deg = check_finite("initial_pitch_deg", initial_pitch_deg)
+    if not abs(initial_pitch_deg) < _EULER_GUARD_DEG:
+        raise ParameterError(
+            f"initial_pitch_deg = {initial_pitch_deg!r} is out of range; it must be in "
+            f"(-{_EULER_GUARD_DEG:g}, {_EULER_GUARD_DEG:g}), inside the Euler guard"
+        )
+    n_threads = _threads(n_threads)
+    progress = check_bool("progress", progress)
+    simd = check_bool("simd", simd)
     if backend not in ("local", "dask"):
         raise ParameterError(f"backend = {backend!r} is out of range; it must be 'local' or 'dask'")
     if client is not None and backend != "dask":
         raise ParameterError("client is only used with backend='dask'")
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
-        raise ParameterError(f"chunk_size = {chunk_size!r} is out of range; it must be >= 1")
+    chunk_size = check_int("chunk_size", chunk_size, minimum=1)
+    if not isinstance(dispersions, Mapping):
+        raise ParameterError(
+            f"dispersions = {dispersions!r} is out of range; it must be a mapping of names "
+            "to parastab.dist distributions"
+        )
+    if t_eval is not None:
+        count = np.size(t_eval)
+        if n * 24 * count > MAX_TRAJECTORY_VALUES:
+            raise ParameterError(
+                f"n = {n} samples on len(t_eval) = {count} times is out of range; the "
+                f"trajectories (n * 24 * len(t_eval)) must hold at most "
+                f"{MAX_TRAJECTORY_VALUES:.0e} values"
+            )
     if backend == "dask" and n_threads is None:
         n_threads = 1
     allowed = {
@@ -298,6 +373,15 @@ def monte_carlo(
         name: np.asarray(dispersions[name].ppf(units[:, j]), dtype=np.float64)
         for j, name in enumerate(names)
     }
+    pitches = columns.get("initial_pitch_deg")
+    if pitches is not None:
+        bad = np.flatnonzero(~(np.abs(pitches) < _EULER_GUARD_DEG))
+        if bad.size:
+            k = int(bad[0])
+            raise ParameterError(
+                f"sample {k}: initial_pitch_deg = {float(pitches[k])!r} is out of range; it "
+                f"must be in (-{_EULER_GUARD_DEG:g}, {_EULER_GUARD_DEG:g}), inside the Euler guard"
+            )
     span = _span(t_span)
     settings = _Settings(
         t_span=span,

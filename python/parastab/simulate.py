@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -11,6 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._dense import DenseSolution
 from ._errors import (
     ParameterError,
     check_bool,
@@ -29,7 +31,7 @@ __all__ = ["SimulationResult", "simulate"]
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SimulationResult:
     """What :func:`simulate` returns: scipy ``solve_ivp``'s fields plus the riser force.
 
@@ -47,8 +49,10 @@ class SimulationResult:
         Right-hand-side evaluations, accepted and rejected steps.
     t_events, y_events : list of ndarray
         Per event, the times (k,) and states (k, 24) of its crossings.
-    sol : callable or None
+    sol : DenseSolution or None
         The dense output, ``sol(t) -> (24, len(t))``, when ``dense_output=True``.
+
+    Results pickle (the dense output too) and compare by value.
     riser_force : ndarray, shape (n,)
         The riser force f at ``t``; negative means the rigid riser pushes.
     constraint_residual : ndarray, shape (n,)
@@ -70,10 +74,38 @@ class SimulationResult:
     njev: int = field(default=0)
     nlu: int = field(default=0)
 
+    def __post_init__(self) -> None:
+        # The extension's dense output does not pickle; its wrapper does.
+        if self.sol is not None and not isinstance(self.sol, DenseSolution):
+            object.__setattr__(self, "sol", DenseSolution(self.sol))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SimulationResult):
+            return NotImplemented
+        return _same_result(self, other)
+
+    __hash__ = None  # type: ignore[assignment]
+
     @property
     def success(self) -> bool:
         """True unless the integration failed (status −1)."""
         return self.status >= 0
+
+
+def _same_value(a: object, b: object) -> bool:
+    """Equality for the fields of results: arrays element by element (NaN equal to NaN),
+    lists and tuples item by item, anything else by ``==``."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        x, y = np.asarray(a), np.asarray(b)
+        nan_ok = x.dtype.kind in "fc" and y.dtype.kind in "fc"
+        return x.shape == y.shape and bool(np.array_equal(x, y, equal_nan=nan_ok))
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same_value(x, y) for x, y in zip(a, b, strict=True))
+    return bool(a == b)
+
+
+def _same_result(a: SimulationResult, b: SimulationResult) -> bool:
+    return all(_same_value(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a))
 
 
 def _span(t_span: object) -> tuple[float, float]:

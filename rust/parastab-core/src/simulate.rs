@@ -24,6 +24,21 @@ impl OdeProblem<N_STATES> for Trajectory<'_> {
     }
 }
 
+/// [`Trajectory`], counting its evaluations: a failed integration returns no [`Stats`],
+/// and its run still reports the work done.
+struct Counted<'a> {
+    inner: Trajectory<'a>,
+    calls: usize,
+}
+
+impl OdeProblem<N_STATES> for Counted<'_> {
+    #[inline]
+    fn rhs(&mut self, t: f64, y: &State<f64>, dy: &mut State<f64>) {
+        self.calls += 1;
+        self.inner.rhs(t, y, dy);
+    }
+}
+
 /// A built-in event. Angles are in radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum EventKind {
@@ -203,6 +218,21 @@ fn check_event(spec: &EventSpec) -> Result<(), ParamError> {
     Ok(())
 }
 
+/// The work of a failed integration, from its `calls` to the model and the `observed`
+/// states (t0 and every accepted step): DOPRI5 evaluates once at t0, once more for the
+/// initial step size when it chooses it, and six times per attempted step.
+fn failed_stats(calls: usize, observed: usize, options: &Options) -> Stats {
+    let hinit = usize::from(options.adaptive && options.first_step.is_none());
+    let n_steps = calls.saturating_sub(1 + hinit) / 6;
+    let n_accepted = observed.saturating_sub(1);
+    Stats {
+        nfev: calls,
+        n_steps,
+        n_accepted,
+        n_rejected: n_steps.saturating_sub(n_accepted),
+    }
+}
+
 /// Integrate the model from `y0` over `t_span`, locating `events`.
 ///
 /// The Euler guard is always on: a run whose pitch would reach the singularity stops with
@@ -282,14 +312,19 @@ pub fn simulate_with<'a>(
 
     let keep_steps = matches!(options.integrator.output, Output::Steps);
     let mut steps: Vec<(f64, State<f64>)> = Vec::new();
-    let mut problem = Trajectory { model: prepared };
+    let mut problem = Counted {
+        inner: Trajectory { model: prepared },
+        calls: 0,
+    };
+    let mut observed = 0usize;
     let result = solve_with_observer(
         &mut problem,
         t_span,
         *y0,
         &options.integrator,
         &mut integrator_events,
-        |_: &mut Trajectory<'_>, t: f64, y: &State<f64>| {
+        |_: &mut Counted<'_>, t: f64, y: &State<f64>| {
+            observed += 1;
             if keep_steps {
                 steps.push((t, *y));
             }
@@ -312,12 +347,13 @@ pub fn simulate_with<'a>(
         }
         Err(e) => {
             let (t, y) = steps.into_iter().unzip();
+            let stats = failed_stats(problem.calls, observed, &options.integrator);
             (
                 Outcome::Failed(e),
                 t,
                 y,
                 vec![Vec::new(); n_user],
-                Stats::default(),
+                stats,
                 None,
             )
         }
@@ -384,6 +420,21 @@ mod tests {
             "{:?}",
             r.events[0][0].0
         );
+    }
+
+    #[test]
+    fn a_failed_run_reports_its_work() {
+        let s = cubic();
+        let y0 = model::pitched_state(5f64.to_radians());
+        let mut options = SimOptions::default();
+        options.integrator.max_steps = 10;
+        let r = simulate(&s, (0.0, 800.0), &y0, &options, &[]).unwrap();
+        assert_eq!(r.outcome.status(), -1);
+        // t0, the initial step size and six per attempted step.
+        assert_eq!(r.stats.nfev, 2 + 6 * r.stats.n_steps, "{:?}", r.stats);
+        assert_eq!(r.stats.n_steps, 10);
+        assert_eq!(r.stats.n_accepted + r.stats.n_rejected, 10);
+        assert_eq!(r.t.len(), r.stats.n_accepted + 1);
     }
 
     #[test]

@@ -305,6 +305,12 @@ impl DenseOutput {
     fn t_span(&self) -> (f64, f64) {
         self.inner.t_span()
     }
+
+    /// The step nodes: t0, then the end of every step (the last clipped to t_end).
+    #[getter]
+    fn nodes(&self) -> Vec<f64> {
+        self.inner.nodes().collect()
+    }
 }
 
 fn event_spec(
