@@ -43,8 +43,9 @@ def test_summaries_match_single_runs() -> None:
         assert row.min_riser_force == np.min(one.riser_force)
         assert row.slack == (np.min(one.riser_force) < 0)
         assert row.nfev == one.nfev
-    # model.md §6 item 6: 5° holds, 10° diverges.
-    assert not df.diverged[1 - 1] and df.diverged[3]
+    # model.md §6 item 6: 5° holds, 10° diverges (rows 1 and 3: the 5° and 10° runs).
+    assert pitches[1] == 5.0 and pitches[3] == 10.0
+    assert not df.diverged[1] and df.diverged[3]
 
     # The SIMD lanes integrate the same ODE with the same controller; only the rounding of
     # sin, cos and atan2 differs (~1e-13 in f). At rtol 1e-8 over t* = 300 that moves the

@@ -224,10 +224,27 @@ def test_rust_spline_matches_scipy() -> None:
     )
     assert rust_ratio[np.argmin(grid)] == pytest.approx(cn(0.0, 1), rel=1e-12)
     assert isinstance(cn, CubicSpline)
-    # C_N is odd and C_T even about 0 and π: C_N''(0) = 0 and C_T'(0) = C_T'(π) = 0.
-    # scipy imposes them through a linear solve, so to rounding of the O(1) data.
-    for end in (cn(0.0, 2), ct(0.0, 1), cn(math.pi, 2), ct(math.pi, 1)):
-        assert abs(end) < 1e-13
+
+    # parastab's own contract (README, aero.Table): C_N is odd and C_T even about 0 and π,
+    # so the model's coefficients, as the Rust core evaluates them, have C_N'' = 0 and
+    # C_T' = 0 at both ends. On an end interval the spline is one cubic, so one-sided
+    # differences over three steps inside it give these derivatives exactly, to rounding.
+    def ends(model: ps.aero.Table, end: float, sign: float) -> tuple[float, float]:
+        h = 0.01
+        a = [end + sign * k * h for k in range(4)]
+        f_n, f_t, _ = map(np.asarray, ps._core.aero_eval(model.to_dict(), a))
+        second_n = (2 * f_n[0] - 5 * f_n[1] + 4 * f_n[2] - f_n[3]) / h**2
+        first_t = sign * (-11 * f_t[0] + 18 * f_t[1] - 9 * f_t[2] + 2 * f_t[3]) / (6 * h)
+        return float(second_n), float(first_t)
+
+    for end, sign in ((0.0, 1.0), (math.pi, -1.0)):
+        second_n, first_t = ends(table, end, sign)
+        assert abs(second_n) < 1e-9, (end, second_n)
+        assert abs(first_t) < 1e-9, (end, first_t)
+    # The same differences see a derivative that is not zero: C_N'(0), the table's slope.
+    f_n = np.asarray(ps._core.aero_eval(table.to_dict(), [0.0, 0.01, 0.02, 0.03])[0])
+    slope = (-11 * f_n[0] + 18 * f_n[1] - 9 * f_n[2] + 2 * f_n[3]) / 0.06
+    assert slope == pytest.approx(table.cn_alpha0, rel=1e-9) and abs(slope) > 1.0
     short = ps.aero.Table([0.0, 0.4, 1.0], [0.0, 0.4, 0.9], [1.0, 0.9, 0.5])
     held = ps._core.aero_eval(short.to_dict(), [2.0, 3.0])
     assert held[0] == [0.9, 0.9] and held[1] == [0.5, 0.5], "end values held past the table"

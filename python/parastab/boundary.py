@@ -103,9 +103,11 @@ def stability_boundary(
 
     Examples
     --------
+    The paper's sample is stable for C_Nα1 between these two values (Fig. 5):
+
     >>> import parastab as ps
-    >>> ps.stability_boundary(ps.paper_sample(), "CNa1", (0.05, 2.0))  # doctest: +SKIP
-    array([0.287..., 1.13...])
+    >>> ps.stability_boundary(ps.paper_sample(), "CNa1", (0.05, 2.0)).round(4)
+    array([0.2211, 1.1859])
     """
     system = _system(system)
     _check_name("name", name)

@@ -561,9 +561,9 @@ def load_case(path: str | Path) -> Case:
     Examples
     --------
     >>> import parastab as ps
-    >>> case = ps.load_case("examples/paper_sample.toml")  # doctest: +SKIP
-    >>> round(ps.linear_analysis(case.system).lambda_p, 3)  # doctest: +SKIP
-    0.038
+    >>> case = ps.load_case("examples/paper_sample.toml")
+    >>> f"{ps.linear_analysis(case.system).lambda_p:.3g}"
+    '-4.16e-05'
     """
     file = Path(path)
     try:
