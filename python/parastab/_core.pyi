@@ -59,6 +59,18 @@ class DenseOutput:
     def __call__(self, t: Sequence[float]) -> NDArray[np.float64]: ...
     @property
     def t_span(self) -> tuple[float, float]: ...
+    def to_parts(
+        self,
+    ) -> tuple[float, float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
+    @staticmethod
+    def from_parts(
+        system: CoreSystem,
+        t0: float,
+        t_end: float,
+        starts: NDArray[np.float64],
+        lengths: NDArray[np.float64],
+        coefficients: NDArray[np.float64],
+    ) -> DenseOutput: ...
 
 def simulate(
     system: CoreSystem,

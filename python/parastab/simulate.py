@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -11,7 +12,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._errors import ParameterError, check_finite
+from ._dense import DenseSolution
+from ._errors import (
+    ParameterError,
+    check_bool,
+    check_finite,
+    check_int,
+    check_positive,
+    check_real,
+    check_real_array,
+)
 from .events import Event
 from .model import _state, _system
 from .system import System
@@ -21,7 +31,7 @@ __all__ = ["SimulationResult", "simulate"]
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SimulationResult:
     """What :func:`simulate` returns: scipy ``solve_ivp``'s fields plus the riser force.
 
@@ -39,8 +49,10 @@ class SimulationResult:
         Right-hand-side evaluations, accepted and rejected steps.
     t_events, y_events : list of ndarray
         Per event, the times (k,) and states (k, 24) of its crossings.
-    sol : callable or None
+    sol : DenseSolution or None
         The dense output, ``sol(t) -> (24, len(t))``, when ``dense_output=True``.
+
+    Results pickle (the dense output too) and compare by value.
     riser_force : ndarray, shape (n,)
         The riser force f at ``t``; negative means the rigid riser pushes.
     constraint_residual : ndarray, shape (n,)
@@ -62,10 +74,33 @@ class SimulationResult:
     njev: int = field(default=0)
     nlu: int = field(default=0)
 
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SimulationResult):
+            return NotImplemented
+        return _same_result(self, other)
+
+    __hash__ = None  # type: ignore[assignment]
+
     @property
     def success(self) -> bool:
         """True unless the integration failed (status −1)."""
         return self.status >= 0
+
+
+def _same_value(a: object, b: object) -> bool:
+    """Equality for the fields of results: arrays element by element (NaN equal to NaN),
+    lists and tuples item by item, anything else by ``==``."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        x, y = np.asarray(a), np.asarray(b)
+        nan_ok = x.dtype.kind in "fc" and y.dtype.kind in "fc"
+        return x.shape == y.shape and bool(np.array_equal(x, y, equal_nan=nan_ok))
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same_value(x, y) for x, y in zip(a, b, strict=True))
+    return bool(a == b)
+
+
+def _same_result(a: SimulationResult, b: SimulationResult) -> bool:
+    return all(_same_value(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a))
 
 
 def _span(t_span: object) -> tuple[float, float]:
@@ -77,6 +112,31 @@ def _span(t_span: object) -> tuple[float, float]:
     if not t1 > t0:
         raise ParameterError(f"t_span = ({t0!r}, {t1!r}) is out of range; it must have tf > t0")
     return t0, t1
+
+
+def _tolerances(rtol: object, atol: object) -> tuple[float, float]:
+    """rtol and atol, both finite and > 0.
+
+    atol = 0 is rejected: a state that passes through zero (every angle and lateral
+    velocity of a pitched run does) then has no error allowance at all, and the step size
+    collapses (the Fig. 9 run fails at t* = 9e-6).
+    """
+    r = check_positive("rtol", rtol)
+    a = check_finite("atol", atol)
+    if not a > 0.0:
+        raise ParameterError(
+            f"atol = {a!r} is out of range; it must be > 0 (states that pass through zero "
+            "need an absolute tolerance)"
+        )
+    return r, a
+
+
+def _max_step(max_step: object) -> float:
+    """max_step: > 0, inf for no limit."""
+    h = check_real("max_step", max_step)
+    if not h > 0.0:  # NaN too
+        raise ParameterError(f"max_step = {h!r} is out of range; it must be > 0 (inf: no limit)")
+    return h
 
 
 def simulate(
@@ -107,7 +167,8 @@ def simulate(
     y0 : array_like, shape (24,)
         Initial state, e.g. ``parastab.pitched_state(system, 5.0)``.
     rtol, atol : float
-        Relative (> 0) and absolute (>= 0) tolerances.
+        Relative and absolute tolerances, both finite and > 0 (atol = 0 leaves states
+        that pass through zero without an error allowance, so it is rejected).
     t_eval : array_like, optional
         Strictly increasing output times within ``t_span``; default: every step.
     dense_output : bool
@@ -118,7 +179,8 @@ def simulate(
         ``terminal`` (bool) and ``direction`` attributes, which are called back with the
         GIL held and so cost more.
     max_step, first_step, max_steps
-        Step limits: largest step, first step (default automatic), most steps.
+        Step limits: largest step (> 0, inf for none), first step (> 0, default
+        automatic), most steps (an int in [1, sys.maxsize]).
     euler_guard_deg : float, default 89
         The run stops with status 1 when any |θj| reaches it, before the Euler angles'
         singularity at 90°.
@@ -132,15 +194,22 @@ def simulate(
     ParameterError
         For a bad input (non-finite y0, reversed span, rtol <= 0, ...).
     """
-    core = _system(system)._core
+    chosen = _system(system)
+    core = chosen._core
     t0, t1 = _span(t_span)
     y = _state(y0, "y0")
+    rtol, atol = _tolerances(rtol, atol)
+    dense_output = check_bool("dense_output", dense_output)
+    max_step = _max_step(max_step)
+    first_step = None if first_step is None else check_positive("first_step", first_step)
     times = None
     if t_eval is not None:
-        arr = np.asarray(t_eval, dtype=np.float64)
+        arr = check_real_array("t_eval", t_eval)
         if arr.ndim != 1:
             raise ParameterError(f"t_eval has shape {arr.shape}; it must be 1-D")
         times = arr.tolist()
+    if not isinstance(events, Sequence) or isinstance(events, str):
+        raise ParameterError(f"events = {events!r} must be a sequence of events")
     builtin: list[int] = []
     custom: list[int] = []
     for i, e in enumerate(events):
@@ -152,8 +221,7 @@ def simulate(
             raise ParameterError(
                 f"events[{i}] = {e!r} is neither a parastab.events.Event nor a callable"
             )
-    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
-        raise ParameterError(f"max_steps = {max_steps!r} is out of range; it must be an int >= 1")
+    max_steps = check_int("max_steps", max_steps, minimum=1)
     out: dict[str, Any] = _core.simulate(
         core,
         t0,
@@ -175,6 +243,8 @@ def simulate(
     for key in ("t_events", "y_events"):
         found = out[key]
         out[key] = [found[order.index(i)] for i in range(len(events))]
+    if out["sol"] is not None:
+        out["sol"] = DenseSolution(out["sol"], chosen)
     return SimulationResult(**out)
 
 
@@ -182,8 +252,5 @@ def _callable_event(function: object) -> tuple[object, bool, int]:
     """solve_ivp's convention: optional ``terminal`` and ``direction`` attributes."""
     terminal = getattr(function, "terminal", False)
     direction = getattr(function, "direction", 0.0)
-    try:
-        sign = int(np.sign(float(direction)))
-    except (TypeError, ValueError):
-        raise ParameterError(f"event direction = {direction!r} must be a real number") from None
+    sign = int(np.sign(check_finite("event direction", direction)))
     return function, bool(terminal), sign

@@ -486,6 +486,70 @@ impl<const N: usize> DenseSolution<N> {
         std::iter::once(self.t_start)
             .chain(self.steps.iter().map(|s| (s.t_old + s.h).min(self.t_end)))
     }
+
+    /// Everything it holds, as plain numbers to store: (t0, t_end) and per step its start,
+    /// its length and the five coefficient vectors of its quartic.
+    pub fn to_parts(&self) -> DenseParts<N> {
+        DenseParts {
+            t_span: (self.t_start, self.t_end),
+            steps: self.steps.iter().map(|s| (s.t_old, s.h, s.c)).collect(),
+        }
+    }
+
+    /// The solution [`DenseSolution::to_parts`] took apart, bit for bit.
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError`] unless every number is finite, t0 ≤ t_end, every step is longer than
+    /// zero and the steps start in increasing order from t0.
+    pub fn from_parts(parts: DenseParts<N>) -> Result<Self, ParamError> {
+        let (t_start, t_end) = parts.t_span;
+        let bad = |name: &str, value: f64, range: &str| {
+            Err(ParamError::OutOfRange {
+                name: name.to_owned(),
+                value,
+                range: range.to_owned(),
+            })
+        };
+        if !(t_start.is_finite() && t_end.is_finite() && t_start <= t_end) {
+            return bad("t_end", t_end, "finite and >= t0");
+        }
+        let mut previous = f64::NEG_INFINITY;
+        for (i, (t_old, h, c)) in parts.steps.iter().enumerate() {
+            if !(t_old.is_finite() && *t_old > previous && *t_old >= t_start) {
+                return bad(
+                    &format!("steps[{i}].t_old"),
+                    *t_old,
+                    "finite and increasing",
+                );
+            }
+            if !(h.is_finite() && *h > 0.0) {
+                return bad(&format!("steps[{i}].h"), *h, "finite and > 0");
+            }
+            if let Some(x) = c.iter().flat_map(|v| v.iter()).find(|x| !x.is_finite()) {
+                return bad(&format!("steps[{i}].c"), *x, "finite");
+            }
+            previous = *t_old;
+        }
+        Ok(Self {
+            steps: parts
+                .steps
+                .into_iter()
+                .map(|(t_old, h, c)| DenseStep { t_old, h, c })
+                .collect(),
+            t_start,
+            t_end,
+        })
+    }
+}
+
+/// A [`DenseSolution`] as plain numbers, from [`DenseSolution::to_parts`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DenseParts<const N: usize> {
+    /// (t0, t_end).
+    pub t_span: (f64, f64),
+    /// Per step: its start, its length and its quartic's coefficients c0..c4.
+    pub steps: Vec<(f64, f64, [SVector<f64, N>; 5])>,
 }
 
 /// What [`solve`] returns on success.

@@ -28,6 +28,25 @@ impl OdeProblem<N_STATES> for Trajectory<'_> {
     }
 }
 
+/// [`Trajectory`], counting its evaluations: a failed integration returns no [`Stats`],
+/// and its run still reports the work done.
+struct Counted<'a> {
+    inner: Trajectory<'a>,
+    calls: usize,
+}
+
+impl OdeProblem<N_STATES> for Counted<'_> {
+    #[inline]
+    fn rhs(&mut self, t: f64, y: &State<f64>, dy: &mut State<f64>) {
+        self.calls += 1;
+        self.inner.rhs(t, y, dy);
+    }
+
+    fn project(&mut self, t: f64, y: &mut State<f64>) {
+        self.inner.project(t, y);
+    }
+}
+
 /// A built-in event. Angles are in radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum EventKind {
@@ -163,6 +182,16 @@ pub struct ContinuousSolution {
 }
 
 impl ContinuousSolution {
+    /// `dense`, a simulation of `system`, projected as [`simulate`] projects it.
+    pub fn new(dense: DenseSolution<N_STATES>, system: System) -> Self {
+        Self { dense, system }
+    }
+
+    /// The interpolant before projection.
+    pub fn dense(&self) -> &DenseSolution<N_STATES> {
+        &self.dense
+    }
+
     /// The state at `t`, or `None` outside [t0, t_end] (see [`DenseSolution::eval`]).
     pub fn eval(&self, t: f64) -> Option<State<f64>> {
         let mut y = self.dense.eval(t)?;
@@ -227,6 +256,21 @@ fn check_event(spec: &EventSpec) -> Result<(), ParamError> {
         }
     }
     Ok(())
+}
+
+/// The work of a failed integration, from its `calls` to the model and the `observed`
+/// states (t0 and every accepted step): DOPRI5 evaluates once at t0, once more for the
+/// initial step size when it chooses it, and six times per attempted step.
+fn failed_stats(calls: usize, observed: usize, options: &Options) -> Stats {
+    let hinit = usize::from(options.adaptive && options.first_step.is_none());
+    let n_steps = calls.saturating_sub(1 + hinit) / 6;
+    let n_accepted = observed.saturating_sub(1);
+    Stats {
+        nfev: calls,
+        n_steps,
+        n_accepted,
+        n_rejected: n_steps.saturating_sub(n_accepted),
+    }
 }
 
 /// Integrate the model from `y0` over `t_span`, locating `events`.
@@ -308,14 +352,19 @@ pub fn simulate_with<'a>(
 
     let keep_steps = matches!(options.integrator.output, Output::Steps);
     let mut steps: Vec<(f64, State<f64>)> = Vec::new();
-    let mut problem = Trajectory { model: prepared };
+    let mut problem = Counted {
+        inner: Trajectory { model: prepared },
+        calls: 0,
+    };
+    let mut observed = 0usize;
     let result = solve_with_observer(
         &mut problem,
         t_span,
         *y0,
         &options.integrator,
         &mut integrator_events,
-        |_: &mut Trajectory<'_>, t: f64, y: &State<f64>| {
+        |_: &mut Counted<'_>, t: f64, y: &State<f64>| {
+            observed += 1;
             if keep_steps {
                 steps.push((t, *y));
             }
@@ -334,20 +383,20 @@ pub fn simulate_with<'a>(
                 },
             };
             let hits = sol.events;
-            let dense = sol.dense.map(|dense| ContinuousSolution {
-                dense,
-                system: system.clone(),
-            });
+            let dense = sol
+                .dense
+                .map(|dense| ContinuousSolution::new(dense, system.clone()));
             (outcome, sol.t, sol.y, hits, sol.stats, dense)
         }
         Err(e) => {
             let (t, y) = steps.into_iter().unzip();
+            let stats = failed_stats(problem.calls, observed, &options.integrator);
             (
                 Outcome::Failed(e),
                 t,
                 y,
                 vec![Vec::new(); n_user],
-                Stats::default(),
+                stats,
                 None,
             )
         }
@@ -465,6 +514,21 @@ mod tests {
         let r = simulate(&s, (0.0, 800.0), &y0, &options, &[]).unwrap();
         let worst = r.constraint_residual.iter().fold(0.0_f64, |a, &b| a.max(b));
         assert!(worst < 1e-14, "{worst:e}");
+    }
+
+    #[test]
+    fn a_failed_run_reports_its_work() {
+        let s = cubic();
+        let y0 = model::pitched_state(5f64.to_radians());
+        let mut options = SimOptions::default();
+        options.integrator.max_steps = 10;
+        let r = simulate(&s, (0.0, 800.0), &y0, &options, &[]).unwrap();
+        assert_eq!(r.outcome.status(), -1);
+        // t0, the initial step size and six per attempted step.
+        assert_eq!(r.stats.nfev, 2 + 6 * r.stats.n_steps, "{:?}", r.stats);
+        assert_eq!(r.stats.n_steps, 10);
+        assert_eq!(r.stats.n_accepted + r.stats.n_rejected, 10);
+        assert_eq!(r.t.len(), r.stats.n_accepted + 1);
     }
 
     #[test]

@@ -5,10 +5,13 @@
 
 use std::collections::HashMap;
 
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
+use numpy::ndarray::Array3;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray3};
 use std::sync::Mutex;
 
-use parastab_core::integrate::{Direction, Event, IntegrateError, Options, Output};
+use parastab_core::integrate::{
+    DenseParts, DenseSolution, Direction, Event, IntegrateError, Options, Output,
+};
 use parastab_core::model::{self, State, N_STATES, STATE_NAMES};
 use parastab_core::simulate::{self as sim, EventKind, EventSpec, Outcome, SimOptions};
 use parastab_core::{AeroModel, Dimensionless, Froude, I1Convention, Physical, Ratios, System};
@@ -305,6 +308,80 @@ impl DenseOutput {
     #[getter]
     fn t_span(&self) -> (f64, f64) {
         self.inner.t_span()
+    }
+
+    /// Everything it holds, to pickle: (t0, t_end, the steps' starts (k,), their lengths
+    /// (k,), their quartics' coefficients (k, 5, 24)).
+    #[allow(clippy::type_complexity)]
+    fn to_parts<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        f64,
+        f64,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray3<f64>>,
+    )> {
+        let parts = self.inner.dense().to_parts();
+        let (t0, t_end) = parts.t_span;
+        let starts = parts.steps.iter().map(|s| s.0).collect::<Vec<_>>();
+        let lengths = parts.steps.iter().map(|s| s.1).collect::<Vec<_>>();
+        let mut c = Array3::<f64>::zeros((parts.steps.len(), 5, N_STATES));
+        for (i, (_, _, coefficients)) in parts.steps.iter().enumerate() {
+            for (j, v) in coefficients.iter().enumerate() {
+                for k in 0..N_STATES {
+                    c[(i, j, k)] = v[k];
+                }
+            }
+        }
+        Ok((
+            t0,
+            t_end,
+            PyArray1::from_vec(py, starts),
+            PyArray1::from_vec(py, lengths),
+            c.into_pyarray(py),
+        ))
+    }
+
+    /// The dense output of a simulation of `system` that `to_parts` took apart.
+    #[staticmethod]
+    fn from_parts(
+        system: &CoreSystem,
+        t0: f64,
+        t_end: f64,
+        starts: PyReadonlyArray1<'_, f64>,
+        lengths: PyReadonlyArray1<'_, f64>,
+        coefficients: PyReadonlyArray3<'_, f64>,
+    ) -> PyResult<Self> {
+        let (starts, lengths, c) = (
+            starts.as_array(),
+            lengths.as_array(),
+            coefficients.as_array(),
+        );
+        let k = starts.len();
+        if lengths.len() != k || c.shape() != [k, 5, N_STATES] {
+            return Err(error::parameter_error(format!(
+                "the parts do not fit: {k} starts, {} lengths and coefficients of shape {:?}; \
+                 they must be (k,), (k,) and (k, 5, {N_STATES})",
+                lengths.len(),
+                c.shape()
+            )));
+        }
+        let steps = (0..k)
+            .map(|i| {
+                let quartic = std::array::from_fn(|j| State::from_fn(|s, _| c[(i, j, s)]));
+                (starts[i], lengths[i], quartic)
+            })
+            .collect();
+        let dense = DenseSolution::from_parts(DenseParts {
+            t_span: (t0, t_end),
+            steps,
+        })
+        .map_err(CoreError)?;
+        Ok(Self {
+            inner: sim::ContinuousSolution::new(dense, system.inner.clone()),
+        })
     }
 }
 
