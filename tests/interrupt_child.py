@@ -110,7 +110,28 @@ def lambda_p_sweep() -> dict[str, Any]:
     return {}
 
 
+def command_line() -> dict[str, Any]:
+    """``parastab simulate`` of the paper's case over t* = 10⁹: exit 130, one line."""
+    import contextlib
+    import io
+    import pathlib
+    import tempfile
+
+    from parastab.__main__ import main as cli
+
+    example = pathlib.Path(__file__).parents[1] / "examples" / "paper_sample.toml"
+    text = example.read_text().replace("t_end = 800.0", "t_end = 1e9\nmax_steps = 10_000_000")
+    with tempfile.TemporaryDirectory() as folder:
+        case = pathlib.Path(folder) / "long.toml"
+        case.write_text(text)
+        stderr = io.StringIO()
+        with contextlib.redirect_stderr(stderr):
+            code = cli(["simulate", str(case), "--out", str(pathlib.Path(folder) / "out.csv")])
+    return {"exit": code, "stderr": stderr.getvalue()}
+
+
 SCENARIOS: dict[str, tuple[Callable[[], dict[str, Any]], Any]] = {
+    "command_line": (command_line, _core.simulate),
     "simulate": (simulate, _core.simulate),
     "simulate_with_python_event": (simulate_with_python_event, _core.simulate),
     "simulate_batch": (simulate_batch, _core.simulate_batch),
@@ -129,6 +150,11 @@ def main() -> None:
         out = {"outcome": "KeyboardInterrupt"}
     end = time.perf_counter()
     out["latency"] = end - sent["t"] if "t" in sent else None
+    # Issue 13 item 3: a call after an interrupted one must not depend on what it left.
+    after = ps.monte_carlo(
+        FIG9, 1, {"CNa1": ps.dist.Normal(1.0, 0.1)}, seed=1, t_span=(0, 10), progress=False
+    )
+    out["next_call_rows"] = len(after.summary)
     print(json.dumps(out))
 
 

@@ -31,6 +31,8 @@ def interrupted(scenario: str) -> dict[str, Any]:
     assert done.returncode == 0, done.stderr
     out: dict[str, Any] = json.loads(done.stdout)
     assert out["latency"] is not None, "the signal was never sent"
+    # The same process then runs a small study as if nothing had happened.
+    assert out["next_call_rows"] == 1
     return out
 
 
@@ -60,3 +62,10 @@ def test_a_study_in_one_chunk_keeps_the_samples_finished_in_it() -> None:
     assert samples == sorted(set(samples))
     assert -2 not in out["status"]
     assert out["warnings"] == [f"interrupted: keeping the {len(samples)} samples finished"]
+
+
+def test_the_command_line_exits_130_with_one_line() -> None:
+    out = interrupted("command_line")
+    assert out["outcome"] == "returned" and out["exit"] == 130
+    lines = out["stderr"].splitlines()
+    assert len(lines) == 1 and "Traceback" not in out["stderr"], out["stderr"]

@@ -401,11 +401,18 @@ pub fn simulate_with<'a>(
             )
         }
     };
-    let riser_force = y.iter().map(|s| prepared.rhs(s).riser_force).collect();
-    let constraint_residual = y
-        .iter()
-        .map(|s| model::constraint_residual(system, s).amax())
-        .collect();
+    // An interrupted run is not reported, so it returns at once without the outputs.
+    let (riser_force, constraint_residual) =
+        if matches!(outcome, Outcome::Failed(IntegrateError::Interrupted { .. })) {
+            (Vec::new(), Vec::new())
+        } else {
+            (
+                y.iter().map(|s| prepared.rhs(s).riser_force).collect(),
+                y.iter()
+                    .map(|s| model::constraint_residual(system, s).amax())
+                    .collect(),
+            )
+        };
     let events = hits
         .into_iter()
         .take(n_user)
