@@ -13,7 +13,7 @@ from __future__ import annotations
 from . import aero, dist, events, plot
 from ._core import __version__
 from ._errors import ParameterError, SimulationError
-from .batch import BatchResult, simulate_batch
+from .batch import INTERRUPTED, BatchResult, simulate_batch
 from .boundary import lambda_p_map, stability_boundary
 from .case import Case, CaseFileError, load_case
 from .linear import (
@@ -40,6 +40,7 @@ from .simulate import SimulationResult, simulate
 from .system import I1Convention, System, paper_sample
 
 __all__ = [
+    "INTERRUPTED",
     "LINEAR_STATE_NAMES",
     "STATE_NAMES",
     "BatchResult",
