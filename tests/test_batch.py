@@ -146,3 +146,29 @@ def test_trajectories_on_t_eval(simd: bool) -> None:
 def test_bad_t_eval(t_eval: list[float], message: str) -> None:
     with pytest.raises(ps.ParameterError, match=message):
         ps.simulate_batch(FIG9, (0.0, 10.0), ps.pitched_state(FIG9, 1.0), t_eval=t_eval)
+
+
+PEAK_SCRIPT = """
+import resource, numpy as np, parastab as ps
+F = ps.paper_sample(aero="cubic", CNa1=1.0)
+y0 = np.array([ps.pitched_state(F, d) for d in np.linspace(1, 6, 400)])
+t = np.linspace(0, 100, 2000)
+ps.simulate_batch(F, (0, 100), y0[:4], t_eval=t)
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+r = ps.simulate_batch(F, (0, 100), y0, t_eval=t)
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print((peak - base) * 1024 / r.y.nbytes)
+"""
+
+
+def test_trajectories_peak_near_one_copy() -> None:
+    # Issue 13 item 9: 400 runs on 2000 output times (146 MiB of states). The result once,
+    # plus at most 16 MiB of states in flight in the core, plus allocator slack: under 1.3
+    # copies (measured 1.04). Before, the core's states and a transposed copy made it 2.5.
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-c", PEAK_SCRIPT], capture_output=True, text=True, check=True
+    )
+    assert float(done.stdout) < 1.3

@@ -15,6 +15,17 @@ use crate::error;
 use crate::interrupt;
 use crate::linear::LinearErr;
 use crate::CoreSystem;
+use parastab_core::linear::LinearError;
+
+/// Runs per call into the core: all of them without output times; with them, about
+/// 16 MiB of states in flight, but at least four runs per lane on every thread.
+fn runs_per_chunk(n_times: usize, threads: usize) -> usize {
+    if n_times == 0 {
+        return usize::MAX;
+    }
+    let bytes_per_run = n_times * N_STATES * std::mem::size_of::<f64>();
+    ((16 << 20) / bytes_per_run).max(16 * threads)
+}
 
 /// Summaries of runs i = 0..n of `systems[i]` from `y0[i]` (shape (n, 24)), as a dict of
 /// arrays (see `parastab.simulate_batch`).
@@ -65,36 +76,42 @@ pub fn simulate_batch<'py>(
     };
     batch::validate(&options, &t_eval).map_err(|e| error::parameter_error(e.to_string()))?;
     let runs: Vec<(&System, State<f64>)> = owned.iter().zip(states).collect();
-    let (sampled, raised) = interrupt::run(py, |stop| {
+    let threads =
+        n_threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let per_chunk = runs_per_chunk(t_eval.len(), threads).min(runs.len().max(1));
+    let (result, raised) = interrupt::run(py, |stop| {
         let options = BatchOptions {
             interrupt: stop.clone(),
             ..options.clone()
         };
-        batch::simulate_batch_sampled(&runs, &options, &t_eval, n_threads)
+        // (run, state, time), as the Python result lays it out, NaN past where a run
+        // stopped. Its zeroed pages are mapped only when written, and the core's states
+        // come a chunk at a time, so the peak stays near one copy of the output.
+        let mut samples = Array3::<f64>::zeros((runs.len(), N_STATES, t_eval.len()));
+        let mut summaries: Vec<RunSummary> = Vec::with_capacity(runs.len());
+        for (c, chunk) in runs.chunks(per_chunk).enumerate() {
+            let sampled = batch::simulate_batch_sampled(chunk, &options, &t_eval, n_threads)?;
+            for (i, (summary, states)) in sampled.into_iter().enumerate() {
+                summaries.push(summary);
+                if t_eval.is_empty() {
+                    continue;
+                }
+                let mut run = samples.index_axis_mut(Axis(0), c * per_chunk + i);
+                run.fill(f64::NAN);
+                for (j, state) in states.iter().enumerate() {
+                    for k in 0..N_STATES {
+                        run[(k, j)] = state[k];
+                    }
+                }
+            }
+        }
+        Ok::<_, LinearError>((summaries, samples))
     });
     let interrupted = match raised {
         Some(e) if !e.is_instance_of::<PyKeyboardInterrupt>(py) => return Err(e),
         raised => raised.is_some(),
     };
-    let sampled = sampled.map_err(LinearErr)?;
-    // (run, state, time), as the Python result lays it out, NaN past where a run stopped.
-    // Zeroed pages are only mapped when written, and each run's states are freed once
-    // copied, so the peak stays near one copy of the output.
-    let mut samples = Array3::<f64>::zeros((owned.len(), N_STATES, t_eval.len()));
-    let mut summaries: Vec<RunSummary> = Vec::with_capacity(owned.len());
-    for (i, (summary, states)) in sampled.into_iter().enumerate() {
-        summaries.push(summary);
-        if t_eval.is_empty() {
-            continue;
-        }
-        let mut run = samples.index_axis_mut(Axis(0), i);
-        run.fill(f64::NAN);
-        for (j, state) in states.iter().enumerate() {
-            for k in 0..N_STATES {
-                run[(k, j)] = state[k];
-            }
-        }
-    }
+    let (summaries, samples) = result.map_err(LinearErr)?;
     let out = PyDict::new(py);
     let column = |f: &dyn Fn(&RunSummary) -> f64| summaries.iter().map(f).collect::<Vec<f64>>();
     out.set_item(
