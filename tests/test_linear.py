@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -248,20 +249,6 @@ def test_polynomial_roots_of_given_polynomials() -> None:
         (np.ones(7), r"shape \(7,\); it must be \(\.\.\., 8\)"),
         ([[1.0] * 8, [1.0, math.nan, *[1.0] * 6]], r"coefficients\[1\]: .*a\[1\] = NaN"),
         ([0.0, *[1.0] * 7], r"coefficients\[0\]: the leading .* is 0"),
-        # Coefficients over 260 orders of magnitude: an error, not a hang or infinite roots.
-        (
-            [
-                -2.282629581342782e-137,
-                1.5208250618004949e26,
-                -1.3803877256177769e-74,
-                4.561979534581169e74,
-                5.899710898370539e108,
-                -9.179180362173325e46,
-                -3.93214026268408e-53,
-                1.214549159302288e124,
-            ],
-            r"coefficients\[0\]: the roots .* did not converge",
-        ),
         # a_1/a_0 overflows: an error, not a hang.
         (
             [
@@ -284,3 +271,42 @@ def test_polynomial_roots_of_given_polynomials() -> None:
 def test_polynomial_roots_bad_input(coefficients: object, message: str) -> None:
     with pytest.raises(ps.ParameterError, match=message):
         ps.polynomial_roots(coefficients)  # type: ignore[arg-type]
+
+
+def _exact_backward_error(coefficients: list[float], z: complex) -> float:
+    """|p(z)| / Σ |a_k| |z|^k, evaluated exactly in rationals (z's parts as given)."""
+    x, y = Fraction(z.real), Fraction(z.imag)
+    re, im = Fraction(0), Fraction(0)
+    for a in coefficients:
+        re, im = re * x - im * y + Fraction(a), re * y + im * x
+    r = Fraction(abs(z))
+    scale = Fraction(0)
+    for a in coefficients:
+        scale = scale * r + abs(Fraction(a))
+    return math.sqrt(float((re * re + im * im) / (scale * scale))) if scale else 0.0
+
+
+@pytest.mark.parametrize(
+    "coefficients",
+    [
+        # Coefficients over 260 orders of magnitude (a_k/a_0 up to 5e260): once an error,
+        # now roots from 6e4 to 7e162.
+        [
+            -2.282629581342782e-137,
+            1.5208250618004949e26,
+            -1.3803877256177769e-74,
+            4.561979534581169e74,
+            5.899710898370539e108,
+            -9.179180362173325e46,
+            -3.93214026268408e-53,
+            1.214549159302288e124,
+        ],
+        # Issue 13: z⁷ − 1e100 z⁴ + 1 gave three wrong real roots and two spurious ones.
+        [1.0, 0.0, 0.0, -1e100, 0.0, 0.0, 0.0, 1.0],
+    ],
+)
+def test_polynomial_roots_widely_graded(coefficients: list[float]) -> None:
+    # The contract (parastab-core roots::BACKWARD_ERROR_BOUND): every root's relative
+    # backward error is at most 2^-40, or the call raises.
+    for z in ps.polynomial_roots(coefficients):
+        assert _exact_backward_error(coefficients, complex(z)) <= 2.0**-40, z

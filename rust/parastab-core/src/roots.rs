@@ -16,10 +16,22 @@
 //! 2. isolated roots are polished by Newton's method with a compensated Horner evaluation;
 //! 3. the roots are sorted as the Python reference sorts them ([`sort_roots`]).
 //!
-//! If the iteration does not converge within 100 sweeps (it always has in testing,
-//! including at double, triple and near-double roots, which cost 10–15 sweeps), the
-//! eigenvalues of the balanced companion matrix, from nalgebra's real Schur form, restart
-//! it. [`companion_eigenvalues`] exposes that route as a check.
+//! # The contract
+//!
+//! Every root returned by [`roots`], [`roots7`] and [`lambda_p_of_polynomial`] has a relative
+//! backward error |p(z)|/Σ |a_k| |z|^k of at most [`BACKWARD_ERROR_BOUND`] (2^-40 ≈ 9.1e-13;
+//! [`backward_error`] evaluates it), or the call returns [`RootError::NoConvergence`]. The
+//! results are checked a posteriori: the degree-7 kernel's squared residual tests decide
+//! only while the bounds' squares are normal numbers (coefficients and roots within about
+//! 1e±150), and the final roots are evaluated again after symmetrisation and polishing.
+//! Whatever fails that goes to the general path, which evaluates in 1/z past the unit
+//! circle with scaled complex arithmetic, so nothing overflows however widely the roots
+//! are spread (z⁷ − 1e100 z⁴ + 1 has roots of modulus 2e33 and 1e-25); if that fails to
+//! converge or to verify, the eigenvalues of the balanced companion matrix, from nalgebra's
+//! real Schur form, restart it; and if those do not verify either, the error is returned.
+//! A random test over 1e5 monic polynomials with coefficients ±10^[−30, 30] (and zeros)
+//! found every one solved within the bound (tests/roots_contract.rs).
+//! [`companion_eigenvalues`] exposes the Schur route as a check.
 //!
 //! The degree-7 entry points ([`roots7`], [`lambda_p_of_polynomial`]) work on fixed-size
 //! arrays and never touch the heap, except in the (so far unseen) Schur fallback.
@@ -45,8 +57,17 @@ use thiserror::Error;
 /// A complex number in double precision.
 pub type C64 = Complex<f64>;
 
-/// |Im λ| ≤ `REAL_TOL`·max(1, |λ|) always counts as a real root (as in the Python reference).
+/// |Im λ| ≤ `REAL_TOL`·|λ| always counts as a real root; so does |Im λ| ≤ `REAL_TOL` for
+/// |λ| < 1 (as in the Python reference) where Re λ is itself a root within
+/// [`BACKWARD_ERROR_BOUND`].
 pub const REAL_TOL: f64 = 1e-12;
+
+/// The contract of every entry point: each returned root z of the (monic) polynomial has a
+/// relative backward error |p(z)|/Σ |a_k| |z|^k of at most this, 2^-40 ≈ 9.1e-13 (as
+/// [`backward_error`] evaluates it), so it is an exact root of a polynomial whose
+/// coefficients each differ from p's by at most that relative amount. Where no method
+/// meets it, the result is [`RootError::NoConvergence`] instead.
+pub const BACKWARD_ERROR_BOUND: f64 = 9.094_947_017_729_282e-13;
 
 /// Aberth sweeps before falling back to the companion matrix.
 const MAX_ABERTH_SWEEPS: usize = 100;
@@ -73,10 +94,12 @@ pub enum RootError {
     /// The leading coefficient is zero, so the degree is not what the caller said.
     #[error("the leading polynomial coefficient a[0] is 0; it must be nonzero")]
     ZeroLeading,
-    /// Neither the Aberth iteration nor the companion-matrix Schur form converged.
+    /// Neither the Aberth iteration nor the companion-matrix Schur form found roots whose
+    /// backward errors are within [`BACKWARD_ERROR_BOUND`].
     #[error(
         "the roots of the degree-{degree} polynomial did not converge (Aberth iteration and \
-         companion-matrix Schur form both failed)"
+         companion-matrix Schur form both failed to reach a relative backward error of \
+         9.1e-13)"
     )]
     NoConvergence {
         /// The degree of the polynomial.
@@ -95,21 +118,6 @@ fn norm_sqr(z: C64) -> f64 {
 #[inline(always)]
 fn abs(z: C64) -> f64 {
     norm_sqr(z).sqrt()
-}
-
-#[inline(always)]
-fn inv(z: C64) -> C64 {
-    let r = 1.0 / norm_sqr(z);
-    C64::new(z.re * r, -z.im * r)
-}
-
-#[inline(always)]
-fn div(a: C64, b: C64) -> C64 {
-    let r = 1.0 / norm_sqr(b);
-    C64::new(
-        (a.re * b.re + a.im * b.im) * r,
-        (a.im * b.re - a.re * b.im) * r,
-    )
 }
 
 /// Horner's rule: p(z), p'(z) and S(|z|) = Σ |a_k| |z|^k, which bounds p's rounding error.
@@ -147,14 +155,14 @@ pub fn evaluate(coeffs: &[f64], z: C64) -> C64 {
 ///
 /// It is the smallest relative perturbation of the coefficients that makes z an exact root;
 /// a backward-stable root finder leaves it at a small multiple of the unit round-off.
+///
+/// It is evaluated without overflow for any finite z and coefficients (in 1/z past the
+/// unit circle), to within about 2nε of the exact ratio.
 pub fn backward_error(coeffs: &[f64], z: C64) -> f64 {
-    let r = abs(z);
-    let s = coeffs.iter().fold(0.0, |s, a| s * r + a.abs());
-    if s > 0.0 {
-        abs(evaluate(coeffs, z)) / s
-    } else {
-        0.0
+    if coeffs.iter().all(|&a| a == 0.0) {
+        return 0.0;
     }
+    evaluate_scaled(coeffs, z).backward_error
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -327,9 +335,11 @@ fn initial_guesses(c: &[f64], z: &mut [C64], hull: &mut [usize], logs: &mut [f64
 
 /// Aberth–Ehrlich sweeps (Gauss–Seidel) on the monic `c` from the starting points in `z`.
 ///
-/// Each sweep takes every unconverged z_i to z_i − p/(p' − p Σ_{j≠i} 1/(z_i − z_j)) (Aberth
-/// 1973; Ehrlich 1967). A root stops moving once |p(z_i)| ≤ 4nε S(|z_i|) (Bini 1996).
-/// Returns whether every root converged within `max_sweeps`.
+/// Each sweep takes every unconverged z_i to z_i − N/(1 − N Σ_{j≠i} 1/(z_i − z_j)), with
+/// N = p/p' the Newton correction (Aberth 1973; Ehrlich 1967). A root stops moving once
+/// its backward error |p(z_i)|/S(|z_i|) is at most 4nε (Bini 1996). Everything is
+/// evaluated by [`evaluate_scaled`], so no intermediate overflows or underflows however
+/// widely the roots are spread. Returns whether every root converged within `max_sweeps`.
 fn aberth(c: &[f64], z: &mut [C64], done: &mut [bool], max_sweeps: usize) -> bool {
     aberth_sweeps(c, z, done, max_sweeps).is_some()
 }
@@ -347,9 +357,8 @@ fn aberth_sweeps(c: &[f64], z: &mut [C64], done: &mut [bool], max_sweeps: usize)
                 continue;
             }
             let zi = z[i];
-            let (p, dp, s) = horner_with_derivative(c, zi);
-            let bound = tol * s;
-            if norm_sqr(p) <= bound * bound {
+            let e = evaluate_scaled(c, zi);
+            if e.backward_error <= tol {
                 done[i] = true;
                 continue;
             }
@@ -357,17 +366,17 @@ fn aberth_sweeps(c: &[f64], z: &mut [C64], done: &mut [bool], max_sweeps: usize)
             let mut sum = C64::new(0.0, 0.0);
             for (j, &zj) in z.iter().enumerate() {
                 let d = zi - zj;
-                if j != i && norm_sqr(d) > 0.0 {
-                    sum += inv(d);
+                if j != i && (d.re != 0.0 || d.im != 0.0) {
+                    sum += div_safe(C64::new(1.0, 0.0), d);
                 }
             }
-            let step = div(p, dp - p * sum);
+            let step = div_safe(e.newton, C64::new(1.0, 0.0) - e.newton * sum);
             let next = zi - step;
             z[i] = if next.re.is_finite() && next.im.is_finite() {
                 next
             } else {
                 // p' − pΣ vanished: nudge off the bad point.
-                zi + C64::new(1e-3, 1e-3) * (1.0 + abs(zi))
+                zi + C64::new(1e-3, 1e-3) * (1.0 + abs_safe(zi))
             };
         }
         if all {
@@ -377,8 +386,100 @@ fn aberth_sweeps(c: &[f64], z: &mut [C64], done: &mut [bool], max_sweeps: usize)
     None
 }
 
+/// |z| without overflow or underflow of the squares.
+#[inline]
+fn abs_safe(z: C64) -> f64 {
+    z.re.hypot(z.im)
+}
+
+/// a/b by Smith's algorithm, which scales by the larger part of b: no intermediate
+/// overflows or underflows where the quotient itself is representable.
+#[inline]
+fn div_safe(a: C64, b: C64) -> C64 {
+    if b.re.abs() >= b.im.abs() {
+        let r = b.im / b.re;
+        let d = b.re + b.im * r;
+        C64::new((a.re + a.im * r) / d, (a.im - a.re * r) / d)
+    } else {
+        let r = b.re / b.im;
+        let d = b.re * r + b.im;
+        C64::new((a.re * r + a.im) / d, (a.im * r - a.re) / d)
+    }
+}
+
+/// |p|/S, taking 0/0 (z = 0 a root of a polynomial whose constant term is 0) as 0.
+#[inline]
+fn ratio(p: f64, s: f64) -> f64 {
+    if s > 0.0 {
+        p / s
+    } else if p == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// What [`evaluate_scaled`] finds at a point.
+#[derive(Debug, Clone, Copy)]
+struct Scaled {
+    /// The Newton correction p(z)/p'(z).
+    newton: C64,
+    /// The relative backward error |p(z)|/S(|z|), S(r) = Σ |a_k| r^k.
+    backward_error: f64,
+    /// n (|p(z)| + 4nε S(|z|))/|p'(z)|: the disc of this radius about z holds a root of p,
+    /// rounding included.
+    newton_radius: f64,
+}
+
+/// p, p' and S at z for the monic `c` (highest power first), scaled so that nothing
+/// overflows: by Horner's rule in z where |z| ≤ 1, and in w = 1/z on the reversed
+/// coefficients where |z| > 1, p(z) = zⁿ q(w), p'(z) = zⁿ⁻¹ (n q(w) − w q'(w)). Either way
+/// the values are bounded by Σ |a_k| (Bini 1996 evaluates the same way).
+fn evaluate_scaled(c: &[f64], z: C64) -> Scaled {
+    let n = c.len() - 1;
+    let tol = residual_tolerance(n);
+    let r = abs_safe(z);
+    let nf = n as f64;
+    if r <= 1.0 {
+        let (mut p, mut dp, mut s) = (C64::new(c[0], 0.0), C64::new(0.0, 0.0), c[0].abs());
+        for &a in &c[1..] {
+            dp = dp * z + p;
+            p = p * z + a;
+            s = s * r + a.abs();
+        }
+        let ap = abs_safe(p);
+        Scaled {
+            newton: div_safe(p, dp),
+            backward_error: ratio(ap, s),
+            newton_radius: nf * (ap + tol * s) / abs_safe(dp),
+        }
+    } else {
+        let w = div_safe(C64::new(1.0, 0.0), z);
+        let rw = abs_safe(w);
+        let (mut q, mut dq, mut s) = (C64::new(c[n], 0.0), C64::new(0.0, 0.0), c[n].abs());
+        for &a in c[..n].iter().rev() {
+            dq = dq * w + q;
+            q = q * w + a;
+            s = s * rw + a.abs();
+        }
+        let denominator = q * nf - w * dq;
+        let aq = abs_safe(q);
+        Scaled {
+            newton: z * div_safe(q, denominator),
+            backward_error: ratio(aq, s),
+            newton_radius: nf * r * ((aq + tol * s) / abs_safe(denominator)),
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // The degree-7 fast path: structure-of-arrays Aberth in Jacobi form.
+
+/// The range of a residual bound whose square is a normal number, so that the kernel's
+/// squared comparisons |p|² ≤ bound² mean what they say.
+const SQUARE_SAFE_MIN: f64 = 1e-150;
+/// See [`SQUARE_SAFE_MIN`].
+const SQUARE_SAFE_MAX: f64 = 1e150;
 
 /// Lanes of the degree-7 kernel: 7 roots and one idle lane, so loops vectorise evenly.
 const LANES: usize = 8;
@@ -535,6 +636,15 @@ fn aberth7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) -> Option
             all &= done[i];
         }
         if all {
+            // The squares decide only while bound² is a normal number: past that (roots or
+            // coefficients beyond about 1e±150, where inf ≤ inf passed at the starting
+            // points) the general path, which scales, takes over.
+            let safe = s[..7]
+                .iter()
+                .all(|&s| (SQUARE_SAFE_MIN..=SQUARE_SAFE_MAX).contains(&(tol * s)));
+            if !safe {
+                return None;
+            }
             return Some(std::array::from_fn(|i| {
                 (pr[i] * pr[i] + pi[i] * pi[i]).sqrt() + tol * s[i]
             }));
@@ -646,13 +756,25 @@ fn all_finite(z: &[C64]) -> bool {
     z.iter().all(|w| w.re.is_finite() && w.im.is_finite())
 }
 
-/// All roots of the monic `c` (nonzero constant term) into `z`, without post-processing.
-fn solve_monic(
+/// Scratch for [`solve_general`], each of length n (`hull` and `logs` n + 1).
+struct Scratch<'a> {
+    flags: &'a mut [bool],
+    hull: &'a mut [usize],
+    logs: &'a mut [f64],
+    radius: &'a mut [f64],
+}
+
+/// All roots of the monic `c` (nonzero constant term) into `z`, verified: the Aberth
+/// iteration from the Newton polygon, then if that fails to converge or to verify, again
+/// from the eigenvalues of the balanced companion matrix. With `symmetric` the roots are
+/// also made conjugate-closed and polished ([`finish_raw`]); either way every returned root
+/// has a backward error within [`BACKWARD_ERROR_BOUND`] ([`verified`]), or the result is
+/// [`RootError::NoConvergence`]. Unsorted.
+fn solve_general(
     c: &[f64],
     z: &mut [C64],
-    done: &mut [bool],
-    hull: &mut [usize],
-    logs: &mut [f64],
+    scratch: Scratch<'_>,
+    symmetric: bool,
 ) -> Result<(), RootError> {
     let n = z.len();
     match n {
@@ -663,21 +785,138 @@ fn solve_monic(
         }
         _ => {}
     }
+    let Scratch {
+        flags,
+        hull,
+        logs,
+        radius,
+    } = scratch;
     initial_guesses(c, z, hull, logs);
-    if aberth(c, z, done, MAX_ABERTH_SWEEPS) {
+    if aberth(c, z, flags, MAX_ABERTH_SWEEPS) && finish_raw(c, z, radius, flags, symmetric) {
         return Ok(());
     }
-    if !companion_schur(c, z) {
-        return Err(RootError::NoConvergence { degree: n });
+    // Restart from the companion eigenvalues; the sweeps polish them, and even where they
+    // stall the eigenvalues may already verify.
+    if companion_schur(c, z) {
+        aberth(c, z, flags, MAX_RESTART_SWEEPS);
+        if finish_raw(c, z, radius, flags, symmetric) {
+            return Ok(());
+        }
     }
-    // Polish the eigenvalues; if even that stalls, they are still backward-stable roots of
-    // the balanced companion matrix, so keep them.
-    aberth(c, z, done, MAX_RESTART_SWEEPS);
-    if all_finite(z) {
-        Ok(())
+    Err(RootError::NoConvergence { degree: n })
+}
+
+/// With `symmetric`, make the raw roots conjugate-closed and polish them ([`symmetrize`],
+/// [`polish`]); then whether they pass [`verified`].
+fn finish_raw(
+    c: &[f64],
+    z: &mut [C64],
+    radius: &mut [f64],
+    flags: &mut [bool],
+    symmetric: bool,
+) -> bool {
+    if !all_finite(z) {
+        return false;
+    }
+    if symmetric {
+        inclusion_radii(z, horner_residual(c, z), radius);
+        if radius.iter().any(|r| !r.is_finite()) {
+            robust_radii(c, z, radius);
+        }
+        symmetrize(c, z, radius, flags);
+        polish(c, z);
+    }
+    verified(c, z)
+}
+
+/// Whether every root is finite with a relative backward error |p(z)|/S(|z|) of at most
+/// [`BACKWARD_ERROR_BOUND`], evaluated without overflow ([`evaluate_scaled`]).
+#[inline(never)]
+fn verified(c: &[f64], z: &[C64]) -> bool {
+    z.iter().all(|&w| {
+        w.re.is_finite()
+            && w.im.is_finite()
+            && evaluate_scaled(c, w).backward_error <= BACKWARD_ERROR_BOUND
+    })
+}
+
+/// [`verified`] for the seven roots of the fast kernel's monic `c`, by Horner's rule across
+/// all roots at once; only where a bound leaves the range in which its square is normal
+/// does it defer to the scaled evaluation.
+#[inline(always)]
+fn verified7(c: &[f64; 8], z: &[C64]) -> bool {
+    let mut xs = [0.0; LANES];
+    let mut ys = [0.0; LANES];
+    for i in 0..LANES {
+        let w = z[i.min(6)];
+        (xs[i], ys[i]) = (w.re, w.im);
+    }
+    let mut pr = [1.0; LANES];
+    let mut pi = [0.0; LANES];
+    let mut s = [1.0; LANES];
+    let mut r = [0.0; LANES];
+    for i in 0..LANES {
+        r[i] = (xs[i] * xs[i] + ys[i] * ys[i]).sqrt();
+    }
+    for &a in &c[1..] {
+        let aa = a.abs();
+        for i in 0..LANES {
+            let (x, y) = (xs[i], ys[i]);
+            let npr = pr[i] * x - pi[i] * y + a;
+            let npi = pr[i] * y + pi[i] * x;
+            pr[i] = npr;
+            pi[i] = npi;
+            s[i] = s[i] * r[i] + aa;
+        }
+    }
+    let mut ok = true;
+    let mut safe = true;
+    for i in 0..LANES {
+        let bound = BACKWARD_ERROR_BOUND * s[i];
+        ok &= pr[i] * pr[i] + pi[i] * pi[i] <= bound * bound;
+        safe &= (SQUARE_SAFE_MIN..=SQUARE_SAFE_MAX).contains(&bound);
+    }
+    if safe {
+        ok
     } else {
-        // p overflows near roots this large.
-        Err(RootError::NoConvergence { degree: n })
+        verified(c, z)
+    }
+}
+
+/// Inclusion radii as [`inclusion_radii`], computed in logarithms so that neither the
+/// residual nor the product of distances overflows; where even that radius is not finite
+/// (coinciding approximations), the Newton radius n(|p| + 4nε S)/|p'|.
+#[cold]
+#[inline(never)]
+fn robust_radii(c: &[f64], z: &[C64], radius: &mut [f64]) {
+    let n = z.len();
+    let tol = residual_tolerance(n);
+    for i in 0..n {
+        let e = evaluate_scaled(c, z[i]);
+        let r = abs_safe(z[i]);
+        // ln S(|z|): S = |z|ⁿ S(1/|z|) of the reversed coefficients past the unit circle.
+        let s: f64 = if r <= 1.0 {
+            c.iter().fold(0.0, |s, a| s * r + a.abs())
+        } else {
+            c.iter().rev().fold(0.0, |s, a| s / r + a.abs())
+        };
+        let log_scale = s.ln() + if r > 1.0 { n as f64 * r.ln() } else { 0.0 };
+        let log_distances: f64 = z
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != i)
+            .map(|(_, &w)| abs_safe(z[i] - w).ln())
+            .sum();
+        let log_radius =
+            (n as f64).ln() + (e.backward_error + tol).ln() + log_scale - log_distances;
+        let g = log_radius.exp();
+        radius[i] = if g.is_finite() {
+            g
+        } else if e.newton_radius.is_finite() {
+            e.newton_radius
+        } else {
+            f64::INFINITY
+        };
     }
 }
 
@@ -748,12 +987,18 @@ fn horner_residual<'a>(c: &'a [f64], z: &'a [C64]) -> impl Fn(usize) -> f64 + 'a
 /// each pair is replaced by the mean (z + conj w)/2 and its conjugate. A root left without
 /// a partner (only possible if the iteration failed) becomes real. The change to each root
 /// is within its uncertainty. `flags` is scratch of length n.
-fn symmetrize(z: &mut [C64], radius: &[f64], flags: &mut [bool]) {
+fn symmetrize(c: &[f64], z: &mut [C64], radius: &[f64], flags: &mut [bool]) {
     let n = z.len();
     // flags[i]: root i still needs a decision.
     for i in 0..n {
         let zi = z[i];
-        let near_axis = zi.im.abs() <= REAL_TOL * abs(zi).max(1.0) || zi.im.abs() <= radius[i];
+        let im = zi.im.abs();
+        // REAL_TOL is relative, and absolute below |z| = 1 only where the real point is
+        // still a root: ±1e-25i are not real roots of z⁴ − 1e-100.
+        let near_axis = im <= radius[i]
+            || im <= REAL_TOL * abs(zi)
+            || (im <= REAL_TOL
+                && evaluate_scaled(c, C64::new(zi.re, 0.0)).backward_error <= BACKWARD_ERROR_BOUND);
         flags[i] = !near_axis;
         if near_axis {
             z[i].im = 0.0;
@@ -990,14 +1235,6 @@ fn sort_closed(z: &mut [C64]) {
     z[2 * k..].copy_from_slice(&real[..m]);
 }
 
-/// Finish the raw roots of the monic `c`, given their inclusion radii: conjugate symmetry,
-/// polishing, order.
-fn finish(c: &[f64], z: &mut [C64], radius: &[f64], flags: &mut [bool]) {
-    symmetrize(z, radius, flags);
-    polish(c, z);
-    sort_roots(z);
-}
-
 // ---------------------------------------------------------------------------------------------
 // Public entry points.
 
@@ -1009,8 +1246,8 @@ fn finish(c: &[f64], z: &mut [C64], radius: &[f64], flags: &mut [bool]) {
 /// # Errors
 ///
 /// [`RootError::NotFinite`] for a NaN or infinite coefficient, [`RootError::ZeroLeading`]
-/// if `coeffs[0]` is 0 (an empty slice also counts), [`RootError::NoConvergence`] if both
-/// methods fail.
+/// if `coeffs[0]` is 0 (an empty slice also counts), [`RootError::NoConvergence`] if no
+/// method finds roots within [`BACKWARD_ERROR_BOUND`] (or a ratio a_k/a_0 overflows).
 ///
 /// # References
 ///
@@ -1025,13 +1262,17 @@ pub fn roots(coeffs: &[f64]) -> Result<Vec<C64>, RootError> {
     let m = n - zeros;
     let c = &monic[..=m];
     let mut z = vec![C64::new(0.0, 0.0); n];
-    let mut done = vec![false; n];
-    let mut hull = vec![0usize; n + 1];
-    let mut logs = vec![0.0; n + 1];
-    solve_monic(c, &mut z[..m], &mut done[..m], &mut hull, &mut logs)?;
+    let mut flags = vec![false; m];
+    let mut hull = vec![0usize; m + 1];
+    let mut logs = vec![0.0; m + 1];
     let mut radius = vec![0.0; m];
-    inclusion_radii(&z[..m], horner_residual(c, &z[..m]), &mut radius);
-    finish(c, &mut z[..m], &radius, &mut done[..m]);
+    let scratch = Scratch {
+        flags: &mut flags,
+        hull: &mut hull,
+        logs: &mut logs,
+        radius: &mut radius,
+    };
+    solve_general(c, &mut z[..m], scratch, true)?;
     sort_roots(&mut z);
     Ok(z)
 }
@@ -1083,22 +1324,35 @@ fn solve7<const RADII: bool>(coeffs: &[f64; 8], z: &mut [C64; 7]) -> Result<Solv
             }
         }
     }
-    let mut done = [false; 7];
-    let mut hull = [0usize; 8];
-    let mut logs = [0.0; 8];
-    solve_monic(
-        &monic[..=m],
-        &mut z[..m],
-        &mut done[..m],
-        &mut hull,
-        &mut logs,
-    )?;
+    if !RADII {
+        // λp takes the general path's verified roots as they are, without symmetry.
+        solve_general7(&monic[..=m], &mut z[..m], false)?;
+    }
     Ok(Solved7 {
         nonzero: m,
         monic,
         residual: None,
         products: None,
     })
+}
+
+/// [`solve_general`] on the nonzero-root part of a degree-7 problem, with fixed scratch.
+/// Out of line: the degree-7 entry points reach it only when the kernel fails.
+#[cold]
+#[inline(never)]
+fn solve_general7(c: &[f64], z: &mut [C64], symmetric: bool) -> Result<(), RootError> {
+    let m = z.len();
+    let mut flags = [false; 7];
+    let mut hull = [0usize; 8];
+    let mut logs = [0.0; 8];
+    let mut radius = [0.0; 7];
+    let scratch = Scratch {
+        flags: &mut flags[..m],
+        hull: &mut hull[..=m],
+        logs: &mut logs[..=m],
+        radius: &mut radius[..m],
+    };
+    solve_general(c, z, scratch, symmetric)
 }
 
 /// The 7 roots of a real degree-7 polynomial, coefficients highest power first; as
@@ -1121,20 +1375,33 @@ pub fn roots7(coeffs: &[f64; 8]) -> Result<[C64; 7], RootError> {
     } = solve7::<true>(coeffs, &mut z)?;
     let (c, nonzero) = (&monic[..=m], &mut z[..m]);
     let mut radius = [0.0; LANES];
-    match (residual, products) {
+    let kernel = match (residual, products) {
         // The kernel's last sweep already evaluated p and S at these roots.
         (Some(r), Some(d2)) => {
             for i in 0..LANES {
                 let ri = 7.0 * r[i] / d2[i].sqrt();
                 radius[i] = if ri.is_finite() { ri } else { f64::INFINITY };
             }
+            true
         }
-        (Some(r), None) => inclusion_radii(nonzero, |i| r[i], &mut radius[..7]),
-        _ => inclusion_radii(nonzero, horner_residual(c, nonzero), &mut radius[..m]),
+        (Some(r), None) => {
+            inclusion_radii(nonzero, |i| r[i], &mut radius[..7]);
+            true
+        }
+        _ => false,
+    };
+    let verified = kernel && {
+        if radius[..7].iter().any(|r| !r.is_finite()) {
+            robust_radii(c, nonzero, &mut radius[..7]);
+        }
+        let mut flags = [false; 7];
+        symmetrize(c, nonzero, &radius[..7], &mut flags);
+        polish(c, nonzero);
+        verified7(&monic, nonzero)
+    };
+    if !verified {
+        solve_general7(c, nonzero, true)?;
     }
-    let mut flags = [false; 7];
-    symmetrize(nonzero, &radius[..m], &mut flags[..m]);
-    polish(c, nonzero);
     // The zero roots, if any, take their place among the real ones.
     sort_closed(&mut z);
     Ok(z)
@@ -1416,6 +1683,43 @@ mod tests {
     }
 
     #[test]
+    fn a_tiny_complex_pair_is_not_taken_for_real() {
+        // Issue 13: |Im| ≤ 1e-12 counted as real below |z| = 1 whatever the root's size, so
+        // the pair ±1e-13 i of this graded polynomial (coefficients 3e-39 .. 1.6e4 after the
+        // scale) came back as two real roots with backward error 1.
+        let mut c = from_roots(&[-1e-3, -2e-3, -5e-3, -1e-2, -2e-2], &[(0.0, 1e-13)]);
+        for a in &mut c {
+            *a *= 16_248.0;
+        }
+        let c7: [f64; 8] = c.clone().try_into().unwrap();
+        for z in [roots7(&c7).unwrap().to_vec(), roots(&c).unwrap()] {
+            assert_conjugate_closed(&z);
+            assert_eq!(z.iter().filter(|w| w.im != 0.0).count(), 2, "{z:?}");
+            assert!((z[0] - C64::new(0.0, 1e-13)).norm() < 1e-27, "{z:?}");
+            for w in &z {
+                assert!(backward_error(&c, *w) <= BACKWARD_ERROR_BOUND, "{w}");
+            }
+        }
+    }
+
+    #[test]
+    fn roots_past_the_squares_range_go_to_the_scaled_path() {
+        // z⁷ − 1e100 z⁴ + 1: the kernel's |p|² overflowed at the large roots (1e233 there),
+        // so its stopping test passed at the starting points; the scaled path finds them.
+        let c = [1.0, 0.0, 0.0, -1e100, 0.0, 0.0, 0.0, 1.0];
+        let (mut xs, mut ys) = ([0.0; LANES], [0.0; LANES]);
+        initial_guesses7(&c, &mut xs, &mut ys);
+        assert!(aberth7(&c, &mut xs, &mut ys).is_none());
+        let z = roots7(&c).unwrap();
+        assert!(verified(&c, &z));
+        assert_eq!(z.iter().filter(|w| w.im != 0.0).count(), 4, "{z:?}");
+        // The general path alone, without symmetry, also verifies.
+        let mut raw = [C64::new(0.0, 0.0); 7];
+        solve_general7(&c, &mut raw, false).unwrap();
+        assert!(verified(&c, &raw));
+    }
+
+    #[test]
     fn double_and_triple_roots() {
         let one = C64::new(1.0, 0.0);
         let half = C64::new(0.5, 0.0);
@@ -1603,7 +1907,7 @@ mod tests {
         let mut e = companion_eigenvalues(&c).unwrap();
         let mut radius = [0.0; 7];
         inclusion_radii(&e, horner_residual(&c, &e), &mut radius);
-        symmetrize(&mut e, &radius, &mut [false; 7]);
+        symmetrize(&c, &mut e, &radius, &mut [false; 7]);
         sort_roots(&mut e);
         for (a, b) in z.iter().zip(&e) {
             // Both are backward stable; the rightmost roots are well conditioned.

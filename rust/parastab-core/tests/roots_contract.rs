@@ -1,0 +1,128 @@
+//! The root finder's contract over random degree-7 polynomials with widely graded
+//! coefficients: either every root is finite with a relative backward error within
+//! [`roots::BACKWARD_ERROR_BOUND`], or the call is [`RootError::NoConvergence`].
+//!
+//! The default case count is small for CI; `PROPTEST_CASES=100000 cargo test --release -p
+//! parastab-core --test roots_contract -- --nocapture` runs a long fuzz and prints the
+//! counts by outcome.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use parastab_core::roots::{
+    self, backward_error, lambda_p_of_polynomial, roots7, RootError, BACKWARD_ERROR_BOUND, C64,
+};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, TestRunner};
+
+/// One coefficient: zero one time in six, else ±10^x with x uniform in [−30, 30].
+fn coefficient() -> impl Strategy<Value = f64> {
+    (0..6u8, -30.0..30.0f64, any::<bool>()).prop_map(|(zero, x, negative)| {
+        if zero == 0 {
+            0.0
+        } else {
+            let a = 10f64.powf(x);
+            if negative {
+                -a
+            } else {
+                a
+            }
+        }
+    })
+}
+
+/// A monic degree-7 polynomial, highest power first.
+fn monic7() -> impl Strategy<Value = [f64; 8]> {
+    proptest::array::uniform7(coefficient()).prop_map(|tail| {
+        let mut c = [1.0; 8];
+        c[1..].copy_from_slice(&tail);
+        c
+    })
+}
+
+/// Checks the contract on `c`; Ok(true) if the roots were returned, Ok(false) for the
+/// documented error.
+fn check(c: &[f64; 8]) -> Result<bool, TestCaseError> {
+    let lp = lambda_p_of_polynomial(c);
+    match roots7(c) {
+        Ok(z) => {
+            for w in &z {
+                prop_assert!(w.re.is_finite() && w.im.is_finite(), "{:?}: {}", c, w);
+                let be = backward_error(c, *w);
+                prop_assert!(be <= BACKWARD_ERROR_BOUND, "{:?}: {} has {}", c, w, be);
+            }
+            // Exactly conjugate-closed: each +Im root is followed by its conjugate.
+            let mut i = 0;
+            while i < 7 {
+                if z[i].im != 0.0 {
+                    prop_assert!(z[i].im > 0.0 && z[i + 1] == z[i].conj(), "{:?}", z);
+                    i += 1;
+                }
+                i += 1;
+            }
+            // The general-degree entry point keeps the same contract.
+            for w in roots::roots(c).map_err(|e| TestCaseError::fail(format!("{c:?}: {e}")))? {
+                prop_assert!(
+                    backward_error(c, w) <= BACKWARD_ERROR_BOUND,
+                    "{:?}: {}",
+                    c,
+                    w
+                );
+            }
+            if let Ok(lp) = lp {
+                prop_assert!(lp.is_finite(), "{:?}", c);
+            }
+            Ok(true)
+        }
+        Err(RootError::NoConvergence { degree: 7 }) => Ok(false),
+        Err(e) => Err(TestCaseError::fail(format!("{c:?}: undocumented {e}"))),
+    }
+}
+
+#[test]
+fn roots_meet_the_backward_error_bound_or_fail_cleanly() {
+    let (solved, failed) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let mut runner = TestRunner::new(Config {
+        // PROPTEST_CASES overrides this default.
+        cases: std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(256),
+        ..Config::default()
+    });
+    runner
+        .run(&monic7(), |c| {
+            let counter = if check(&c)? { &solved } else { &failed };
+            counter.fetch_add(1, Ordering::Relaxed);
+            Ok(())
+        })
+        .unwrap();
+    println!(
+        "roots contract: {} solved within the bound, {} NoConvergence",
+        solved.into_inner(),
+        failed.into_inner()
+    );
+}
+
+#[test]
+fn the_issue_13_polynomials() {
+    // z⁷ − 1e100 z⁴ + 1: roots ∛1e100 (one real, one pair) and ⁴√1e-100 (±1e-25, ±1e-25 i).
+    // The kernel's squared residuals overflowed at the large roots and the pair ±1e-25 i
+    // was taken for real: three wrong real roots and two spurious ones came back.
+    let c = [1.0, 0.0, 0.0, -1e100, 0.0, 0.0, 0.0, 1.0];
+    let z = roots7(&c).unwrap();
+    let big = 1e100f64.cbrt();
+    let want = [
+        C64::from_polar(big, 2.0 * std::f64::consts::PI / 3.0),
+        C64::from_polar(big, -2.0 * std::f64::consts::PI / 3.0),
+        C64::new(0.0, 1e-25),
+        C64::new(0.0, -1e-25),
+        C64::new(big, 0.0),
+        C64::new(1e-25, 0.0),
+        C64::new(-1e-25, 0.0),
+    ];
+    for (w, e) in z.iter().zip(&want) {
+        assert!((w - e).norm() <= 1e-14 * e.norm(), "{w} vs {e}");
+        assert!(backward_error(&c, *w) <= BACKWARD_ERROR_BOUND);
+    }
+    assert!((lambda_p_of_polynomial(&c).unwrap() / big - 1.0).abs() < 1e-14);
+}
