@@ -93,6 +93,34 @@ def test_exact_jacobian_matches_finite_differences() -> None:
     np.testing.assert_allclose(exact, fd, rtol=0, atol=1e-7 * max(1.0, np.abs(fd).max()))
 
 
+@pytest.mark.parametrize("aero", ["linear", "cubic"])
+@pytest.mark.parametrize(
+    "zeros",
+    [[2], [5], [2, 5], [1, 2], [4, 5, 10], [0, 1, 2]],
+    ids=["w1=0", "w3=0", "both 90deg", "v1=w1=0", "v3=w3=0", "u1=v1=w1=0"],
+)
+def test_exact_jacobian_is_finite_at_ninety_degrees(aero: str, zeros: list[int]) -> None:
+    # Issue 13: at w = 0 (α = 90°) num-dual's atan2, differentiated as atan(s/w), made 252
+    # entries NaN where the right-hand side and its differences are finite.
+    s = ps.paper_sample(aero)  # type: ignore[arg-type]
+    y = ps.pitched_state(s, 20.0)
+    y[[1, 7, 10, 11]] = [0.05, 0.02, -0.01, 0.01]
+    y[zeros] = 0.0
+    exact = ps.jacobian(s, y)
+    assert np.isfinite(exact).all()
+    # The reference's rhs by plain central differences, h = 1e-7: at a body's rest in the
+    # air its force is quadratic in the velocity (∝ u|u|), so the difference is off by
+    # O(h), which Richardson extrapolation (ref_model.jacobian) does not remove.
+    h = 1e-7
+    fd = np.empty((21, 21))
+    for j in range(21):
+        up, down = y.copy(), y.copy()
+        up[j] += h
+        down[j] -= h
+        fd[:, j] = (ref_model.rhs(s, up) - ref_model.rhs(s, down))[:21] / (2 * h)
+    np.testing.assert_allclose(exact, fd, rtol=0, atol=1e-6 * max(1.0, np.abs(fd).max()))
+
+
 def test_linear_response_matches_nonlinear_at_one_degree() -> None:
     cubic = ps.paper_sample("cubic")  # same slopes as SAMPLE at α = 0
     t = np.linspace(0.0, 800.0, 801)

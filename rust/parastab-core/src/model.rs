@@ -60,23 +60,22 @@ impl ModelScalar for f64 {
     }
 }
 
-/// Scalars whose sine, cosine and atan2 come from simba: dual numbers, SIMD lanes.
-macro_rules! simba_model_scalar {
-    ($($t:ty),*) => {$(
-        impl ModelScalar for $t {
-            #[inline]
-            fn sin_cos(self) -> (Self, Self) {
-                SimdComplexField::simd_sin_cos(self)
-            }
-            #[inline]
-            fn atan2(self, x: Self) -> Self {
-                SimdRealField::simd_atan2(self, x)
-            }
-        }
-    )*};
+/// Dual numbers: simba's sine and cosine, and atan2 differentiated directly.
+impl ModelScalar for Dual64 {
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        SimdComplexField::simd_sin_cos(self)
+    }
+    /// d atan2(y, x) = (x dy − y dx)/(x² + y²). num-dual differentiates atan(y/x) instead,
+    /// which is NaN at x = 0 (α = 90°, w = 0) where atan2 is smooth; like atan2's own
+    /// derivative this is undefined only at the origin.
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        let (y, x) = (self, x);
+        let r2 = x.re * x.re + y.re * y.re;
+        Dual64::new(y.re.atan2(x.re), (x.re * y.eps - y.re * x.eps) / r2)
+    }
 }
-
-simba_model_scalar!(Dual64);
 
 /// Lanes use `wide`'s vectorised sine, cosine and atan2 (simba's atan2 goes lane by lane
 /// through the system library).
@@ -483,7 +482,13 @@ where
 /// (the position does not feed back), at any state.
 ///
 /// Forward-mode dual numbers through the same generic [`rhs`]: one pass per column, exact
-/// to rounding, and valid about any state, not only steady descent.
+/// to rounding, and valid about any state, not only steady descent: at α = 90° (w = 0),
+/// in pure crossflow (v = w = 0) and at a body's rest in the air (u = v = w = 0, where the
+/// force is quadratic in the velocity and its derivative is zero) alike. The one state
+/// where the right-hand side itself is not differentiable is a body's air velocity
+/// straight backwards (u = v = 0, w < 0, α = π) with C_N(π) ≠ 0, as for the linear and
+/// polynomial models: the lateral force's direction is undefined there (the rhs takes it
+/// as zero) and the Jacobian gives the derivative with the lateral force held at zero.
 pub fn jacobian(system: &System, y: &State<f64>) -> SMatrix<f64, N_DYNAMIC, N_DYNAMIC> {
     let mut jac = SMatrix::<f64, N_DYNAMIC, N_DYNAMIC>::zeros();
     for j in 0..N_DYNAMIC {
