@@ -144,6 +144,20 @@ impl CubicSpline {
         }
     }
 
+    /// The first interval i (from node i to i + 1) on which the spline's coefficients, or a
+    /// bound on its size, |y_i| + |b| h + |c| h² + |d| h³, are not finite: knots too close
+    /// for the values (a slope (y_{i+1} − y_i)/h that overflows) or values too large.
+    fn first_non_finite_interval(&self) -> Option<usize> {
+        (0..self.x.len() - 1).find(|&i| {
+            let h = self.x[i + 1] - self.x[i];
+            let (b, c, d) = self.coefficients(i);
+            let size = self.y[i].abs() + b.abs() * h + c.abs() * h * h + d.abs() * h * h * h;
+            ![b, c, d, size, self.m[i], self.m[i + 1]]
+                .iter()
+                .all(|x| x.is_finite())
+        })
+    }
+
     /// The spline's value; past the last node the end value is held.
     pub fn value(&self, t: f64) -> f64 {
         if t >= self.x[self.x.len() - 1] {
@@ -208,19 +222,42 @@ fn coefficients(name: &str, values: &[f64]) -> Result<Vec<f64>, ParamError> {
 
 impl AeroModel {
     /// A validated linear model.
+    ///
+    /// C_N = cn_alpha·α must stay finite up to α = π, so |cn_alpha| ≤ f64::MAX/π.
     pub fn linear(cn_alpha: f64, ct: f64) -> Result<Self, ParamError> {
+        let cn_alpha = finite("cn_alpha", cn_alpha)?;
+        if !(cn_alpha * PI).is_finite() {
+            return Err(range_error(
+                "cn_alpha",
+                cn_alpha,
+                "at most f64::MAX/pi in size, so that C_N(pi) is finite",
+            ));
+        }
         Ok(Self::Linear {
-            cn_alpha: finite("cn_alpha", cn_alpha)?,
+            cn_alpha,
             ct: finite("ct", ct)?,
         })
     }
 
-    /// A validated odd/even power series.
+    /// A validated odd/even power series: finite coefficients whose series stays finite
+    /// for α in [0, π] (Σ |a_k| π^(2k+1) and Σ |b_k| π^(2k) are finite).
     pub fn polynomial(cn: &[f64], ct: &[f64]) -> Result<Self, ParamError> {
-        Ok(Self::Polynomial {
-            cn: coefficients("cn", cn)?,
-            ct: coefficients("ct", ct)?,
-        })
+        let cn = coefficients("cn", cn)?;
+        let ct = coefficients("ct", ct)?;
+        for (name, c, first_power) in [("cn", &cn, 1), ("ct", &ct, 0)] {
+            let mut bound = 0.0;
+            for (k, a) in c.iter().enumerate() {
+                bound += a.abs() * PI.powi(first_power + 2 * k as i32);
+                if !bound.is_finite() {
+                    return Err(range_error(
+                        &format!("{name}[{k}]"),
+                        *a,
+                        &format!("small enough that the {name} series is finite up to alpha = pi"),
+                    ));
+                }
+            }
+        }
+        Ok(Self::Polynomial { cn, ct })
     }
 
     /// A validated table: at least 3 nodes from α = 0, strictly increasing, at most π,
@@ -284,9 +321,29 @@ impl AeroModel {
         } else {
             EndCondition::Curvature(0.0)
         };
+        let cn_spline = CubicSpline::new(&alpha, &cn, EndCondition::Curvature(0.0), end_cn);
+        let ct_spline = CubicSpline::new(&alpha, &ct, EndCondition::Slope(0.0), end_ct);
+        // Knots so close that a slope overflows (alpha = [0, 1e-300, 1]) or values so large
+        // that the spline does: its slope at 0, C_N'(0), would be NaN or infinite.
+        for (name, spline) in [("cn", &cn_spline), ("ct", &ct_spline)] {
+            if let Some(i) = spline.first_non_finite_interval() {
+                return Err(range_error(
+                    &format!("alpha[{}]", i + 1),
+                    alpha[i + 1],
+                    &format!(
+                        "far enough from alpha[{i}] = {:?} for the {name} values there \
+                         ({:?}, {:?}): the spline through them has a non-finite slope or \
+                         size on that interval",
+                        alpha[i],
+                        spline.y[i],
+                        spline.y[i + 1]
+                    ),
+                ));
+            }
+        }
         Ok(Self::Table {
-            cn: CubicSpline::new(&alpha, &cn, EndCondition::Curvature(0.0), end_cn),
-            ct: CubicSpline::new(&alpha, &ct, EndCondition::Slope(0.0), end_ct),
+            cn: cn_spline,
+            ct: ct_spline,
             alpha,
         })
     }
@@ -419,6 +476,29 @@ mod tests {
         assert!(e.to_string().contains("cn[0] = 0.1"), "{e}");
         let e = AeroModel::linear(f64::NAN, 1.0).unwrap_err();
         assert!(e.to_string().contains("cn_alpha = NaN"), "{e}");
+    }
+
+    #[test]
+    fn tables_and_series_that_cannot_be_evaluated_are_rejected() {
+        // Issue 13: knots 1e-300 apart gave cn_alpha0 = NaN.
+        let e = AeroModel::table(&[0.0, 1e-300, 1.0], &[0.0, 0.5, 1.0], &[1.0, 1.0, 0.5])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("alpha[1] = 1e-300") && e.contains("cn"), "{e}");
+        // Values so large that the spline overflows between the knots.
+        let e = AeroModel::table(&[0.0, 1.0, 2.0], &[0.0, 1e308, -1e308], &[1.0, 1.0, 1.0])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("alpha["), "{e}");
+        let e = AeroModel::linear(1e308, 1.0).unwrap_err().to_string();
+        assert!(e.contains("cn_alpha = 1e308"), "{e}");
+        let e = AeroModel::polynomial(&[1.0, 1e307], &[1.0])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cn[1] = 1e307"), "{e}");
+        // Close knots with modest values are still fine.
+        let m = AeroModel::table(&[0.0, 1e-6, 1.0], &[0.0, 1e-6, 0.8], &[1.0, 1.0, 0.5]).unwrap();
+        assert!(m.cn_alpha0().is_finite());
     }
 
     #[test]

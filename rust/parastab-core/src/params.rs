@@ -229,6 +229,56 @@ impl Physical {
     }
 }
 
+/// The disturbed state at which [`System::new`] checks that the right-hand side is
+/// finite: every body pitched 10° (velocity still vertical), lateral velocities 0.02,
+/// every angular rate 0.05 and every heading and roll angle 0.1 rad (so that no term
+/// vanishes by symmetry), in the units of the dimensionless equations.
+pub fn disturbed_state() -> crate::model::State<f64> {
+    let mut y = crate::model::pitched_state(10f64.to_radians());
+    for k in [1, 4] {
+        y[k] = 0.02;
+    }
+    for k in 6..12 {
+        y[k] = 0.05;
+    }
+    for k in crate::model::EULER {
+        y[k] = 0.1;
+        y[k + 2] = 0.1;
+    }
+    y
+}
+
+/// A derived size: finite, a normal positive number, with a finite reciprocal.
+fn derived_size(name: &str, inputs: &str, value: f64) -> Result<(), ParamError> {
+    if value.is_finite() && value >= f64::MIN_POSITIVE && (1.0 / value).is_finite() {
+        Ok(())
+    } else {
+        Err(derived_error(
+            name,
+            inputs,
+            value,
+            "a finite, normal number > 0",
+        ))
+    }
+}
+
+/// A derived value that must be finite.
+fn derived_finite(name: &str, inputs: &str, value: f64) -> Result<(), ParamError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(derived_error(name, inputs, value, "finite"))
+    }
+}
+
+/// The error for a derived value out of its range: names it and the inputs that drive it.
+pub(crate) fn derived_error(name: &str, inputs: &str, value: f64, range: &str) -> ParamError {
+    ParamError::Inconsistent(format!(
+        "the derived value {name} = {value:?} is out of range; it must be {range} \
+         (it is computed from {inputs}: bring those into a less extreme range)"
+    ))
+}
+
 /// CT0 = C_T1 + rA C_T3, which must be positive for a steady descent to exist.
 fn steady_tangent_force(ct1: f64, ct3: f64, r_a: f64) -> Result<f64, ParamError> {
     let ct0 = ct1 + r_a * ct3;
@@ -270,6 +320,55 @@ impl Dimensionless {
         if (sum - 1.0).abs() > IDENTITY_TOLERANCE {
             return Err(range_error("r1 + r2 + r3", sum, "1 (within 1e-9)"));
         }
+        self.validate_derived()
+    }
+
+    /// Check the quantities the equations of motion and the linear analysis derive from the
+    /// set: each must be finite, and each mass or inertia term a normal positive number
+    /// with a finite reciprocal, so that individually valid but extreme inputs (k1 = 1e-308,
+    /// rA = 1e308) cannot make the right-hand side NaN or Fr infinite. The error names the
+    /// derived value and the inputs it comes from.
+    fn validate_derived(&self) -> Result<(), ParamError> {
+        let d = self;
+        let sizes = [
+            ("k1*r1 (parachute mass term)", "k1, r1", d.k1 * d.r1),
+            (
+                "i1*r1^2 (parachute inertia term)",
+                "i1, r1",
+                d.i1 * d.r1 * d.r1,
+            ),
+            (
+                "k3*r3*rA (payload mass term)",
+                "k3, r3, rA",
+                d.k3 * d.r3 * d.r_a,
+            ),
+            ("k3*r3 (payload mass term)", "k3, r3", d.k3 * d.r3),
+            (
+                "i3*r3^3*rA (payload inertia term)",
+                "i3, r3, rA",
+                d.i3 * d.r3.powi(3) * d.r_a,
+            ),
+            (
+                "i3*r3^3 (payload inertia term)",
+                "i3, r3",
+                d.i3 * d.r3.powi(3),
+            ),
+            ("r2 (riser length)", "r2", d.r2),
+            ("r1g*CT0 (parachute weight)", "r1g, CT0", d.r1g * d.ct0),
+            ("r3g*CT0 (payload weight)", "r1g, CT0", d.r3g * d.ct0),
+            (
+                "k1*r1 + k3*r3*rA (axial mass term)",
+                "k1, r1, k3, r3, rA",
+                d.k1 * d.r1 + d.k3 * d.r3 * d.r_a,
+            ),
+        ];
+        for (name, inputs, value) in sizes {
+            derived_size(name, inputs, value)?;
+        }
+        derived_size("Fr", "k3, r3, rA, r1g, CT0", self.froude())?;
+        derived_size("Fr_m", "rA, r3, r1g, CT0", self.froude_min())?;
+        derived_finite("r4*rA", "r4, rA", d.r4 * d.r_a)?;
+        derived_finite("r4^2", "r4", d.r4 * d.r4)?;
         Ok(())
     }
 
@@ -312,11 +411,55 @@ impl System {
                 params.ct0
             )));
         }
-        Ok(Self {
+        let system = Self {
             params,
             parachute,
             payload,
-        })
+        };
+        system.validate_derived()?;
+        Ok(system)
+    }
+
+    /// Check what the system derives beyond its dimensionless set: the reference riser force
+    /// f0, the G coefficients of the linear analysis, and the right-hand side and riser
+    /// force at the reference state and at a disturbed one ([`disturbed_state`]); each must
+    /// be finite. That rejects inputs such as r4 = 1e114, whose payload moment overflows as
+    /// soon as the payload rotates.
+    fn validate_derived(&self) -> Result<(), ParamError> {
+        derived_finite(
+            "f0 = CT1(0) - r1g*CT0",
+            "CT1, r1g, CT0",
+            self.reference_riser_force(),
+        )?;
+        let g = crate::linear::g_coefficients(self);
+        for (k, &x) in g.iter().enumerate() {
+            derived_finite(
+                &format!("G{}", k + 1),
+                "the dimensionless set and the C_N slopes at 0 (CNa1, CNa3)",
+                x,
+            )?;
+        }
+        let model = crate::model::Model::new(self);
+        for (state, y) in [
+            ("reference state", crate::model::reference_state()),
+            ("disturbed state", disturbed_state()),
+        ] {
+            let d = model.rhs(&y);
+            let bad =
+                d.dy.iter()
+                    .chain([&d.riser_force])
+                    .copied()
+                    .find(|x| !x.is_finite());
+            if let Some(x) = bad {
+                return Err(derived_error(
+                    &format!("right-hand side at the {state}"),
+                    "the dimensionless set and the aerodynamic models",
+                    x,
+                    "finite",
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// A system whose steady vertical descent need not be an equilibrium (CT0 free), for
@@ -327,11 +470,13 @@ impl System {
         payload: AeroModel,
     ) -> Result<Self, ParamError> {
         params.validate()?;
-        Ok(Self {
+        let system = Self {
             params,
             parachute,
             payload,
-        })
+        };
+        system.validate_derived()?;
+        Ok(system)
     }
 
     /// The riser force f0 = C_T1 − r1g CT0 in the reference state.
