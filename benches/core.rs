@@ -18,7 +18,7 @@ use parastab_core::floor::{
     floor, floor_with_arithmetic, FloorInputs, RHS_ARITHMETIC, RHS_ARITHMETIC_LANES,
 };
 use parastab_core::integrate::{solve, Options, Output};
-use parastab_core::linear::{characteristic_polynomial, Polynomial, SweepPoint};
+use parastab_core::linear::{characteristic_polynomial, lambda_p_batch, Polynomial, SweepPoint};
 use parastab_core::model::{pitched_state, Model, State};
 use parastab_core::roots::{lambda_p_of_polynomial, roots7};
 use parastab_core::samples::{fig9, paper_ratios};
@@ -226,6 +226,40 @@ fn bench_lambda_p(c: &mut Criterion) {
             }
         })
     });
+    // Its parts (formerly the ignored `timing` test of tests/linear.rs): the G's alone,
+    // the polynomial alone, and all seven sorted roots from the ratios.
+    group.bench_function("g_coefficients", |b| {
+        b.iter(|| {
+            for p in &points {
+                black_box(black_box(p).g_coefficients().expect("valid point"));
+            }
+        })
+    });
+    let gs: Vec<_> = points
+        .iter()
+        .map(|p| p.g_coefficients().expect("valid point"))
+        .collect();
+    group.bench_function("characteristic_polynomial", |b| {
+        b.iter(|| {
+            for g in &gs {
+                black_box(characteristic_polynomial(black_box(g)));
+            }
+        })
+    });
+    group.bench_function("roots_from_ratios", |b| {
+        b.iter(|| {
+            for p in &points {
+                black_box(black_box(p).roots().expect("valid point"));
+            }
+        })
+    });
+    // The parallel batch on one and two threads (wall time: on a shared machine the
+    // second thread's gain depends on the load).
+    for threads in [1, 2] {
+        group.bench_function(format!("batch_{threads}_threads"), |b| {
+            b.iter(|| lambda_p_batch(black_box(&points), Some(threads)).expect("pool"))
+        });
+    }
     group.finish();
 }
 

@@ -365,10 +365,6 @@ mod tests {
         assert!((out[1].final_theta[2].abs().to_degrees() - 60.0).abs() < 1e-6);
         let serial = simulate_batch(&runs, &BatchOptions::default(), Some(1)).unwrap();
         // Bit for bit (NaN included): the runs share nothing.
-        assert_eq!(
-            format!("{out:?}"),
-            format!("{serial:?}"),
-            "independent of thread count"
-        );
+        crate::bits::assert_bits_eq!(out, serial, "independent of thread count");
     }
 }

@@ -712,8 +712,8 @@ mod tests {
         let mut backwards = summarise_lanes(&reversed, &opts, &[]);
         backwards.reverse();
         // Bit for bit, NaN included.
-        assert_eq!(format!("{together:?}"), format!("{alone:?}"));
-        assert_eq!(format!("{together:?}"), format!("{backwards:?}"));
+        crate::bits::assert_bits_eq!(together, alone);
+        crate::bits::assert_bits_eq!(together, backwards);
     }
 
     #[test]
@@ -728,7 +728,7 @@ mod tests {
         ];
         let out = summaries(&runs, &options(1e-6));
         assert_eq!([out[0].status, out[1].status, out[2].status], [0, -1, 0]);
-        assert_eq!(format!("{:?}", out[0]), format!("{:?}", out[2]));
+        crate::bits::assert_bits_eq!(out[0], out[2]);
     }
 
     #[test]

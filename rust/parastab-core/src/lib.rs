@@ -17,6 +17,8 @@
 
 pub mod aero;
 pub mod batch;
+#[cfg(test)]
+mod bits;
 pub mod ensemble;
 pub mod error;
 pub mod floor;
