@@ -87,6 +87,7 @@ fn roots_meet_the_backward_error_bound_or_fail_cleanly() {
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(256),
+        failure_persistence: None,
         ..Config::default()
     });
     runner
@@ -125,4 +126,10 @@ fn the_issue_13_polynomials() {
         assert!(backward_error(&c, *w) <= BACKWARD_ERROR_BOUND);
     }
     assert!((lambda_p_of_polynomial(&c).unwrap() / big - 1.0).abs() < 1e-14);
+    // The fuzz's first find against the old code: a root near −3.3e29 off by 5e-5
+    // relative (|p|² overflowed there too); and the zero root of this one.
+    let c = [1.0, 3.296887329738993e29, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    for w in roots7(&c).unwrap() {
+        assert!(backward_error(&c, w) <= BACKWARD_ERROR_BOUND, "{w}");
+    }
 }
