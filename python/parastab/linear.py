@@ -320,14 +320,17 @@ def polynomial_roots(coefficients: ArrayLike, *, n_threads: int | None = None) -
     ndarray of complex, shape (..., 7)
         Each polynomial's roots, sorted as :attr:`LinearAnalysis.roots`: conjugate pairs
         adjacent (+Im first) by decreasing |Im|, then real roots by decreasing real part.
+        Every root z is checked after the fact: its relative backward error
+        |p(z)| / Σ |a_k| |z|^k is at most 2^-40 ≈ 9.1e-13, however widely the
+        coefficients are graded; otherwise the call raises.
 
     Raises
     ------
     ParameterError
         For a shape other than (..., 8), a coefficient that is not finite, a zero
-        leading coefficient, or a polynomial whose roots do not converge in double
-        precision (coefficients spread over hundreds of orders of magnitude, so that p
-        overflows near its roots), naming the polynomial.
+        leading coefficient, or a polynomial for which no method (Aberth's iteration,
+        scaled evaluation, the companion matrix) finds roots within that bound (a ratio
+        a_k/a_0 past the range of double precision, for one), naming the polynomial.
     """
     try:
         # No copy of an array that is already float64 and contiguous.
