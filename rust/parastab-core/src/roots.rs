@@ -1272,7 +1272,9 @@ pub fn roots(coeffs: &[f64]) -> Result<Vec<C64>, RootError> {
         logs: &mut logs,
         radius: &mut radius,
     };
-    solve_general(c, &mut z[..m], scratch, true)?;
+    // Errors name the degree asked for, zero roots included.
+    solve_general(c, &mut z[..m], scratch, true)
+        .map_err(|_| RootError::NoConvergence { degree: n })?;
     sort_roots(&mut z);
     Ok(z)
 }
@@ -1352,7 +1354,8 @@ fn solve_general7(c: &[f64], z: &mut [C64], symmetric: bool) -> Result<(), RootE
         logs: &mut logs[..=m],
         radius: &mut radius[..m],
     };
-    solve_general(c, z, scratch, symmetric)
+    // Errors name the degree asked for (7), zero roots included.
+    solve_general(c, z, scratch, symmetric).map_err(|_| RootError::NoConvergence { degree: 7 })
 }
 
 /// The 7 roots of a real degree-7 polynomial, coefficients highest power first; as
