@@ -494,7 +494,8 @@ def test_a_uniform_initial_pitch_must_stay_a_pitch(tmp_path: Path, bounds: str) 
 
 
 def test_a_system_whose_model_is_not_finite_is_named(tmp_path: Path) -> None:
-    # Found by the fuzz: accepted by System, then an integration failing at t = 0 with no
-    # output (the CLI's report of it raised IndexError).
+    # Found by the fuzz: once accepted by System, then an integration failing at t = 0 with
+    # no output (the CLI's report of it raised IndexError). System now names the derived
+    # value that is not a normal number.
     error = load_error(tmp_path, edited("rD1 = 0.5", "rD1 = 5e-324"))
-    assert error.key == "system.ratios" and "not finite at the initial state" in error.detail
+    assert error.key == "system.ratios" and "derived value i1*r1^2" in error.detail

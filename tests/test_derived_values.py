@@ -4,13 +4,13 @@ derived value (the checks live in the Rust core, so every entry point has them).
 from __future__ import annotations
 
 import re
-import warnings
 from typing import Any
 
 import numpy as np
 import pytest
 
 import parastab as ps
+from parastab import _core
 
 SAMPLE = ps.paper_sample()
 DIMENSIONLESS = {k: v for k, v in SAMPLE.dimensionless.items() if k not in ("r3g", "CT0")}
@@ -45,11 +45,15 @@ def test_extreme_inputs_are_rejected_naming_the_derived_value(build: Any, derive
 
 
 def test_a_table_whose_spline_overflows_is_rejected() -> None:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # scipy's spline, on the Python side
-        table = ps.aero.Table(alpha=[0, 1e-300, 1], cn=[0, 0.5, 1], ct=[1, 1, 0.5])
+    # The Python table checks its own spline; the core checks its copy, for every entry point.
+    with pytest.raises(ps.ParameterError, match=r"spline is not finite"):
+        ps.aero.Table(alpha=[0, 1e-300, 1], cn=[0, 0.5, 1], ct=[1, 1, 0.5])
     with pytest.raises(ps.ParameterError, match=r"alpha\[1\] = 1e-300"):
-        SAMPLE.replace(aero_parachute=table)
+        _core.CoreSystem(
+            dict(SAMPLE.dimensionless),
+            {"kind": "table", "alpha": [0, 1e-300, 1], "cn": [0, 0.5, 1], "ct": [1, 1, 0.5]},
+            {"kind": "linear", "cn_alpha": 1.0, "ct": 0.5},
+        )
 
 
 def test_accepted_extremes_stay_finite() -> None:

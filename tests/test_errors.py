@@ -202,14 +202,14 @@ def test_no_raw_errors(call: Any, message: str) -> None:
 
 
 def test_inputs_past_double_precision_are_parameter_errors() -> None:
-    # Finite, accepted inputs whose analysis leaves double precision's range.
-    with pytest.raises(
-        ps.ParameterError, match=r"out of range for the linear analysis.*CNa1 = 1e\+308"
-    ):
+    # Finite inputs whose model leaves double precision's range: C_N(pi) overflows, so the
+    # system is rejected when built, before any analysis (issue 13: a SimulationError from
+    # linear_analysis).
+    with pytest.raises(ps.ParameterError, match=r"cn_alpha = 1e308 is out of range"):
         ps.linear_analysis(ps.paper_sample(CNa1=1e308))
     # A derived value that is not finite is named at construction.
     d = {k: v for k, v in SAMPLE.dimensionless.items() if k not in ("r3g", "CT0")}
-    with pytest.raises(ps.ParameterError, match=r"Fr = inf is not finite"):
+    with pytest.raises(ps.ParameterError, match=r"derived value k3\*r3\*rA .* = inf"):
         ps.System.from_dimensionless(**{**d, "rA": 1e308}, CNa1=1.0, CT1=1.0, CNa3=1.0, CT3=0.5)
 
 
