@@ -166,14 +166,10 @@ def _unit_samples(
         ).reshape(count, d)
     if sampling == "lhs":
         design = np.asarray(qmc.LatinHypercube(d=d, seed=seed).random(n), dtype=np.float64)
-    elif sampling == "sobol":
+    else:  # "sobol", as monte_carlo checked
         m = max(0, math.ceil(math.log2(max(n, 1))))
         design = np.asarray(
             qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(m)[:n], dtype=np.float64
-        )
-    else:
-        raise ParameterError(
-            f"sampling = {sampling!r} is out of range; it must be 'random', 'lhs' or 'sobol'"
         )
     return lambda start, count: design[start : start + count]
 
@@ -405,10 +401,6 @@ def monte_carlo(
         if not callable(getattr(dispersions[name], "ppf", None)):
             raise ParameterError(f"dispersions[{name!r}] has no ppf; use parastab.dist")
 
-    if sampling not in ("random", "lhs", "sobol"):
-        raise ParameterError(
-            f"sampling = {sampling!r} is out of range; it must be 'random', 'lhs' or 'sobol'"
-        )
     span = _span(t_span)
     settings = _Settings(
         t_span=span,
