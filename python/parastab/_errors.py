@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 import sys
 from typing import Any
 
@@ -29,6 +30,7 @@ __all__ = [
     "ParameterError",
     "SimulationError",
     "check_bool",
+    "check_choice",
     "check_finite",
     "check_int",
     "check_positive",
@@ -43,8 +45,19 @@ MAX_INT = sys.maxsize
 class ParameterError(ValueError):
     """An input is outside its allowed range.
 
-    The message names the parameter, the value received and the range accepted.
+    The message names the parameter, the value received and the range accepted, on one
+    line: a value whose repr spans lines (a numpy array's) is joined onto it here, so
+    that no message built anywhere (in Python or Rust) can break the one-line rule.
     """
+
+    def __init__(self, *args: object) -> None:
+        if len(args) == 1 and isinstance(args[0], str):
+            args = (_one_line(args[0]),)
+        super().__init__(*args)
+
+
+def _one_line(text: str) -> str:
+    return re.sub(r"\s*\n\s*", " ", text)
 
 
 class SimulationError(RuntimeError):
@@ -52,7 +65,7 @@ class SimulationError(RuntimeError):
 
 
 def _short(value: object) -> str:
-    text = repr(value)
+    text = _one_line(repr(value))
     return text if len(text) <= 80 else text[:77] + "..."
 
 
@@ -138,6 +151,21 @@ def check_bool(name: str, value: object) -> bool:
     if not isinstance(value, (bool, np.bool_)):
         raise ParameterError(f"{name} = {_short(value)} is out of range; it must be True or False")
     return bool(value)
+
+
+def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
+    """Return ``value`` if it is one of the strings ``choices``, else raise ParameterError.
+
+    Only a str is compared, so that an array (whose ``==`` is elementwise) or an object
+    with an odd ``__eq__`` gets the message rather than a numpy or Python error.
+    """
+    if isinstance(value, str) and value in choices:
+        return value
+    if len(choices) == 2:
+        expected = f"{choices[0]!r} or {choices[1]!r}"
+    else:
+        expected = ", ".join(repr(c) for c in choices[:-1]) + f" or {choices[-1]!r}"
+    raise ParameterError(f"{name} = {_short(value)} is out of range; it must be {expected}")
 
 
 def check_real_array(

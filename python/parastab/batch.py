@@ -271,10 +271,8 @@ def simulate_batch(
 
 
 def _times(t_eval: ArrayLike, t0: float, t1: float) -> NDArray[np.float64]:
-    try:
-        times = np.array(t_eval, dtype=np.float64, ndmin=1)
-    except (TypeError, ValueError):
-        raise ParameterError("t_eval must be a 1-D array of times") from None
+    # The shared check: no bools, no complex numbers, no ints past a float's range.
+    times = np.atleast_1d(check_real_array("t_eval", t_eval, what="a 1-D array of times"))
     if times.ndim != 1 or times.size == 0:
         raise ParameterError(f"t_eval has shape {times.shape}; it must be 1-D and not empty")
     for i, te in enumerate(times.tolist()):

@@ -148,15 +148,22 @@ def lambda_p_map(
     system = _system(system)
     axes = []
     for label, axis in (("x", x), ("y", y)):
-        if isinstance(axis, (str, bytes)) or not hasattr(axis, "__len__") or len(axis) != 2:
+        items = () if isinstance(axis, (str, bytes)) else _iterable(axis)
+        if len(items) != 2:
             raise ParameterError(
                 f"{label} = {axis!r} is out of range; it must be a pair (name, values)"
             )
-        axis_name, values = axis
+        axis_name, values = items
         axes.append((_check_name(f"{label}[0]", axis_name), values))
     (xn, xv), (yn, yv) = axes
     if xn == yn:
         raise ParameterError(f"x and y must be different parameters, both are {xn!r}")
-    xs = check_real_array(f"x[1] ({xn})", xv).reshape(1, -1)
-    ys = check_real_array(f"y[1] ({yn})", yv).reshape(-1, 1)
+    grids = []
+    for label, name, values in (("x", xn, xv), ("y", yn, yv)):
+        arr = np.atleast_1d(check_real_array(f"{label}[1] ({name})", values))
+        if arr.ndim != 1:
+            # A (1, 0) or (2, 3) array would be flattened into an axis it does not describe.
+            raise ParameterError(f"{label}[1] ({name}) has shape {arr.shape}; it must be 1-D")
+        grids.append(arr)
+    xs, ys = grids[0].reshape(1, -1), grids[1].reshape(-1, 1)
     return _evaluator(system, [xn, yn])(**{xn: xs, yn: ys})

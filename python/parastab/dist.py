@@ -6,6 +6,7 @@ hypercube and Sobol sampling all go through the same ``ppf``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -16,6 +17,9 @@ from scipy import stats
 from ._errors import ParameterError, check_finite, check_positive
 
 __all__ = ["Distribution", "Normal", "Uniform"]
+
+#: The most standard deviations from the mean a normal ppf reaches in double precision.
+_REACH = 40.0
 
 
 class Distribution(Protocol):
@@ -34,8 +38,15 @@ class Normal:
     std: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mean", check_finite("mean", self.mean))
-        object.__setattr__(self, "std", check_positive("std", self.std))
+        mean, std = check_finite("mean", self.mean), check_positive("std", self.std)
+        # Every value drawn (|z| < 40 at any u in (0, 1)) must be finite.
+        if not math.isfinite(abs(mean) + _REACH * std):
+            raise ParameterError(
+                f"std = {std!r} is out of range with mean = {mean!r}; mean ± {_REACH:g} std "
+                "must be finite"
+            )
+        object.__setattr__(self, "mean", mean)
+        object.__setattr__(self, "std", std)
 
     def ppf(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
         """Values at the unit samples ``u``."""
@@ -53,6 +64,10 @@ class Uniform:
         low, high = check_finite("low", self.low), check_finite("high", self.high)
         if not high > low:
             raise ParameterError(f"high = {high!r} is out of range; it must be > low = {low!r}")
+        if not math.isfinite(high - low):
+            raise ParameterError(
+                f"high = {high!r} is out of range with low = {low!r}; high - low must be finite"
+            )
         object.__setattr__(self, "low", low)
         object.__setattr__(self, "high", high)
 

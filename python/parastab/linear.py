@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core, _sample
-from ._errors import ParameterError, SimulationError, check_int, check_real_array
+from ._errors import ParameterError, SimulationError, check_choice, check_int, check_real_array
 from .model import _state, _system
 from .system import I1Convention, System
 
@@ -214,6 +214,11 @@ class LinearAnalysis:
         """The coefficients of Eq. 35 for the initial state ``x0`` (LINEAR_STATE_NAMES)."""
         x = _x0(x0)
         amplitudes, terms = self._core.general_solution(x)
+        if not np.all(np.isfinite(amplitudes)):
+            raise ParameterError(
+                f"x0 = {x!r} is out of range: its modal amplitudes overflow double "
+                "precision; use a smaller initial state"
+            )
         return GeneralSolution(
             roots=self.roots,
             amplitudes=_readonly(amplitudes),
@@ -421,11 +426,7 @@ def polynomial_roots(coefficients: ArrayLike, *, n_threads: int | None = None) -
 
 
 def _check_convention(value: object) -> str:
-    if value not in ("paper", "consistent"):
-        raise ParameterError(
-            f"i1_convention = {value!r} is out of range; it must be 'paper' or 'consistent'"
-        )
-    return str(value)
+    return check_choice("i1_convention", value, ("paper", "consistent"))
 
 
 def _threads(n_threads: object) -> int | None:

@@ -19,7 +19,15 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import stats
 from scipy.stats import qmc
 
-from ._errors import ParameterError, check_bool, check_finite, check_int
+from ._errors import (
+    ParameterError,
+    _short,
+    check_bool,
+    check_choice,
+    check_finite,
+    check_int,
+    check_real_array,
+)
 from .batch import INTERRUPTED, BatchResult, _same_frame, _times, simulate_batch
 from .dist import Distribution
 from .linear import _threads
@@ -135,9 +143,15 @@ class MonteCarloResult:
         return wilson_interval(diverged, len(self.summary), confidence)
 
     def quantiles(self, q: tuple[float, ...] = (0.5, 0.9, 0.99)) -> pd.DataFrame:
-        """Quantiles of the largest parachute and payload pitch, in degrees."""
+        """Quantiles of the largest parachute and payload pitch, in degrees; ``q`` is a
+        sequence of probabilities in [0, 1] (or one)."""
+        qs = np.atleast_1d(check_real_array("q", q))
+        if qs.ndim != 1 or qs.size == 0 or not np.all((qs >= 0.0) & (qs <= 1.0)):
+            raise ParameterError(
+                f"q = {_short(q)} is out of range; it must be probabilities in [0, 1]"
+            )
         angles = np.degrees(self.summary[["max_abs_th1", "max_abs_th3"]])
-        table: pd.DataFrame = angles.quantile(list(q)).rename(
+        table: pd.DataFrame = angles.quantile(qs.tolist()).rename(
             columns={"max_abs_th1": "max_abs_th1_deg", "max_abs_th3": "max_abs_th3_deg"}
         )
         return table
@@ -356,10 +370,7 @@ def monte_carlo(
         raise ParameterError(f"system must be a parastab.System, got {type(system).__name__}")
     n = check_int("n", n, minimum=1, maximum=MAX_SAMPLES)
     seed = check_int("seed", seed, minimum=0)
-    if sampling not in ("random", "lhs", "sobol"):
-        raise ParameterError(
-            f"sampling = {sampling!r} is out of range; it must be 'random', 'lhs' or 'sobol'"
-        )
+    check_choice("sampling", sampling, ("random", "lhs", "sobol"))
     rtol, atol = _tolerances(rtol, atol)
     divergence_deg = check_finite("divergence_deg", divergence_deg)
     initial_pitch_deg = check_finite("initial_pitch_deg", initial_pitch_deg)
@@ -371,8 +382,7 @@ def monte_carlo(
     n_threads = _threads(n_threads)
     progress = check_bool("progress", progress)
     simd = check_bool("simd", simd)
-    if backend not in ("local", "dask"):
-        raise ParameterError(f"backend = {backend!r} is out of range; it must be 'local' or 'dask'")
+    check_choice("backend", backend, ("local", "dask"))
     if client is not None and backend != "dask":
         raise ParameterError("client is only used with backend='dask'")
     chunk_size = check_int("chunk_size", chunk_size, minimum=1)
@@ -405,10 +415,7 @@ def monte_carlo(
         if not callable(getattr(dispersions[name], "ppf", None)):
             raise ParameterError(f"dispersions[{name!r}] has no ppf; use parastab.dist")
 
-    if sampling not in ("random", "lhs", "sobol"):
-        raise ParameterError(
-            f"sampling = {sampling!r} is out of range; it must be 'random', 'lhs' or 'sobol'"
-        )
+    check_choice("sampling", sampling, ("random", "lhs", "sobol"))
     span = _span(t_span)
     settings = _Settings(
         t_span=span,

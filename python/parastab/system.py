@@ -6,13 +6,14 @@ The conversions and range checks run in the Rust core (``parastab-core``'s ``par
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable, Mapping
 from types import MappingProxyType
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 from . import _core, _sample
-from ._errors import ParameterError, check_bool, check_finite, check_real
+from ._errors import ParameterError, check_bool, check_choice, check_finite, check_real
 from .aero import AeroModel, Linear, Polynomial, Table, aero_from_dict, as_model
 
 __all__ = ["I1Convention", "System", "paper_sample"]
@@ -399,6 +400,13 @@ class System:
         Accepts the keyword arguments of that entry point. CNa1, CT1, CNa3 and CT3 set the
         linear terms of the current models. Giving Fr drops Fr_ratio, and vice versa.
         """
+        accepted = inspect.signature(_ENTRY[self.kind]).parameters
+        unknown = sorted(set(changes) - set(accepted))
+        if unknown:
+            raise ParameterError(
+                f"unknown parameter(s) {unknown} for System.from_{self.kind}; "
+                f"replace accepts {sorted(accepted)}"
+            )
         inputs = dict(self.inputs)
         if "Fr" in changes:
             inputs.pop("Fr_ratio", None)
@@ -424,7 +432,7 @@ class System:
                 "'inputs', as System.to_dict() returns"
             )
         kind = data.get("kind")
-        if kind not in _ENTRY:
+        if not isinstance(kind, str) or kind not in _ENTRY:
             raise ParameterError(
                 f"kind = {kind!r} is out of range; it must be one of {sorted(_ENTRY)}"
             )
@@ -466,13 +474,7 @@ class System:
 
 
 def _check_convention(value: object) -> I1Convention:
-    if value == "paper":
-        return "paper"
-    if value == "consistent":
-        return "consistent"
-    raise ParameterError(
-        f"i1_convention = {value!r} is out of range; it must be 'paper' or 'consistent'"
-    )
+    return cast("I1Convention", check_choice("i1_convention", value, ("paper", "consistent")))
 
 
 _ENTRY: dict[str, Callable[..., System]] = {
@@ -514,8 +516,7 @@ def paper_sample(
         raise ParameterError(
             f"unknown paper symbol(s) {unknown}; paper_sample accepts {sorted(allowed)}"
         )
-    if aero not in ("linear", "cubic"):
-        raise ParameterError(f"aero = {aero!r} is out of range; it must be 'linear' or 'cubic'")
+    check_choice("aero", aero, ("linear", "cubic"))
     p: dict[str, Any] = dict(_sample.PAPER_SAMPLE_RATIOS)
     if aero == "cubic":
         p.update(_sample.CUBIC_LINEAR_TERMS)
@@ -523,7 +524,8 @@ def paper_sample(
         p["Fr"] = _sample.PAPER_SAMPLE_FR
     p.update(overrides)
     if aero == "cubic":
-        sym = {k: _as_float(k, p.pop(k)) for k in _AERO_SYMBOLS}
+        # Finite here, so that a bad CNa1 is named, not the polynomial's cn[0].
+        sym = {k: check_finite(k, p.pop(k)) for k in _AERO_SYMBOLS}
         p["aero_parachute"] = Polynomial(
             cn=(sym["CNa1"], _sample.CUBIC_CN3_PARACHUTE),
             ct=(sym["CT1"], _sample.CUBIC_CT2_PARACHUTE),
