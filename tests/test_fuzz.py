@@ -1150,6 +1150,10 @@ def _study() -> ps.MonteCarloResult:
         # lambda_p_map: a 0-d array as an axis (TypeError), a 2-D axis silently flattened.
         (lambda: ps.lambda_p_map(SAMPLE, np.array(1.0), ("CNa3", [0.5])), "x"),
         (lambda: ps.lambda_p_map(SAMPLE, ("CNa1", [[]]), ("CNa3", [0.5])), "x[1]"),
+        # A sweep point whose roots do not converge is out of range (SimulationError before),
+        # as linear_analysis of the same system says.
+        (lambda: ps.lambda_p(CNa1=1e300), "CNa1"),
+        (lambda: ps.roots_batch(CNa1=[0.5, 1e300]), "CNa1"),
         # quantiles' q checked (TypeError or pandas' ValueError before).
         (lambda: _study().quantiles(0.5j), "q"),
         (lambda: _study().quantiles(None), "q"),

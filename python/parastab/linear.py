@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import numbers
+import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -367,8 +368,13 @@ def lambda_p(
     columns, is_ratio, shape = _sweep_columns(arrays)
     if 0 in shape:
         return np.empty(shape)
-    out = _core.lambda_p_batch(
-        columns, is_ratio, _check_convention(i1_convention), _threads(n_threads)
+    out = _out_of_range_named(
+        _core.lambda_p_batch,
+        arrays,
+        columns,
+        is_ratio,
+        _check_convention(i1_convention),
+        _threads(n_threads),
     )
     return out.reshape(shape)
 
@@ -380,10 +386,38 @@ def roots_batch(
     columns, is_ratio, shape = _sweep_columns(arrays)
     if 0 in shape:
         return np.empty((*shape, 7), dtype=np.complex128)
-    out = _core.roots_batch(
-        columns, is_ratio, _check_convention(i1_convention), _threads(n_threads)
+    out = _out_of_range_named(
+        _core.roots_batch,
+        arrays,
+        columns,
+        is_ratio,
+        _check_convention(i1_convention),
+        _threads(n_threads),
     )
     return out.reshape((*shape, 7))
+
+
+def _out_of_range_named(
+    sweep: Any, arrays: dict[str, ArrayLike], columns: list[FloatArray], is_ratio: bool, *args: Any
+) -> NDArray[Any]:
+    """Run a Rust sweep; a point whose polynomial leaves double precision's range (its
+    roots do not converge) is an input out of range, as in :func:`linear_analysis`: a
+    ParameterError naming the swept values at that point, not a SimulationError."""
+    try:
+        return np.asarray(sweep(columns, is_ratio, *args))
+    except SimulationError as exc:
+        found = re.match(r"point (\d+)", str(exc))
+        if found is None:
+            raise
+        k = int(found.group(1))
+        names = [*_SYMBOLS, "Fr_ratio" if is_ratio else "Fr"]
+        at = {n: float(c[0] if c.size == 1 else c[k]) for n, c in zip(names, columns, strict=True)}
+        swept = ", ".join(f"{n} = {at[n]!r}" for n in arrays)
+        raise ParameterError(
+            f"the sweep's {swept} (point {k} of the flattened sweep) is out of range for the "
+            f"linear analysis: {str(exc)[found.end() :].lstrip(': ')}; its coefficients are "
+            "too large or too small for double precision"
+        ) from None
 
 
 def polynomial_roots(coefficients: ArrayLike, *, n_threads: int | None = None) -> ComplexArray:
