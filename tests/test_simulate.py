@@ -109,12 +109,73 @@ def test_builtin_events() -> None:
         FIG9, (0.0, 200.0), ps.pitched_state(FIG9, 10.0), events=[ps.events.divergence(60)]
     )
     assert d.status == 1 and d.t_events[0][0] < 25.0
-    slack = ps.simulate(
-        FIG9, (0.0, 30.0), ps.pitched_state(FIG9, 10.0), events=[ps.events.riser_slack()]
-    )
+    slack = ps.simulate(FIG9, (0.0, 1.0), scissoring_state(), events=[ps.events.riser_slack()])
+    assert len(slack.t_events[0]) > 0  # the loop below must not run over nothing
     for t_hit in slack.t_events[0]:
         i = np.searchsorted(slack.t, t_hit)
         assert slack.riser_force[i - 1] > 0 >= slack.riser_force[min(i, len(slack.t) - 1)] - 1e-9
+
+
+def scissoring_state() -> np.ndarray:
+    """The Fig. 9 system pitched 30° with its parachute and payload rotating in opposite
+    senses (q1 = 2, q3 = -2, as after a gust), the payload's CG velocity set so that the
+    riser constraint (Eq. 8) holds exactly. The riser starts taut (f = 29.5, the
+    centripetal pull of the two swings), then the payload swings back toward the
+    parachute and the riser goes slack at t* = 0.896; unheld, the payload then tumbles
+    (|θ3| reaches the Euler guard at t* = 1.08)."""
+    y = ps.pitched_state(FIG9, 30.0)
+    y[ps.STATE_NAMES.index("q1")], y[ps.STATE_NAMES.index("q3")] = 2.0, -2.0
+    # The residual is affine in the payload's velocity: solve for the one that zeroes it.
+    idx = [ps.STATE_NAMES.index(k) for k in ("u3", "v3", "w3")]
+    r0 = ps.constraint_residual(FIG9, y)
+    jac = np.empty((3, 3))
+    for j, k in enumerate(idx):
+        e = y.copy()
+        e[k] += 1.0
+        jac[:, j] = ps.constraint_residual(FIG9, e) - r0
+    y[idx] -= np.linalg.solve(jac, r0)
+    assert np.max(np.abs(ps.constraint_residual(FIG9, y))) < 1e-14
+    return y
+
+
+def test_the_riser_slack_event_fires_where_the_force_changes_sign() -> None:
+    y0 = scissoring_state()
+    assert ps.riser_force(FIG9, y0) > 29.0
+    slack_event = ps.events.riser_slack()
+    r = ps.simulate(
+        FIG9, (0.0, 1.0), y0, rtol=1e-10, atol=1e-12, dense_output=True, events=[slack_event]
+    )
+    assert r.status == 0, r.message
+    assert len(r.t_events[0]) >= 1
+    t_e = float(r.t_events[0][0])
+    # The first sign change of the sampled force brackets the event, and the force is
+    # positive at every step before it.
+    first = int(np.argmax(r.riser_force <= 0.0))
+    assert r.riser_force[first] <= 0.0 and first > 0
+    assert np.all(r.riser_force[:first] > 0.0)
+    assert r.t[first - 1] < t_e <= r.t[first]
+    # At the event the force is zero; it falls through zero there (direction -1).
+    assert abs(ps.riser_force(FIG9, r.y_events[0][0])) < 1e-8
+    before, at, after = r.sol([t_e - 1e-4, t_e, t_e + 1e-4]).T
+    assert abs(ps.riser_force(FIG9, at)) < 1e-8
+    assert ps.riser_force(FIG9, before) > 0.0 > ps.riser_force(FIG9, after)
+    assert t_e == pytest.approx(0.896, abs=1e-3)
+
+    # The reference (solve_ivp, its own event location) finds the same time.
+    def slack(t: float, y: np.ndarray) -> float:
+        return ps.reference.riser_force(FIG9, y)
+
+    slack.direction = -1  # type: ignore[attr-defined]
+    want = ref.simulate(FIG9, (0.0, 1.0), y0, rtol=1e-10, atol=1e-12, events=[slack])
+    assert want.t_events[0][0] == pytest.approx(t_e, abs=1e-6)
+    # The batch's summary says the same: the riser went slack, and not in the Fig. 9 run.
+    # (Its default divergence test, 60°, would stop the tumbling payload at t* = 0.81,
+    # before the slack: let it run on.)
+    rows = ps.simulate_batch(
+        FIG9, (0.0, 1.0), [y0, ps.pitched_state(FIG9, 10.0)], divergence_deg=88.0
+    )
+    assert rows["slack"].tolist() == [True, False]
+    assert rows["min_riser_force"][0] < 0.0 < rows["min_riser_force"][1]
 
 
 @pytest.mark.parametrize(
