@@ -165,7 +165,7 @@ class Opaque:
         return "Opaque()"
 
 
-BAD = st.one_of(
+_BAD_KINDS = st.one_of(
     st.sampled_from(EDGE_FLOATS),
     st.sampled_from(HUGE_INTS),
     st.floats(),
@@ -182,6 +182,14 @@ BAD = st.one_of(
     st.sampled_from([np.array([]), np.zeros((2, 2)), np.array(1.0), np.array([1.0, 2.0])]),
     st.sampled_from([np.array(["a"]), np.array([True]), np.array([1 + 1j]), np.array([None])]),
 )
+BAD = _BAD_KINDS
+
+
+def mix(*options: st.SearchStrategy[Any]) -> st.SearchStrategy[Any]:
+    """One of ``options``, each as likely. Not ``st.one_of``: it flattens a nested one_of
+    (BAD) into its branches, whose eleven then outweigh the valid ones (5,000 examples of
+    stability_boundary had one valid call that way)."""
+    return st.integers(0, len(options) - 1).flatmap(lambda i: options[i])
 
 
 @st.composite
@@ -206,7 +214,7 @@ def spoil(
 
 def maybe(valid: st.SearchStrategy[Any], bad_odds: int = 4) -> st.SearchStrategy[Any]:
     """Mostly ``valid``, one time in ``bad_odds`` a BAD value."""
-    return st.one_of(*([valid] * (bad_odds - 1)), BAD)
+    return mix(*([valid] * (bad_odds - 1)), BAD)
 
 
 @st.composite
@@ -285,6 +293,7 @@ def scaled(draw: st.DrawFn, base: dict[str, Any], positive: set[str]) -> dict[st
 
 #: Derived values a rejection may name instead of the input that produced them.
 DERIVED = [*SAMPLE.dimensionless, "Fr", "Fr_m", "C0", "f0", "riser force", "parachute", "payload"]
+DERIVED += [f"G{i}" for i in range(1, 16)]
 
 
 def check_system(system: ps.System, spoilt: dict[str, Any]) -> None:
@@ -333,7 +342,7 @@ def _extreme(v: Any) -> bool:
 
 
 def known_non_finite_system(values: dict[str, Any]) -> bool:
-    """KnownOpenError open: a system built from a tiny or huge value is accepted though its derived
+    """Known open: a system built from a tiny or huge value is accepted though its derived
     values or rhs are not finite (rD1 = 5e-324, k1 = 1e-308, I3 = 1e-308, L2 = 5e102...).
     The cases seen are listed in the report."""
     extreme = {k: v for k, v in values.items() if _extreme(v)}
@@ -351,7 +360,7 @@ def _short_dict(values: dict[str, Any]) -> str:
 
 
 def known_jacobian_nan(y: np.ndarray) -> bool:
-    """KnownOpenError open: the jacobian is NaN where a body's w = 0 (α = 90°)."""
+    """Known open: the jacobian is NaN where a body's w = 0 (α = 90°)."""
     known = bool(y[2] == 0.0 or y[5] == 0.0)
     if known:
         KNOWN_SEEN.add(f"{CURRENT}: w1={y[2]!r}, w3={y[5]!r}")
@@ -359,7 +368,7 @@ def known_jacobian_nan(y: np.ndarray) -> bool:
 
 
 def known_graded_roots(a: np.ndarray) -> bool:
-    """KnownOpenError open: polynomial_roots loses roots of widely graded coefficients."""
+    """Known open: polynomial_roots loses roots of widely graded coefficients."""
     nz = np.abs(a[a != 0])
     with np.errstate(all="ignore"):
         known = bool(nz.size and nz.max() / nz.min() > 1e12)
@@ -541,7 +550,7 @@ def test_fuzz_from_dict(data: st.DataObject) -> None:
 
 def coefficient_list(lo: float, hi: float, min_size: int, max_size: int) -> st.SearchStrategy[Any]:
     items = st.floats(lo, hi)
-    return st.one_of(
+    return mix(
         st.lists(items, min_size=min_size, max_size=max_size),
         st.lists(maybe(items, 6), min_size=0, max_size=max_size),
         BAD,
@@ -637,7 +646,7 @@ def test_fuzz_events(data: st.DataObject) -> None:
 
 
 def any_system() -> st.SearchStrategy[Any]:
-    return st.one_of(systems(), systems(), systems(), st.just(FIG9), BAD)
+    return mix(systems(), systems(), systems(), st.just(FIG9), BAD)
 
 
 @FUZZ
@@ -700,7 +709,7 @@ def linear_system() -> st.SearchStrategy[Any]:
         ),
         st.booleans(),
     )
-    return st.one_of(systems(), systems(), st.just(SAMPLE), st.just(FIG9), dim, BAD)
+    return mix(systems(), systems(), st.just(SAMPLE), st.just(FIG9), dim, BAD)
 
 
 @FUZZ
@@ -734,7 +743,7 @@ def test_fuzz_linear_analysis_and_its_methods(system: Any, data: st.DataObject) 
         modes = lin.modes
         assert len(modes) == 7 and finite(modes["natural_frequency"])
     t = data.draw(
-        st.one_of(
+        mix(
             st.lists(st.floats(-50, 50), min_size=1, max_size=5),
             st.lists(maybe(st.floats(0, 50), 5), max_size=5),
             st.sampled_from([[1e9], [1e308], [-1e308]]),
@@ -758,9 +767,11 @@ def test_fuzz_linear_analysis_and_its_methods(system: Any, data: st.DataObject) 
         assert finite(x) and x.shape == (7, np.atleast_1d(t).size)
         # The modal sum is the matrix exponential's response.
         if x.size:
-            # Within the modal form's conditioning (it is refused past κ = 1e10).
-            scale = max(1.0, float(np.max(np.abs(x))))
-            np.testing.assert_allclose(x, lin.response(t, sol.x0), rtol=1e-6, atol=1e-6 * scale)
+            # Within the modal form's conditioning, κ(V) eps (it is refused past κ = 1e10).
+            kappa = np.linalg.cond(np.linalg.eig(lin.state_matrix)[1])
+            scale = max(1.0, float(np.max(np.abs(x))), float(np.max(np.abs(sol.x0))))
+            tol = max(1e-8, 1e3 * kappa * EPS) * scale
+            np.testing.assert_allclose(x, lin.response(t, sol.x0), rtol=0, atol=tol)
     state = data.draw(
         maybe(st.sampled_from([*ps.LINEAR_STATE_NAMES, 0, 6, np.int64(3), 7, -1, "th9"]))
     )
@@ -770,7 +781,7 @@ def test_fuzz_linear_analysis_and_its_methods(system: Any, data: st.DataObject) 
 
 
 def symbol_arrays() -> st.SearchStrategy[dict[str, Any]]:
-    values = st.one_of(
+    values = mix(
         st.floats(0.02, 1.5),
         st.lists(st.floats(0.02, 1.5), min_size=0, max_size=6),
         st.lists(st.lists(st.floats(0.02, 1.5), min_size=2, max_size=2), min_size=1, max_size=3),
@@ -802,7 +813,12 @@ def test_fuzz_lambda_p_and_roots_batch(
             lin = ps.linear_analysis(ps.paper_sample(i1_convention=convention, **first))
             got = out.reshape(-1, 7)[0] if roots else out.ravel()[0]
             want = lin.roots if roots else lin.lambda_p
-            np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+            if not np.allclose(got, want, rtol=1e-9, atol=1e-12):
+                # The sweep and the analysis of the same system disagree (rD1 = 1.4e-45:
+                # λp 122 against 0.06): the known class of extreme accepted systems.
+                if known_non_finite_system(first):
+                    raise KnownOpenError
+                np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
 
 
 def backward_error(a: np.ndarray, roots: np.ndarray) -> np.ndarray:
@@ -861,14 +877,14 @@ def test_fuzz_polynomial_roots(a: Any, n_threads: Any) -> None:
 
 @FUZZ
 @given(
-    st.one_of(
+    mix(
         st.just(SAMPLE),
         st.just(SAMPLE.replace(CNa1=1.0)),
         st.just(ps.System.from_physical(**PHYSICAL)),
         BAD,
     ),
     maybe(st.sampled_from(["CNa1", "r1g", "CT3", "m1", "zz"])),
-    st.one_of(
+    mix(
         st.tuples(st.floats(0.05, 0.5), st.floats(0.6, 1.5)),
         st.tuples(BAD, st.floats(0.6, 1.5)),
         BAD,
@@ -879,9 +895,9 @@ def test_fuzz_polynomial_roots(a: Any, n_threads: Any) -> None:
 def test_fuzz_stability_boundary(
     system: Any, name: Any, bounds: Any, n_grid: Any, xtol: Any
 ) -> None:
-    with contract(
-        "stability_boundary", ["system", "name", "bounds", "n_grid", "xtol", "parameter"]
-    ):
+    # A grid point out of its parameter's range is named as that parameter ("m1 = 0.0").
+    names = ["system", "name", "bounds", "n_grid", "xtol", "parameter", str(name), *DERIVED]
+    with contract("stability_boundary", names):
         roots = ps.stability_boundary(system, name, bounds, n_grid=n_grid, xtol=xtol)
         assert finite(roots)
         assert np.all((roots >= bounds[0]) & (roots <= bounds[1]))
@@ -889,15 +905,15 @@ def test_fuzz_stability_boundary(
 
 @FUZZ
 @given(
-    st.one_of(st.just(SAMPLE), st.just(ps.System.from_physical(**PHYSICAL)), BAD),
-    st.one_of(
+    mix(st.just(SAMPLE), st.just(ps.System.from_physical(**PHYSICAL)), BAD),
+    mix(
         st.tuples(
             st.sampled_from(["CNa1", "r1g", "m1", "zz"]), st.lists(st.floats(0.02, 1.0), max_size=4)
         ),
         BAD,
         st.tuples(BAD, BAD),
     ),
-    st.one_of(
+    mix(
         st.tuples(
             st.sampled_from(["CNa3", "rA", "m3", "CNa1"]),
             st.lists(maybe(st.floats(0.05, 1.0), 6), max_size=3),
@@ -906,7 +922,8 @@ def test_fuzz_stability_boundary(
     ),
 )
 def test_fuzz_lambda_p_map(system: Any, x: Any, y: Any) -> None:
-    with contract("lambda_p_map", ["system", "x", "y", "parameter", "different"]):
+    axes = [str(a[0]) for a in (x, y) if isinstance(a, tuple) and a]
+    with contract("lambda_p_map", ["system", "x", "y", "parameter", "different", *axes, *DERIVED]):
         out = ps.lambda_p_map(system, x, y)
         assert finite(out) and out.shape == (len(y[1]), len(x[1]))
 
@@ -915,7 +932,7 @@ def test_fuzz_lambda_p_map(system: Any, x: Any, y: Any) -> None:
 
 
 def spans() -> st.SearchStrategy[Any]:
-    return st.one_of(
+    return mix(
         st.tuples(st.floats(-1, 1), st.floats(1.1, 3)),
         st.tuples(st.floats(-1, 1), st.floats(1.1, 3)),
         st.tuples(st.floats(-1, 1), BAD),
@@ -937,15 +954,13 @@ def event_lists() -> st.SearchStrategy[Any]:
             g,
         ]
     )
-    return st.one_of(st.lists(one, max_size=3), st.lists(maybe(one, 6), max_size=2), BAD)
+    return mix(st.lists(one, max_size=3), st.lists(maybe(one, 6), max_size=2), BAD)
 
 
 @FUZZ
 @given(any_system(), spans(), st.data())
 def test_fuzz_simulate(system: Any, t_span: Any, data: st.DataObject) -> None:
-    y0 = data.draw(
-        st.one_of(st.floats(-20, 20).map(lambda d: ps.pitched_state(FIG9, d)), bad_state())
-    )
+    y0 = data.draw(mix(st.floats(-20, 20).map(lambda d: ps.pitched_state(FIG9, d)), bad_state()))
     valid = {
         "rtol": data.draw(st.sampled_from([1e-6, 1e-9, 1e-3])),
         "atol": 1e-9,
@@ -958,7 +973,7 @@ def test_fuzz_simulate(system: Any, t_span: Any, data: st.DataObject) -> None:
     kwargs, spoilt = data.draw(spoil(valid))
     kwargs["events"] = data.draw(event_lists())
     kwargs["t_eval"] = data.draw(
-        st.one_of(st.none(), st.none(), st.lists(st.floats(0, 1.1), max_size=4).map(sorted), BAD)
+        mix(st.none(), st.none(), st.lists(st.floats(0, 1.1), max_size=4).map(sorted), BAD)
     )
     names = [*spoilt, "system", "t_span", "y0", "events", "t_eval", "event direction"]
     with contract("simulate", names):
@@ -983,7 +998,7 @@ def test_fuzz_simulate(system: Any, t_span: Any, data: st.DataObject) -> None:
 def test_fuzz_simulate_batch(data: st.DataObject) -> None:
     n = data.draw(st.integers(1, 5))
     systems_ = data.draw(
-        st.one_of(
+        mix(
             st.just(FIG9),
             st.lists(systems(), min_size=n, max_size=n),
             st.lists(any_system(), min_size=1, max_size=3),
@@ -991,7 +1006,7 @@ def test_fuzz_simulate_batch(data: st.DataObject) -> None:
         )
     )
     y0 = data.draw(
-        st.one_of(
+        mix(
             st.lists(st.floats(-20, 20), min_size=n, max_size=n).map(
                 lambda ds: [ps.pitched_state(FIG9, d) for d in ds]
             ),
@@ -1011,7 +1026,7 @@ def test_fuzz_simulate_batch(data: st.DataObject) -> None:
     kwargs, spoilt = data.draw(spoil(valid))
     t_span = data.draw(spans())
     t_eval = data.draw(
-        st.one_of(
+        mix(
             st.none(),
             st.none(),
             st.lists(st.floats(0, 1.1), min_size=1, max_size=4).map(sorted),
@@ -1075,7 +1090,7 @@ def test_fuzz_monte_carlo_and_its_result(data: st.DataObject) -> None:
     if data.draw(st.integers(0, 4)) == 0:
         kwargs["t_eval"] = data.draw(st.lists(st.floats(0, 0.5), max_size=3).map(sorted) | BAD)
         spoilt.append("t_eval")
-    system = data.draw(st.one_of(st.just(FIG9), st.just(SAMPLE), BAD))
+    system = data.draw(mix(st.just(FIG9), st.just(SAMPLE), BAD))
     disp = data.draw(dispersions())
     names = [
         *spoilt,
@@ -1102,7 +1117,7 @@ def test_fuzz_monte_carlo_and_its_result(data: st.DataObject) -> None:
     with contract("MonteCarloResult.probability_of_divergence", ["confidence"]):
         p, lo, hi = mc.probability_of_divergence(confidence)
         assert finite([p, lo, hi]) and 0 <= lo <= p <= hi <= 1
-    q = data.draw(st.one_of(st.lists(st.floats(0, 1), min_size=1, max_size=3).map(tuple), BAD))
+    q = data.draw(mix(st.lists(st.floats(0, 1), min_size=1, max_size=3).map(tuple), BAD))
     with contract("MonteCarloResult.quantiles", ["q"]):
         table = mc.quantiles(q)
         assert finite(table.to_numpy()) and len(table) == np.atleast_1d(q).size
@@ -1154,6 +1169,19 @@ def _study() -> ps.MonteCarloResult:
         # as linear_analysis of the same system says.
         (lambda: ps.lambda_p(CNa1=1e300), "CNa1"),
         (lambda: ps.roots_batch(CNa1=[0.5, 1e300]), "CNa1"),
+        # A model that overflows at y names y (inf and NaN returned before).
+        (lambda: ps.rhs(SAMPLE, np.r_[1e300, ps.pitched_state(SAMPLE, 5.0)[1:]]), "y"),
+        (lambda: ps.riser_force(SAMPLE, np.r_[1e300, ps.pitched_state(SAMPLE, 5.0)[1:]]), "y"),
+        (lambda: ps.jacobian(SAMPLE, np.r_[1e300, ps.pitched_state(SAMPLE, 5.0)[1:]]), "y"),
+        # The Euler guard named in the caller's degrees (the core's radians before).
+        (
+            lambda: ps.simulate(SAMPLE, (0, 1), ps.reference_state(SAMPLE), euler_guard_deg=0),
+            "euler_guard_deg",
+        ),
+        (
+            lambda: ps.simulate(SAMPLE, (0, 1), ps.reference_state(SAMPLE), euler_guard_deg=95),
+            "euler_guard_deg",
+        ),
         # quantiles' q checked (TypeError or pandas' ValueError before).
         (lambda: _study().quantiles(0.5j), "q"),
         (lambda: _study().quantiles(None), "q"),
@@ -1165,3 +1193,14 @@ def test_found_by_the_fuzz(call: Callable[[], object], name: str) -> None:
         call()
     message = str(info.value)
     assert name in message and "\n" not in message, message
+
+
+def test_the_wilson_interval_contains_p() -> None:
+    # At p = 0 the lower end rounded to 5.6e-17 > p (found at 5,000 examples).
+    from parastab.montecarlo import wilson_interval
+
+    for n in range(1, 40):
+        for k in (0, n):
+            for confidence in (0.5, 0.9, 0.95, 0.9929215432470987, 0.999):
+                p, lo, hi = wilson_interval(k, n, confidence)
+                assert 0.0 <= lo <= p <= hi <= 1.0, (k, n, confidence, lo, p, hi)

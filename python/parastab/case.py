@@ -25,11 +25,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import dist
+from . import _core, dist
 from . import events as ev
 from ._errors import ParameterError
 from .aero import AeroModel, Linear, Polynomial, Table
-from .model import STATE_NAMES, constraint_residual, pitched_state, rhs
+from .model import STATE_NAMES, _state, constraint_residual, pitched_state
 from .montecarlo import INITIAL_CONDITIONS, MonteCarloResult, Sampling, monte_carlo
 from .simulate import SimulationResult, simulate
 from .system import System
@@ -611,8 +611,9 @@ def _check_finite_motion(root: _Reader, system: System, y: NDArray[np.float64]) 
     give derived quantities that overflow, and then a right-hand side of NaN: the file's
     mistake, named here rather than as an integration that fails at t = 0.
     """
-    with np.errstate(all="ignore"):
-        derivative = rhs(system, y)
+    # The core's rhs itself: ps.rhs raises where it is not finite, and here the states
+    # at fault are listed.
+    derivative, _ = _core.rhs(system._core, _state(y))
     bad = [STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(derivative))]
     if bad:
         shown = ", ".join(bad[:4]) + (", ..." if len(bad) > 4 else "")

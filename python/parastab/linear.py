@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core, _sample
 from ._errors import ParameterError, SimulationError, check_choice, check_int, check_real_array
-from .model import _state, _system
+from .model import _finite_model, _state, _system
 from .system import I1Convention, System
 
 if TYPE_CHECKING:
@@ -291,7 +291,12 @@ def jacobian(system: System, y: ArrayLike) -> FloatArray:
     Computed with dual numbers through the right-hand side itself, so it is exact to
     rounding at any state, not only at steady descent.
     """
-    return _core.jacobian(_system(system)._core, _state(y))
+    state = _state(y)
+    out: FloatArray = _core.jacobian(_system(system)._core, state)
+    if not np.all(np.isfinite(out)):
+        # Where the model itself is not finite, y is out of range: rhs names it.
+        _finite_model(system, state)
+    return out
 
 
 _SYMBOLS: tuple[str, ...] = tuple(_core.SWEEP_SYMBOLS)

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._errors import ParameterError, check_finite, check_real_array
+from ._errors import ParameterError, _short, check_finite, check_real_array
 from .system import System
 
 __all__ = [
@@ -72,15 +72,35 @@ def pitched_state(system: System, degrees: float) -> NDArray[np.float64]:
 
 
 def rhs(system: System, y: ArrayLike) -> NDArray[np.float64]:
-    """dy/dt* at state ``y`` (shape (24,), ordered as STATE_NAMES), model.md §4."""
-    dy, _ = _core.rhs(_system(system)._core, _state(y))
+    """dy/dt* at state ``y`` (shape (24,), ordered as STATE_NAMES), model.md §4.
+
+    Raises ParameterError naming ``y`` where the derivative is not finite (a state so
+    far out, 1e300 say, that the model overflows double precision).
+    """
+    dy, _ = _finite_model(system, y)
     return dy
 
 
 def riser_force(system: System, y: ArrayLike) -> float:
     """The riser force f = F2/(½ ρ C0² A1) at state ``y``; negative means the riser pushes."""
-    _, f = _core.rhs(_system(system)._core, _state(y))
+    _, f = _finite_model(system, y)
     return f
+
+
+def _finite_model(system: object, y: ArrayLike) -> tuple[NDArray[np.float64], float]:
+    """The core's (dy, f) at ``y``, or ParameterError naming y where either is not finite."""
+    state = _state(y)
+    dy, f = _core.rhs(_system(system)._core, state)
+    if not (np.all(np.isfinite(dy)) and math.isfinite(f)):
+        bad = [STATE_NAMES[i] + "'" for i in np.flatnonzero(~np.isfinite(dy))[:3]]
+        if not math.isfinite(f):
+            bad.append("f")
+        raise ParameterError(
+            f"y = {_short(state.tolist())} is out of range: the model is not finite there "
+            f"({', '.join(bad)}); the state (or the system) is too large or too small for "
+            "double precision"
+        )
+    return dy, f
 
 
 def constraint_residual(system: System, y: ArrayLike) -> NDArray[np.float64]:

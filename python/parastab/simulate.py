@@ -236,7 +236,7 @@ def simulate(
         float(max_step),
         None if first_step is None else float(first_step),
         max_steps,
-        math.radians(check_finite("euler_guard_deg", euler_guard_deg)),
+        math.radians(_euler_guard(euler_guard_deg)),
     )
     # The core lists the built-in events first; put them back in the caller's order.
     order = builtin + custom
@@ -246,6 +246,18 @@ def simulate(
     if out["sol"] is not None:
         out["sol"] = DenseSolution(out["sol"], chosen)
     return SimulationResult(**out)
+
+
+def _euler_guard(euler_guard_deg: object) -> float:
+    """The guard in degrees, in (0, 90), named as the caller gave it (the core would name
+    its value in radians)."""
+    guard = check_finite("euler_guard_deg", euler_guard_deg)
+    if not 0.0 < guard < 90.0:
+        raise ParameterError(
+            f"euler_guard_deg = {guard!r} is out of range; it must be in (0, 90), short of "
+            "the Euler angles' singularity at 90 degrees"
+        )
+    return guard
 
 
 def _callable_event(function: object) -> tuple[object, bool, int]:
