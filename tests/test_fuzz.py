@@ -301,7 +301,10 @@ def check_system(system: ps.System, spoilt: dict[str, Any]) -> None:
     the reference and a pitched state, equal to the reference's."""
     derived = [*system.dimensionless.values(), system.Fr, system.Fr_m, system.reference_riser_force]
     y = ps.pitched_state(system, 3.0)
-    got = ps.rhs(system, y)
+    try:
+        got = ps.rhs(system, y)
+    except ps.ParameterError:  # "the model is not finite there": this system's fault
+        got = np.full(24, math.nan)
     ok = finite(derived) and finite(got) and finite(list(system.symbols.values()))
     if not ok:
         if known_non_finite_system(spoilt):
@@ -600,7 +603,10 @@ def test_fuzz_aero_models(data: st.DataObject) -> None:
                 assert any(n in str(exc) for n in ["aero_parachute", "CT1", *DERIVED]), str(exc)
             else:
                 y = ps.pitched_state(system, 20.0)
-                got = ps.rhs(system, y)
+                try:
+                    got = ps.rhs(system, y)
+                except ps.ParameterError:  # the model is not finite: the model's fault
+                    got = np.full(24, math.nan)
                 if not finite(got) and known_non_finite_system(args):
                     raise KnownOpenError
                 assert finite(got), (model, got)
@@ -1182,6 +1188,17 @@ def _study() -> ps.MonteCarloResult:
             lambda: ps.simulate(SAMPLE, (0, 1), ps.reference_state(SAMPLE), euler_guard_deg=95),
             "euler_guard_deg",
         ),
+        # Degrees so small that they are 0 in radians (the core's "divergence = 0.0").
+        (
+            lambda: ps.simulate(SAMPLE, (0, 1), ps.reference_state(SAMPLE), euler_guard_deg=5e-324),
+            "euler_guard_deg",
+        ),
+        (
+            lambda: ps.simulate_batch(
+                SAMPLE, (0, 1), ps.reference_state(SAMPLE), divergence_deg=5e-324
+            ),
+            "divergence_deg",
+        ),
         # quantiles' q checked (TypeError or pandas' ValueError before).
         (lambda: _study().quantiles(0.5j), "q"),
         (lambda: _study().quantiles(None), "q"),
@@ -1204,3 +1221,9 @@ def test_the_wilson_interval_contains_p() -> None:
             for confidence in (0.5, 0.9, 0.95, 0.9929215432470987, 0.999):
                 p, lo, hi = wilson_interval(k, n, confidence)
                 assert 0.0 <= lo <= p <= hi <= 1.0, (k, n, confidence, lo, p, hi)
+
+
+def test_a_stability_boundary_over_a_wide_bracket_converges() -> None:
+    # scipy's brentq stopped at its 100 iterations: "RuntimeError: Failed to converge".
+    roots = ps.stability_boundary(SAMPLE, "CNa1", (-395379149403.0, 1.0), n_grid=3)
+    assert np.all(np.abs(ps.lambda_p(CNa1=roots)) < 1e-6), roots

@@ -211,7 +211,8 @@ def simulate_batch(
     simd = check_bool("simd", simd)
     divergence = check_finite("divergence_deg", divergence_deg)
     guard = check_finite("euler_guard_deg", euler_guard_deg)
-    if not 0 < divergence < 90 or not 0 < guard < 90:
+    # In degrees, and still > 0 in radians (5e-324° is 0 rad, which the core refuses).
+    if not all(0 < d < 90 and math.radians(d) > 0 for d in (divergence, guard)):
         raise ParameterError(
             f"divergence_deg = {divergence_deg!r} and euler_guard_deg = {euler_guard_deg!r} "
             "must lie in (0, 90)"

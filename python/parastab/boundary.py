@@ -129,8 +129,21 @@ def stability_boundary(
         if values[i] == 0.0:
             roots.append(a)
         elif values[i + 1] != 0.0:
-            roots.append(brentq(f, a, b, xtol=xtol))
+            roots.append(_refine(f, a, b, xtol))
     return np.unique(np.array(roots, dtype=np.float64))
+
+
+def _refine(f: Callable[[float], float], a: float, b: float, xtol: float) -> float:
+    """Brent's method on a bracket: enough iterations for any bracket (bisection alone
+    needs log2((b - a)/xtol), up to ~1,100), and a ParameterError, not scipy's
+    RuntimeError, if it still does not converge."""
+    try:
+        return float(brentq(f, a, b, xtol=xtol, maxiter=10_000))
+    except RuntimeError:
+        raise ParameterError(
+            f"xtol = {xtol!r} is out of range: the crossing in [{a!r}, {b!r}] did not converge "
+            "to it; raise xtol or narrow bounds"
+        ) from None
 
 
 def lambda_p_map(

@@ -252,7 +252,7 @@ def _euler_guard(euler_guard_deg: object) -> float:
     """The guard in degrees, in (0, 90), named as the caller gave it (the core would name
     its value in radians)."""
     guard = check_finite("euler_guard_deg", euler_guard_deg)
-    if not 0.0 < guard < 90.0:
+    if not (0.0 < guard < 90.0 and math.radians(guard) > 0.0):  # 5e-324° is 0 rad
         raise ParameterError(
             f"euler_guard_deg = {guard!r} is out of range; it must be in (0, 90), short of "
             "the Euler angles' singularity at 90 degrees"
