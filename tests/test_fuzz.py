@@ -1199,6 +1199,8 @@ def _study() -> ps.MonteCarloResult:
             ),
             "divergence_deg",
         ),
+        # A bracket whose width overflows (RuntimeWarning in np.linspace before).
+        (lambda: ps.stability_boundary(SAMPLE, "CNa1", (-1e308, 1e308)), "bounds"),
         # quantiles' q checked (TypeError or pandas' ValueError before).
         (lambda: _study().quantiles(0.5j), "q"),
         (lambda: _study().quantiles(None), "q"),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -114,6 +115,8 @@ def stability_boundary(
     lo, hi = _pair("bounds", bounds)
     if not hi > lo:
         raise ParameterError(f"bounds = {bounds!r} is out of range; it must have hi > lo")
+    if not math.isfinite(hi - lo):  # the grid's spacing would overflow
+        raise ParameterError(f"bounds = {bounds!r} is out of range; hi - lo must be finite")
     n_grid = check_int("n_grid", n_grid, minimum=3, maximum=MAX_GRID)
     xtol = check_positive("xtol", xtol)
     evaluate = _evaluator(system, [name])
