@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 
 import parastab as ps
 from parastab.reference import model as ref
@@ -15,8 +15,10 @@ from .strategies import states, systems
 
 # The Rust core solves a triangular 3×3 system in riser axes; the reference solves all 13
 # unknowns with LU. Components that cancel (e.g. a near-zero q1') carry the rounding of the
-# largest terms, so the comparison is relative to the vector's largest component.
-RTOL = 1e-12
+# largest terms, so the comparison is relative to the vector's largest component. The
+# fuzz of issue 13 found p1' apart by 1.1e-12 of it at a roll of 84° (the example below):
+# 4e-12 allows that rounding, and a modelling error still shows at 1e-3 and more.
+RTOL = 4e-12
 
 
 def assert_rhs_match(system: ps.System, y: np.ndarray) -> None:
@@ -30,6 +32,53 @@ def assert_rhs_match(system: ps.System, y: np.ndarray) -> None:
 
 @settings(max_examples=1000)
 @given(systems(), states())
+@example(
+    system=ps.System.from_ratios(
+        rA=0.5,
+        Bm=0.0,
+        Bi=0.34375,
+        r1g=0.01,
+        rD1=0.2,
+        r21=1.9375,
+        CI1=0.05078125,
+        r4T=0.5,
+        r3T=0.5,
+        rD3=0.25,
+        CI3=0.25,
+        Fr=5.0,
+        i1_convention="paper",
+        aero_parachute=ps.aero.Linear(cn_alpha=0.0, ct=0.4166291849996293),
+        aero_payload=ps.aero.Linear(cn_alpha=0.0, ct=0.203125),
+    ),
+    y=np.array(
+        [
+            0,
+            0,
+            0.3125,
+            0,
+            0,
+            1,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0.15,
+            1.57079633,
+            0.81685048,
+            1.47262156,
+            0,
+            0,
+            0,
+            0,
+            0.325,
+            0,
+            0,
+            0,
+            0,
+        ]
+    ),
+)
 def test_rhs_matches_reference(system: ps.System, y: np.ndarray) -> None:
     assert_rhs_match(system, y)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -114,6 +115,8 @@ def stability_boundary(
     lo, hi = _pair("bounds", bounds)
     if not hi > lo:
         raise ParameterError(f"bounds = {bounds!r} is out of range; it must have hi > lo")
+    if not math.isfinite(hi - lo):  # the grid's spacing would overflow
+        raise ParameterError(f"bounds = {bounds!r} is out of range; hi - lo must be finite")
     n_grid = check_int("n_grid", n_grid, minimum=3, maximum=MAX_GRID)
     xtol = check_positive("xtol", xtol)
     evaluate = _evaluator(system, [name])
@@ -129,8 +132,21 @@ def stability_boundary(
         if values[i] == 0.0:
             roots.append(a)
         elif values[i + 1] != 0.0:
-            roots.append(brentq(f, a, b, xtol=xtol))
+            roots.append(_refine(f, a, b, xtol))
     return np.unique(np.array(roots, dtype=np.float64))
+
+
+def _refine(f: Callable[[float], float], a: float, b: float, xtol: float) -> float:
+    """Brent's method on a bracket: enough iterations for any bracket (bisection alone
+    needs log2((b - a)/xtol), up to ~1,100), and a ParameterError, not scipy's
+    RuntimeError, if it still does not converge."""
+    try:
+        return float(brentq(f, a, b, xtol=xtol, maxiter=10_000))
+    except RuntimeError:
+        raise ParameterError(
+            f"xtol = {xtol!r} is out of range: the crossing in [{a!r}, {b!r}] did not converge "
+            "to it; raise xtol or narrow bounds"
+        ) from None
 
 
 def lambda_p_map(
@@ -148,15 +164,22 @@ def lambda_p_map(
     system = _system(system)
     axes = []
     for label, axis in (("x", x), ("y", y)):
-        if isinstance(axis, (str, bytes)) or not hasattr(axis, "__len__") or len(axis) != 2:
+        items = () if isinstance(axis, (str, bytes)) else _iterable(axis)
+        if len(items) != 2:
             raise ParameterError(
                 f"{label} = {axis!r} is out of range; it must be a pair (name, values)"
             )
-        axis_name, values = axis
+        axis_name, values = items
         axes.append((_check_name(f"{label}[0]", axis_name), values))
     (xn, xv), (yn, yv) = axes
     if xn == yn:
         raise ParameterError(f"x and y must be different parameters, both are {xn!r}")
-    xs = check_real_array(f"x[1] ({xn})", xv).reshape(1, -1)
-    ys = check_real_array(f"y[1] ({yn})", yv).reshape(-1, 1)
+    grids = []
+    for label, name, values in (("x", xn, xv), ("y", yn, yv)):
+        arr = np.atleast_1d(check_real_array(f"{label}[1] ({name})", values))
+        if arr.ndim != 1:
+            # A (1, 0) or (2, 3) array would be flattened into an axis it does not describe.
+            raise ParameterError(f"{label}[1] ({name}) has shape {arr.shape}; it must be 1-D")
+        grids.append(arr)
+    xs, ys = grids[0].reshape(1, -1), grids[1].reshape(-1, 1)
     return _evaluator(system, [xn, yn])(**{xn: xs, yn: ys})

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import numbers
+import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -13,8 +14,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core, _sample
-from ._errors import ParameterError, SimulationError, check_int, check_real_array
-from .model import _state, _system
+from ._errors import ParameterError, SimulationError, check_choice, check_int, check_real_array
+from .model import _finite_model, _state, _system
 from .system import I1Convention, System
 
 if TYPE_CHECKING:
@@ -214,6 +215,11 @@ class LinearAnalysis:
         """The coefficients of Eq. 35 for the initial state ``x0`` (LINEAR_STATE_NAMES)."""
         x = _x0(x0)
         amplitudes, terms = self._core.general_solution(x)
+        if not np.all(np.isfinite(amplitudes)):
+            raise ParameterError(
+                f"x0 = {x!r} is out of range: its modal amplitudes overflow double "
+                "precision; use a smaller initial state"
+            )
         return GeneralSolution(
             roots=self.roots,
             amplitudes=_readonly(amplitudes),
@@ -285,7 +291,12 @@ def jacobian(system: System, y: ArrayLike) -> FloatArray:
     Computed with dual numbers through the right-hand side itself, so it is exact to
     rounding at any state, not only at steady descent.
     """
-    return _core.jacobian(_system(system)._core, _state(y))
+    state = _state(y)
+    out: FloatArray = _core.jacobian(_system(system)._core, state)
+    if not np.all(np.isfinite(out)):
+        # Where the model itself is not finite, y is out of range: rhs names it.
+        _finite_model(system, state)
+    return out
 
 
 _SYMBOLS: tuple[str, ...] = tuple(_core.SWEEP_SYMBOLS)
@@ -362,8 +373,13 @@ def lambda_p(
     columns, is_ratio, shape = _sweep_columns(arrays)
     if 0 in shape:
         return np.empty(shape)
-    out = _core.lambda_p_batch(
-        columns, is_ratio, _check_convention(i1_convention), _threads(n_threads)
+    out = _out_of_range_named(
+        _core.lambda_p_batch,
+        arrays,
+        columns,
+        is_ratio,
+        _check_convention(i1_convention),
+        _threads(n_threads),
     )
     return out.reshape(shape)
 
@@ -375,10 +391,38 @@ def roots_batch(
     columns, is_ratio, shape = _sweep_columns(arrays)
     if 0 in shape:
         return np.empty((*shape, 7), dtype=np.complex128)
-    out = _core.roots_batch(
-        columns, is_ratio, _check_convention(i1_convention), _threads(n_threads)
+    out = _out_of_range_named(
+        _core.roots_batch,
+        arrays,
+        columns,
+        is_ratio,
+        _check_convention(i1_convention),
+        _threads(n_threads),
     )
     return out.reshape((*shape, 7))
+
+
+def _out_of_range_named(
+    sweep: Any, arrays: dict[str, ArrayLike], columns: list[FloatArray], is_ratio: bool, *args: Any
+) -> NDArray[Any]:
+    """Run a Rust sweep; a point whose polynomial leaves double precision's range (its
+    roots do not converge) is an input out of range, as in :func:`linear_analysis`: a
+    ParameterError naming the swept values at that point, not a SimulationError."""
+    try:
+        return np.asarray(sweep(columns, is_ratio, *args))
+    except SimulationError as exc:
+        found = re.match(r"point (\d+)", str(exc))
+        if found is None:
+            raise
+        k = int(found.group(1))
+        names = [*_SYMBOLS, "Fr_ratio" if is_ratio else "Fr"]
+        at = {n: float(c[0] if c.size == 1 else c[k]) for n, c in zip(names, columns, strict=True)}
+        swept = ", ".join(f"{n} = {at[n]!r}" for n in arrays)
+        raise ParameterError(
+            f"the sweep's {swept} (point {k} of the flattened sweep) is out of range for the "
+            f"linear analysis: {str(exc)[found.end() :].lstrip(': ')}; its coefficients are "
+            "too large or too small for double precision"
+        ) from None
 
 
 def polynomial_roots(coefficients: ArrayLike, *, n_threads: int | None = None) -> ComplexArray:
@@ -424,11 +468,7 @@ def polynomial_roots(coefficients: ArrayLike, *, n_threads: int | None = None) -
 
 
 def _check_convention(value: object) -> str:
-    if value not in ("paper", "consistent"):
-        raise ParameterError(
-            f"i1_convention = {value!r} is out of range; it must be 'paper' or 'consistent'"
-        )
-    return str(value)
+    return check_choice("i1_convention", value, ("paper", "consistent"))
 
 
 def _threads(n_threads: object) -> int | None:
