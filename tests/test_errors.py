@@ -205,7 +205,7 @@ def test_inputs_past_double_precision_are_parameter_errors() -> None:
     # Finite inputs whose model leaves double precision's range: C_N(pi) overflows, so the
     # system is rejected when built, before any analysis (issue 13: a SimulationError from
     # linear_analysis).
-    with pytest.raises(ps.ParameterError, match=r"cn_alpha = 1e308 is out of range"):
+    with pytest.raises(ps.ParameterError, match=r"CNa1 = 1e\+308 is out of range"):
         ps.linear_analysis(ps.paper_sample(CNa1=1e308))
     # A derived value that is not finite is named at construction.
     d = {k: v for k, v in SAMPLE.dimensionless.items() if k not in ("r3g", "CT0")}

@@ -285,6 +285,9 @@ def scaled(draw: st.DrawFn, base: dict[str, Any], positive: set[str]) -> dict[st
 #: Derived values a rejection may name instead of the input that produced them.
 DERIVED = [*SAMPLE.dimensionless, "Fr", "Fr_m", "C0", "f0", "riser force", "parachute", "payload"]
 DERIVED += [f"G{i}" for i in range(1, 16)]
+# The core's check of the model itself at its two test states (steady descent and a
+# disturbed state), which no single input drives.
+DERIVED += ["derived value right-hand side"]
 
 
 def check_system(system: ps.System, spoilt: dict[str, Any]) -> None:

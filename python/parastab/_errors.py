@@ -210,3 +210,18 @@ def check_real_array(
     except (TypeError, ValueError, OverflowError):
         raise ParameterError(f"{name} must be {what}") from None
     return np.ascontiguousarray(out) if contiguous else out
+
+
+#: The largest slope C_Nα whose C_N stays finite up to α = π, as the core requires.
+MAX_SLOPE = sys.float_info.max / math.pi
+
+
+def check_slope(name: str, value: object) -> float:
+    """A finite slope C_Nα whose linear C_N stays finite up to α = π, as a float."""
+    x = check_finite(name, value)
+    if not abs(x) <= MAX_SLOPE:
+        raise ParameterError(
+            f"{name} = {x!r} is out of range; it must be at most {MAX_SLOPE:.4g} in size, "
+            "so that C_N(pi) is finite"
+        )
+    return x

@@ -18,7 +18,7 @@ from typing import Any, ClassVar, TypeAlias, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._errors import ParameterError, check_finite
+from ._errors import ParameterError, check_finite, check_slope
 
 __all__ = ["AeroModel", "Linear", "Polynomial", "Table", "aero_from_dict"]
 
@@ -43,7 +43,7 @@ class Linear:
     kind: ClassVar[str] = "linear"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "cn_alpha", check_finite("cn_alpha", self.cn_alpha))
+        object.__setattr__(self, "cn_alpha", check_slope("cn_alpha", self.cn_alpha))
         object.__setattr__(self, "ct", check_finite("ct", self.ct))
 
     @property

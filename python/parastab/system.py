@@ -13,7 +13,14 @@ from types import MappingProxyType
 from typing import Any, Literal, cast
 
 from . import _core, _sample
-from ._errors import ParameterError, check_bool, check_choice, check_finite, check_real
+from ._errors import (
+    ParameterError,
+    check_bool,
+    check_choice,
+    check_finite,
+    check_real,
+    check_slope,
+)
 from .aero import AeroModel, Linear, Polynomial, Table, aero_from_dict, as_model
 
 __all__ = ["I1Convention", "System", "paper_sample"]
@@ -71,20 +78,22 @@ def _with_linear_terms(
     The symbols are checked here so that errors name CNa1 or CT3, not the model's fields.
     """
     sym_n, sym_t = ("CNa1", "CT1") if body == "parachute" else ("CNa3", "CT3")
+    if cn_alpha is not None:
+        cn_alpha = check_slope(sym_n, cn_alpha)
     if model is None:
         if cn_alpha is None or ct is None:
             raise ParameterError(f"the {body} needs either aero_{body} or both {sym_n} and {sym_t}")
-        return Linear(check_finite(sym_n, cn_alpha), check_finite(sym_t, ct))
+        return Linear(cn_alpha, check_finite(sym_t, ct))
     model = as_model(f"aero_{body}", model)
     if cn_alpha is None and ct is None:
         return model
     if isinstance(model, Linear):
         return Linear(
-            model.cn_alpha if cn_alpha is None else check_finite(sym_n, cn_alpha),
+            model.cn_alpha if cn_alpha is None else cn_alpha,
             model.ct if ct is None else check_finite(sym_t, ct),
         )
     if isinstance(model, Polynomial):
-        cn = model.cn if cn_alpha is None else (check_finite(sym_n, cn_alpha), *model.cn[1:])
+        cn = model.cn if cn_alpha is None else (cn_alpha, *model.cn[1:])
         ctc = model.ct if ct is None else (check_finite(sym_t, ct), *model.ct[1:])
         return Polynomial(cn=cn, ct=ctc)
     raise ParameterError(
@@ -525,7 +534,10 @@ def paper_sample(
     p.update(overrides)
     if aero == "cubic":
         # Finite here, so that a bad CNa1 is named, not the polynomial's cn[0].
-        sym = {k: check_finite(k, p.pop(k)) for k in _AERO_SYMBOLS}
+        sym = {
+            k: (check_slope if k.startswith("CNa") else check_finite)(k, p.pop(k))
+            for k in _AERO_SYMBOLS
+        }
         p["aero_parachute"] = Polynomial(
             cn=(sym["CNa1"], _sample.CUBIC_CN3_PARACHUTE),
             ct=(sym["CT1"], _sample.CUBIC_CT2_PARACHUTE),
