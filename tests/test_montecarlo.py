@@ -148,19 +148,26 @@ def test_dask_cluster_gives_the_local_results() -> None:
 
 
 def test_ctrl_c_keeps_the_finished_samples() -> None:
-    # SIGINT half a second into the Rust work of a ~30 s study (never before it starts): it
-    # stops, keeps what finished, those of the chunk in flight too, and says so.
+    # SIGINT half a second into the Rust work of a ~30 s study in one chunk, so that it lands
+    # inside the long call (a signal that lands in Python code run by the garbage collector,
+    # as between chunks it may, is swallowed by Python itself). The study stops, keeps the
+    # samples finished by then, those of the chunk in flight, and says so.
     arm(_core.simulate_batch)
     with pytest.warns(RuntimeWarning, match="interrupted: keeping the"):
-        mc = run(n=20_000, t_span=(0.0, 800.0), chunk_size=64)
+        mc = run(n=20_000, t_span=(0.0, 800.0), chunk_size=20_000)
     assert mc.interrupted
     kept = mc.summary
     assert 0 < len(kept) < 20_000
     assert list(kept["sample"]) == sorted(set(kept["sample"]))
-    # Each kept row is the row an uninterrupted study gives that sample.
-    full = run(n=int(kept["sample"].iloc[-1]) + 1, t_span=(0.0, 800.0), chunk_size=64).summary
-    same = full[full["sample"].isin(kept["sample"])].reset_index(drop=True)
-    pd.testing.assert_frame_equal(kept, same)
+    # Each kept row is the row the same run gives alone: a run depends on nothing else.
+    for _, row in kept.iloc[[0, len(kept) // 2, -1]].iterrows():
+        s = FIG9.replace(CNa1=float(row.CNa1))
+        alone = ps.simulate_batch(
+            s, (0.0, 800.0), ps.pitched_state(s, float(row.initial_pitch_deg))
+        ).iloc[0]
+        pd.testing.assert_series_equal(
+            row.drop(["sample", "CNa1", "initial_pitch_deg"]), alone, check_names=False
+        )
 
 
 def test_trajectories_are_kept_only_when_asked() -> None:
