@@ -1054,6 +1054,9 @@ def _study() -> ps.MonteCarloResult:
         # lambda_p_map: a 0-d array as an axis (TypeError), a 2-D axis silently flattened.
         (lambda: ps.lambda_p_map(SAMPLE, np.array(1.0), ("CNa3", [0.5])), "x"),
         (lambda: ps.lambda_p_map(SAMPLE, ("CNa1", [[]]), ("CNa3", [0.5])), "x[1]"),
+        # A polynomial whose series overflows before alpha = pi names its coefficient (the
+        # system built from it named the core's field before, at 1,000 examples).
+        (lambda: ps.aero.Polynomial(cn=[1e308, 2.5], ct=[1.0]), "cn[0]"),
         # A model that overflows at y names y (inf and NaN returned before).
         (lambda: ps.rhs(SAMPLE, np.r_[1e300, ps.pitched_state(SAMPLE, 5.0)[1:]]), "y"),
         (lambda: ps.riser_force(SAMPLE, np.r_[1e300, ps.pitched_state(SAMPLE, 5.0)[1:]]), "y"),

@@ -96,6 +96,21 @@ class Polynomial:
     def __post_init__(self) -> None:
         object.__setattr__(self, "cn", _coefficients("cn", self.cn))
         object.__setattr__(self, "ct", _coefficients("ct", self.ct))
+        # The core evaluates the series up to α = π; it must stay finite there.
+        for name, first in (("cn", 1), ("ct", 0)):
+            total = 0.0
+            for k, a in enumerate(getattr(self, name)):
+                if a == 0.0:
+                    continue
+                try:
+                    total += abs(a) * math.pi ** (2 * k + first)
+                except OverflowError:
+                    total = math.inf
+                if not math.isfinite(total):
+                    raise ParameterError(
+                        f"{name}[{k}] = {a!r} is out of range; it must be small enough that "
+                        f"the {name} series is finite up to alpha = pi"
+                    )
 
     @property
     def cn_alpha0(self) -> float:
