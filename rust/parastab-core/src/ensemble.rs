@@ -17,7 +17,9 @@ use crate::aero::AeroModel;
 use crate::batch::{run_batch, BatchModel, BatchOptions, Sampled};
 use crate::integrate::{drive, Event, IntegrateError, LaneProblem, Options, RunSpec, Solution};
 use crate::model::air::{AirModel, StillAir};
-use crate::model::{evaluate, project_velocities, Aerodynamics, Constants, Model, State, N_STATES};
+use crate::model::{
+    self as model, evaluate, Aerodynamics, Constants, Euler, Model, State, LAYOUT, N_STATES,
+};
 use crate::params::System;
 
 /// The lane type: four f64 (AVX2 registers where the build enables them).
@@ -125,7 +127,7 @@ impl<'a> LaneModel<'a> {
         let systems = [system; LANES];
         Self {
             systems,
-            constants: Constants::new(system).map(Lanes::splat),
+            constants: Constants::new(system).map(&Lanes::splat),
             parachute: LaneAero::new(systems.map(|s| &s.parachute)),
             payload: LaneAero::new(systems.map(|s| &s.payload)),
             still: system.air == AirModel::Still,
@@ -137,10 +139,12 @@ impl LaneProblem<Lanes, N_STATES> for LaneModel<'_> {
     #[inline]
     fn rhs(&mut self, t: Lanes, y: &State<Lanes>, dy: &mut State<Lanes>) -> Lanes {
         let (k, parachute, payload) = (&self.constants, &self.parachute, &self.payload);
+        let at = &LAYOUT.at;
         let d = if self.still {
-            evaluate(k, parachute, payload, &StillAir, t, y)
+            evaluate::<_, Euler, _, _, N_STATES>(at, k, parachute, payload, &StillAir, t, y)
         } else {
-            evaluate(k, parachute, payload, &k.uniform_wind(), t, y)
+            let air = k.wind.uniform();
+            evaluate::<_, Euler, _, _, N_STATES>(at, k, parachute, payload, &air, t, y)
         };
         *dy = d.dy;
         d.riser_force
@@ -148,7 +152,7 @@ impl LaneProblem<Lanes, N_STATES> for LaneModel<'_> {
 
     /// Onto the riser constraint, as the scalar model does.
     fn project(&mut self, _t: Lanes, y: &mut State<Lanes>) {
-        project_velocities(self.constants.constraint_lengths(), y);
+        model::project(&self.constants, y);
     }
 }
 
@@ -159,7 +163,7 @@ impl<'a> BatchModel<'a, Lanes> for LaneModel<'a> {
         }
         self.systems[lane] = system;
         self.constants
-            .update(&Constants::new(system), |w, x| w.replace(lane, x));
+            .update(&Constants::new(system), &mut |w, x| w.replace(lane, x));
         self.parachute = LaneAero::new(self.systems.map(|s| &s.parachute));
         self.payload = LaneAero::new(self.systems.map(|s| &s.payload));
         self.still = self.systems.iter().all(|s| s.air == AirModel::Still);

@@ -42,7 +42,7 @@ use std::time::Instant;
 use nalgebra::{RealField, SimdValue};
 use simba::simd::WideF64x4;
 
-use crate::model::{Model, ModelScalar, State, EULER};
+use crate::model::{Model, ModelScalar, State, LAYOUT};
 use crate::params::System;
 
 /// Joint sine–cosine calls in one [`Model::rhs`].
@@ -108,13 +108,16 @@ where
     /// The arguments at state `y` of `system`.
     pub fn new(system: &System, y: &State<T>) -> Self {
         let r4: T = nalgebra::convert(system.params.r4);
-        let angles = EULER.map(|k| [y[k], y[k + 1], y[k + 2]]);
+        let at = &LAYOUT.at;
+        let angles = at.attitude.map(|k| [y[k], y[k + 1], y[k + 2]]);
+        let [v1, v3] = at.velocity;
+        let (p3, q3) = (y[at.rates[2]], y[at.rates[2] + 1]);
         Self {
             angles,
-            rates: [y[7], y[9], y[11]],
+            rates: at.rates.map(|k| y[k + 1]),
             air: [
-                [y[0], y[1], y[2]],
-                [y[3] + r4 * y[11], y[4] - r4 * y[10], y[5]],
+                [y[v1], y[v1 + 1], y[v1 + 2]],
+                [y[v3] + r4 * q3, y[v3 + 1] - r4 * p3, y[v3 + 2]],
             ],
             identities: ([WideF64x4::splat(1.0); CHAINS], WideF64x4::splat(0.0)),
         }

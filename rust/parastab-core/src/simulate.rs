@@ -7,7 +7,7 @@ use crate::integrate::{
     solve_with_stats, DenseSolution, Direction, Event, IntegrateError, LaneProblem, OdeProblem,
     Options, Output, Stats, Status,
 };
-use crate::model::{self, direction_cosines, Model, State, EULER, N_STATES};
+use crate::model::{self, direction_cosines, Dynamics, Model, State, EULER, N_STATES};
 use crate::params::System;
 
 /// The two-body model as an ODE problem for the integrator.
@@ -38,7 +38,7 @@ impl LaneProblem<f64, N_STATES> for Trajectory<'_> {
     }
 
     fn project(&mut self, _t: f64, y: &mut State<f64>) {
-        model::project_onto_constraint(self.model.system(), y);
+        Dynamics::project(&self.model, y);
     }
 }
 
@@ -190,7 +190,7 @@ impl ContinuousSolution {
     /// The state at `t`, or `None` outside [t0, t_end] (see [`DenseSolution::eval`]).
     pub fn eval(&self, t: f64) -> Option<State<f64>> {
         let mut y = self.dense.eval(t)?;
-        model::project_onto_constraint(&self.system, &mut y);
+        Dynamics::project(&Model::new(&self.system), &mut y);
         Some(y)
     }
 
@@ -204,12 +204,13 @@ impl ContinuousSolution {
 /// axes (Fig. 4).
 pub fn payload_position(system: &System, y: &State<f64>) -> Vector3<f64> {
     let d = &system.params;
-    let axis = |k: usize| {
+    let at = &model::LAYOUT.at;
+    let [a1, a2, a3] = at.attitude.map(|k| {
         direction_cosines(y[k], y[k + 1], y[k + 2])
             .column(2)
             .into_owned()
-    };
-    Vector3::new(y[21], y[22], y[23]) + axis(12) * d.r1 + axis(15) * d.r2 + axis(18) * d.r3
+    });
+    y.fixed_rows::<3>(at.position) + a1 * d.r1 + a2 * d.r2 + a3 * d.r3
 }
 
 fn event_function<'a>(
@@ -219,7 +220,8 @@ fn event_function<'a>(
     move |_t, y| match kind {
         EventKind::Angle { state, limit } => y[state].abs() - limit,
         EventKind::Divergence { limit } => {
-            let total = (y[19].cos() * y[20].cos()).clamp(-1.0, 1.0).acos();
+            let (theta3, phi3) = (y[EULER[2] + 1], y[EULER[2] + 2]);
+            let total = (theta3.cos() * phi3.cos()).clamp(-1.0, 1.0).acos();
             EULER.iter().map(|&k| y[k + 1].abs()).fold(total, f64::max) - limit
         }
         EventKind::RiserSlack => model.rhs(y).riser_force,
@@ -234,7 +236,7 @@ fn check_event(spec: &EventSpec) -> Result<(), ParamError> {
                 return Err(range_error(
                     "state",
                     state as f64,
-                    "a state index in [0, 24)",
+                    &format!("a state index in [0, {N_STATES})"),
                 ));
             }
             positive("limit", limit)?;

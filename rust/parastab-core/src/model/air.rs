@@ -4,8 +4,28 @@
 
 use nalgebra::{RealField, Vector3};
 
+use super::constants::constants;
 use super::ModelScalar;
 use crate::error::{finite, ParamError};
+
+constants! {
+    /// A uniform wind's velocity in Earth axes over C0, zero for still air.
+    pub(crate) struct WindConstants { x, y, z }
+}
+
+impl WindConstants<f64> {
+    pub(crate) fn new(air: &AirModel) -> Self {
+        let [x, y, z] = air.wind();
+        Self { x, y, z }
+    }
+}
+
+impl<T: Copy> WindConstants<T> {
+    /// The uniform wind these constants describe.
+    pub(crate) fn uniform(&self) -> UniformWind<T> {
+        UniformWind(Vector3::new(self.x, self.y, self.z))
+    }
+}
 
 /// A field of air velocity, in the scalar of evaluation.
 pub trait Air<T> {

@@ -1,9 +1,60 @@
-//! Attitude kinematics with Euler angles (Eqs. 2, 3): each body's direction cosines and
-//! the angle rates from its body rates, with no roll about the symmetry axis.
+//! Attitude kinematics: how a body's orientation is carried in the state, its direction
+//! cosines, and the rates of those states from the body rates (p, q; no roll about the
+//! symmetry axis, as Wolf assumes).
+//!
+//! `Attitude` is the seam: Euler angles (`Euler`, Eqs. 2, 3) are today's form; a
+//! quaternion form is its sibling, with a normalisation in `Attitude::project`.
 
 use nalgebra::{Matrix3, RealField, SimdRealField};
 
 use super::ModelScalar;
+
+/// A way to carry one body's attitude in the state, in the scalar `T`.
+pub(crate) trait Attitude<T: SimdRealField> {
+    /// The number of states per body.
+    const LEN: usize;
+
+    /// The body's frame at its attitude states `block` (the first [`Attitude::LEN`]
+    /// entries): B, body to Earth axes, and whatever the rates reuse.
+    type Frame: AsRef<Matrix3<T>>;
+
+    /// The frame of the attitude states `block`.
+    fn frame(block: &[T]) -> Self::Frame;
+
+    /// d/dt of the attitude states, written to `out`, for body rates (p, q, 0).
+    fn rates(frame: &Self::Frame, p: T, q: T, out: &mut [T]);
+
+    /// Move `block` back onto the manifold its states keep, after a step (a quaternion's
+    /// unit norm); Euler angles keep none.
+    #[inline]
+    fn project(_block: &mut [T]) {}
+}
+
+/// Euler angles ψ, θ, φ (Eqs. 2, 3): singular at θ = ±90°, which the integrator guards.
+pub(crate) struct Euler;
+
+impl<T> Attitude<T> for Euler
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
+    const LEN: usize = 3;
+    type Frame = EulerFrame<T>;
+
+    #[inline(always)]
+    fn frame(block: &[T]) -> EulerFrame<T> {
+        EulerFrame::new(block[0], block[1], block[2])
+    }
+
+    /// (ψ', θ', φ') from Eq. 3 with R = 0 (no roll about the symmetry axis).
+    #[inline(always)]
+    fn rates(frame: &EulerFrame<T>, p: T, q: T, out: &mut [T]) {
+        let q_over_ct = q / frame.ct;
+        out[0] = q_over_ct * frame.sf;
+        out[1] = q * frame.cf;
+        out[2] = p + q_over_ct * frame.sf * frame.st;
+    }
+}
 
 /// Direction cosines B (body to Earth axes) from Euler angles ψ, θ, φ (Eq. 2, corrected).
 pub fn direction_cosines<T>(psi: T, theta: T, phi: T) -> Matrix3<T>
@@ -11,39 +62,36 @@ where
     T: ModelScalar,
     T::Element: RealField + Copy,
 {
-    Attitude::new(psi, theta, phi).b
+    EulerFrame::new(psi, theta, phi).b
 }
 
-/// One body's attitude: B and the sines and cosines that the Euler rates reuse.
-pub(crate) struct Attitude<T: SimdRealField> {
-    pub(crate) b: Matrix3<T>,
+/// One body's Euler frame: B and the sines and cosines that the Euler rates reuse.
+pub(crate) struct EulerFrame<T: SimdRealField> {
+    b: Matrix3<T>,
     st: T,
     ct: T,
     sf: T,
     cf: T,
 }
 
-impl<T> Attitude<T>
+impl<T: SimdRealField> AsRef<Matrix3<T>> for EulerFrame<T> {
+    #[inline(always)]
+    fn as_ref(&self) -> &Matrix3<T> {
+        &self.b
+    }
+}
+
+impl<T> EulerFrame<T>
 where
     T: ModelScalar,
     T::Element: RealField + Copy,
 {
-    pub(crate) fn new(psi: T, theta: T, phi: T) -> Self {
+    fn new(psi: T, theta: T, phi: T) -> Self {
         let (sp, cp) = ModelScalar::sin_cos(psi);
         let (st, ct) = ModelScalar::sin_cos(theta);
         let (sf, cf) = ModelScalar::sin_cos(phi);
         let b = cosines(sp, cp, st, ct, sf, cf);
         Self { b, st, ct, sf, cf }
-    }
-
-    /// (ψ', θ', φ') from Eq. 3 with R = 0 (no roll about the symmetry axis).
-    pub(crate) fn euler_rates(&self, p: T, q: T) -> (T, T, T) {
-        let q_over_ct = q / self.ct;
-        (
-            q_over_ct * self.sf,
-            q * self.cf,
-            p + q_over_ct * self.sf * self.st,
-        )
     }
 }
 

@@ -12,6 +12,19 @@ pub struct Block {
     pub len: usize,
 }
 
+/// Where the blocks of each kind start: what the right-hand side reads, as constants.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Blocks {
+    /// Body velocities (u, v, w) of the parachute and the payload.
+    pub velocity: [usize; 2],
+    /// Angular velocities (p, q) of the parachute, the riser and the payload.
+    pub rates: [usize; 3],
+    /// Attitude states of the parachute, the riser and the payload.
+    pub attitude: [usize; 3],
+    /// The parachute CG's position (x, y, z) in Earth axes.
+    pub position: usize,
+}
+
 /// A model's state layout.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Layout {
@@ -27,6 +40,8 @@ pub struct Layout {
     /// Each body's pitch angle (its angle from the vertical for small roll), which the
     /// divergence and Euler-guard events watch: bodies 1 (parachute), 2 (riser), 3 (payload).
     pub pitch: [usize; 3],
+    /// Where each kind of block starts.
+    pub at: Blocks,
 }
 
 impl Layout {
@@ -141,6 +156,12 @@ pub const EULER_RIGID: Layout = Layout {
         at::ATTITUDE[1] + 1,
         at::ATTITUDE[2] + 1,
     ],
+    at: Blocks {
+        velocity: [at::VELOCITY1, at::VELOCITY3],
+        rates: [at::RATES1, at::RATES2, at::RATES3],
+        attitude: at::ATTITUDE,
+        position: at::POSITION,
+    },
 };
 
 #[cfg(test)]

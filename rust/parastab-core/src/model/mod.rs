@@ -17,6 +17,8 @@ use crate::params::System;
 pub mod aerodynamics;
 pub mod air;
 pub mod attitude;
+mod bodies;
+mod constants;
 pub mod layout;
 pub mod riser;
 mod scalar;
@@ -24,14 +26,17 @@ mod scalar;
 #[cfg(test)]
 use aerodynamics::aero_force;
 pub use aerodynamics::aero_force_shifted;
-pub(crate) use aerodynamics::{aero_force_with, Aerodynamics};
-use air::{Air, AirModel, StillAir, UniformWind};
+pub(crate) use aerodynamics::Aerodynamics;
+use air::{Air, AirModel, StillAir, WindConstants};
 pub use attitude::direction_cosines;
-use attitude::Attitude;
+pub(crate) use attitude::{Attitude, Euler};
+use bodies::{BodyState, Motion, ParachuteConstants, PayloadConstants};
+use constants::constants;
 use layout::at;
-pub use layout::{Block, Layout, EULER_RIGID};
-pub(crate) use riser::project_velocities;
+pub use layout::{Block, Blocks, Layout, EULER_RIGID};
+use riser::project_velocities;
 pub use riser::{constraint_residual, project_onto_constraint};
+use riser::{RigidLine, RigidRiserConstants};
 pub use scalar::ModelScalar;
 
 /// The layout of the model: Euler angles and a rigid riser.
@@ -43,8 +48,8 @@ pub const N_STATES: usize = at::N_STATES;
 /// Number of states that the motion itself depends on (the position is an output).
 pub const N_DYNAMIC: usize = LAYOUT.n_dynamic;
 
-/// The state vector, ordered as [`STATE_NAMES`].
-pub type State<T> = SVector<T, N_STATES>;
+/// A state vector, ordered as its model's layout: Wolf's model's by default.
+pub type State<T, const N: usize = N_STATES> = SVector<T, N>;
 
 /// The state names, in order: body velocities, angular velocities, Euler angles, position.
 pub const STATE_NAMES: [&str; N_STATES] = {
@@ -62,34 +67,29 @@ pub const EULER: [usize; 3] = at::ATTITUDE;
 
 /// A model of the system's motion: its state layout, its right-hand side at any time in any
 /// scalar, and the manifold its states keep.
-pub trait Dynamics {
+pub trait Dynamics<const N: usize> {
     /// What each state is.
     fn layout(&self) -> &'static Layout;
 
     /// dy/dt* at time `t` and state `y`, with the outputs the integrator observes (the
     /// riser force).
-    fn rhs<T>(&self, t: T, y: &State<T>) -> Derivative<T>
+    fn rhs<T>(&self, t: T, y: &State<T, N>) -> Derivative<T, N>
     where
         T: ModelScalar,
         T::Element: RealField + Copy;
 
     /// Move `y` back onto the manifold the motion keeps (the riser constraint), after a
     /// step whose error let it drift.
-    fn project(&self, y: &mut State<f64>);
+    fn project(&self, y: &mut State<f64, N>);
 }
 
 /// The derivative of the state and the riser force f, the paper's C_T2 c1².
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Derivative<T: SimdRealField> {
-    /// dy/dt*, ordered as [`STATE_NAMES`].
-    pub dy: State<T>,
+pub struct Derivative<T: SimdRealField, const N: usize = N_STATES> {
+    /// dy/dt*, ordered as the model's layout.
+    pub dy: SVector<T, N>,
     /// The riser force f = F2/(½ ρ C0² A1): tension when positive.
     pub riser_force: T,
-}
-
-/// ω × a for ω = (p, q, 0): no roll about the symmetry axis.
-fn omega_cross<T: SimdRealField + Copy>(p: T, q: T, a: &Vector3<T>) -> Vector3<T> {
-    Vector3::new(q * a.z, -p * a.z, p * a.y - q * a.x)
 }
 
 /// The right-hand side of the dimensionless equations (Eqs. 1, 3, 4c, 12a–i; docs/theory.md
@@ -112,98 +112,32 @@ where
     Model::new(system).rhs(y)
 }
 
-/// The per-system constants of [`rhs`], in the scalar of evaluation: one value, or one
-/// per SIMD lane.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Constants<T> {
-    r: [T; 5],
-    inv_mass: [T; 2],
-    inv_inertia: [T; 2],
-    inv_r2: T,
-    weight: [T; 2],
-    ct0: [T; 2],
-    f0: T,
-    imbalance: T,
-    /// The uniform wind (zero for still air), Earth axes over C0.
-    wind: [T; 3],
+constants! {
+    /// The per-system constants of [`rhs`], in the scalar of evaluation (one value, or one
+    /// per SIMD lane): each part's own.
+    parts pub(crate) struct Constants {
+        parachute: ParachuteConstants,
+        payload: PayloadConstants,
+        riser: RigidRiserConstants,
+        wind: WindConstants,
+    }
 }
 
 impl Constants<f64> {
     pub(crate) fn new(system: &System) -> Self {
-        let d = &system.params;
-        let ct0 = [system.parachute.ct0(), system.payload.ct0()];
         Self {
-            r: [d.r1, d.r2, d.r3, d.r4, d.r_a],
-            // Reciprocals: multiplications are cheaper than divisions.
-            inv_mass: [1.0 / (d.k1 * d.r1), 1.0 / (d.k3 * d.r3 * d.r_a)],
-            inv_inertia: [
-                1.0 / (d.i1 * d.r1 * d.r1),
-                1.0 / (d.i3 * d.r3.powi(3) * d.r_a),
-            ],
-            inv_r2: 1.0 / d.r2,
-            weight: [d.r1g * d.ct0, d.r3g * d.ct0],
-            ct0,
-            f0: ct0[0] - d.r1g * d.ct0,
-            imbalance: (d.r1g + d.r3g) * d.ct0 - (ct0[0] + d.r_a * ct0[1]),
-            wind: system.air.wind(),
+            parachute: ParachuteConstants::new(system),
+            payload: PayloadConstants::new(system),
+            riser: RigidRiserConstants::new(system),
+            wind: WindConstants::new(&system.air),
         }
     }
 }
 
 impl<T: Copy> Constants<T> {
-    /// The uniform wind of the air these constants describe.
-    pub(crate) fn uniform_wind(&self) -> UniformWind<T> {
-        UniformWind(Vector3::new(self.wind[0], self.wind[1], self.wind[2]))
-    }
-
     /// r1, r2, r3: the lengths the riser constraint joins.
     pub(crate) fn constraint_lengths(&self) -> [T; 3] {
-        [self.r[0], self.r[1], self.r[2]]
-    }
-
-    /// Every constant through `f`.
-    pub(crate) fn map<U>(&self, f: impl Fn(T) -> U) -> Constants<U> {
-        Constants {
-            r: self.r.map(&f),
-            inv_mass: self.inv_mass.map(&f),
-            inv_inertia: self.inv_inertia.map(&f),
-            inv_r2: f(self.inv_r2),
-            weight: self.weight.map(&f),
-            ct0: self.ct0.map(&f),
-            f0: f(self.f0),
-            imbalance: f(self.imbalance),
-            wind: self.wind.map(&f),
-        }
-    }
-
-    /// `f(mine, theirs)` for every pair of corresponding constants.
-    pub(crate) fn update<U: Copy>(&mut self, other: &Constants<U>, mut f: impl FnMut(&mut T, U)) {
-        // Every field named, so that a new constant cannot be left out.
-        let Constants {
-            r,
-            inv_mass,
-            inv_inertia,
-            inv_r2,
-            weight,
-            ct0,
-            f0,
-            imbalance,
-            wind,
-        } = self;
-        let pairs = r.iter_mut().zip(other.r);
-        let pairs = pairs.chain(inv_mass.iter_mut().zip(other.inv_mass));
-        let pairs = pairs.chain(inv_inertia.iter_mut().zip(other.inv_inertia));
-        let pairs = pairs.chain(weight.iter_mut().zip(other.weight));
-        let pairs = pairs.chain(ct0.iter_mut().zip(other.ct0));
-        let pairs = pairs.chain(wind.iter_mut().zip(other.wind));
-        let pairs = pairs.chain([
-            (inv_r2, other.inv_r2),
-            (f0, other.f0),
-            (imbalance, other.imbalance),
-        ]);
-        for (mine, theirs) in pairs {
-            f(mine, theirs);
-        }
+        [self.parachute.r1, self.riser.r2, self.payload.r3]
     }
 }
 
@@ -244,19 +178,22 @@ impl<'a> Model<'a> {
         T: ModelScalar,
         T::Element: RealField + Copy,
     {
-        let constants = self.constants.map(|x| -> T { convert(x) });
+        let k = self.constants.map(&|x| -> T { convert(x) });
         let (parachute, payload) = (&self.system.parachute, &self.system.payload);
+        let at = &LAYOUT.at;
         match self.system.air {
-            AirModel::Still => evaluate(&constants, parachute, payload, &StillAir, t, y),
+            AirModel::Still => {
+                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &StillAir, t, y)
+            }
             AirModel::Uniform(_) => {
-                let air = constants.uniform_wind();
-                evaluate(&constants, parachute, payload, &air, t, y)
+                let air = k.wind.uniform();
+                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &air, t, y)
             }
         }
     }
 }
 
-impl Dynamics for Model<'_> {
+impl Dynamics<N_STATES> for Model<'_> {
     fn layout(&self) -> &'static Layout {
         &LAYOUT
     }
@@ -271,116 +208,114 @@ impl Dynamics for Model<'_> {
     }
 
     fn project(&self, y: &mut State<f64>) {
-        project_onto_constraint(self.system, y);
+        project(&self.constants, y);
     }
 }
 
-/// [`rhs`] from prepared constants and aerodynamic models, in any scalar: the one body of
-/// the equations that every [`Model`] and SIMD ensemble runs.
+/// Each attitude onto its manifold, then the velocities onto the riser constraint, in any
+/// scalar: the projection hook of every [`Model`] and SIMD ensemble.
+pub(crate) fn project<T>(k: &Constants<T>, y: &mut State<T>)
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
+    let len = <Euler as Attitude<T>>::LEN;
+    for s in LAYOUT.at.attitude {
+        <Euler as Attitude<T>>::project(&mut y.as_mut_slice()[s..s + len]);
+    }
+    project_velocities(k.constraint_lengths(), y);
+}
+
+/// Body `j`'s rows of dy/dt* (0: the parachute, 1: the payload) at riser force f0 + φ.
+#[inline(always)]
+fn write_body<T, K>(
+    d: &mut [T],
+    motion: &Motion<T>,
+    body: &BodyState<T>,
+    frame: &K::Frame,
+    phi: T,
+    at: &Blocks,
+    j: usize,
+) where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+    K: Attitude<T>,
+{
+    let (acc, (dp, dq)) = motion.at(phi);
+    let (v, r) = (at.velocity[j], at.rates[2 * j]);
+    (d[v], d[v + 1], d[v + 2]) = (acc.x, acc.y, acc.z);
+    (d[r], d[r + 1]) = (dp, dq);
+    K::rates(frame, body.p, body.q, &mut d[at.attitude[2 * j]..]);
+}
+
+/// [`rhs`] from prepared constants and aerodynamic models, in any scalar: the one
+/// composition of the parts that every [`Model`] and SIMD ensemble runs. The attitude is
+/// carried as `K`, with the blocks at `at`.
 #[inline]
-pub(crate) fn evaluate<T, A, W>(
-    constants: &Constants<T>,
+pub(crate) fn evaluate<T, K, A, W, const N: usize>(
+    at: &Blocks,
+    k: &Constants<T>,
     parachute: &A,
     payload: &A,
     air: &W,
     t: T,
-    y: &State<T>,
-) -> Derivative<T>
+    y: &SVector<T, N>,
+) -> Derivative<T, N>
 where
     T: ModelScalar,
     T::Element: RealField + Copy,
+    K: Attitude<T>,
     W: Air<T>,
     A: Aerodynamics<T> + ?Sized,
 {
-    let k = constants;
-    let [r1, r2, r3, r4, ra] = k.r;
-    let [inv_m1, inv_m3] = k.inv_mass;
-    let [inv_j1, inv_j3] = k.inv_inertia;
-    let inv_r2 = k.inv_r2;
-    let [w1g, w3g] = k.weight;
-    let [ct1_0, ct3_0] = k.ct0;
-    let imbalance = k.imbalance;
-    let (f0, one) = (k.f0, T::one());
-    let [v1, v3] = [at::VELOCITY1, at::VELOCITY3].map(|k| (y[k], y[k + 1], y[k + 2]));
-    let ((u1, v1, w1), (u3, v3, w3)) = (v1, v3);
-    let [(p1, q1), (p2, q2), (p3, q3)] =
-        [at::RATES1, at::RATES2, at::RATES3].map(|k| (y[k], y[k + 1]));
-    let att = at::ATTITUDE.map(|k| Attitude::new(y[k], y[k + 1], y[k + 2]));
-    let (b1, b2, b3) = (&att[0].b, &att[1].b, &att[2].b);
-    let riser_axis = b2.column(2).into_owned();
+    let y = y.as_slice();
+    let read = |v: usize, r: usize| BodyState {
+        velocity: Vector3::new(y[v], y[v + 1], y[v + 2]),
+        p: y[r],
+        q: y[r + 1],
+    };
+    let (body1, body3) = (
+        read(at.velocity[0], at.rates[0]),
+        read(at.velocity[1], at.rates[2]),
+    );
+    let (frame1, frame3) = (
+        K::frame(&y[at.attitude[0]..]),
+        K::frame(&y[at.attitude[2]..]),
+    );
+    let (b1, b3) = (frame1.as_ref(), frame3.as_ref());
+    let riser = RigidLine::read::<K>(at, y);
+    let riser_axis = riser.axis();
     let br = b1.tr_mul(&riser_axis); // Eq. 5
     let bs = b3.tr_mul(&riser_axis); // Eq. 7
 
     // Each body's velocity relative to the air, in its own axes (Eqs. 16, 17); the
     // payload's is taken at its centre of pressure, +r4 along z3.
-    let mut air1 = Vector3::new(u1, v1, w1);
-    let mut air3 = Vector3::new(u3 + r4 * q3, v3 - r4 * p3, w3);
+    let r4 = k.payload.r4;
+    let mut air1 = body1.velocity;
+    let (u3, v3, w3) = (body3.velocity.x, body3.velocity.y, body3.velocity.z);
+    let mut air3 = Vector3::new(u3 + r4 * body3.q, v3 - r4 * body3.p, w3);
     if !W::STILL {
         // A uniform wind is the same at both bodies; the wind issue places each body.
-        let r = y.fixed_rows::<3>(at::POSITION).into_owned();
-        let wind = air.velocity(t, &r);
+        let p = at.position;
+        let wind = air.velocity(t, &Vector3::new(y[p], y[p + 1], y[p + 2]));
         air1 -= b1.tr_mul(&wind);
         air3 -= b3.tr_mul(&wind);
     }
-    let fa1 = aero_force_with(parachute, ct1_0, air1.x, air1.y, air1.z);
-    let fa3 = aero_force_with(payload, ct3_0, air3.x, air3.y, air3.z) * ra;
 
-    // Accelerations with φ = 0 (suffix _0) and per unit φ (suffix _f): the parachute's
-    // Eqs. 12a, 12b, 4c (translation) and 12c, 12d (rotation), the payload's Eqs. 12e–g
-    // and 12h, 12i (12f and 12g corrected; docs/theory.md §1.7, §3.3, §3.4).
-    let load1 = Vector3::new(
-        fa1.x + w1g * b1[(2, 0)] + f0 * br.x,
-        fa1.y + w1g * b1[(2, 1)] + f0 * br.y,
-        fa1.z + w1g * (b1[(2, 2)] - one) + f0 * (br.z - one),
-    );
-    let acc1_0 = load1 * inv_m1 + Vector3::new(-q1 * w1, p1 * w1, q1 * u1 - p1 * v1);
-    let acc1_f = br * inv_m1;
-    let (dp1_0, dq1_0) = (-f0 * br.y * inv_j1, f0 * br.x * inv_j1);
-    let (dp1_f, dq1_f) = (-br.y * inv_j1, br.x * inv_j1);
-    let load3 = Vector3::new(
-        fa3.x + w3g * b3[(2, 0)] - f0 * bs.x,
-        fa3.y + w3g * b3[(2, 1)] - f0 * bs.y,
-        fa3.z + w3g * (b3[(2, 2)] - one) - f0 * (bs.z - one) + imbalance,
-    );
-    let acc3_0 = load3 * inv_m3 + Vector3::new(-q3 * w3, p3 * w3, q3 * u3 - p3 * v3);
-    let acc3_f = -bs * inv_m3;
-    let dp3_0 = (-r3 * f0 * bs.y - r4 * fa3.y) * inv_j3;
-    let dq3_0 = (r3 * f0 * bs.x + r4 * fa3.x) * inv_j3;
-    let (dp3_f, dq3_f) = (-r3 * bs.y * inv_j3, r3 * bs.x * inv_j3);
+    let f0 = k.riser.f0;
+    let motion1 = bodies::parachute(&k.parachute, parachute, b1, &br, &body1, &air1, f0);
+    let motion3 = bodies::payload(&k.payload, payload, b3, &bs, &body3, &air3, f0);
+    let (phi, rates2) = riser.close(&k.riser, b1, b3, &motion1, &motion3);
 
-    // Riser-end accelerations: d/dt of a1 = (u1 + r1 q1, v1 − r1 p1, w1) and of a3, the
-    // terms of the differentiated constraint (Eq. 8 differentiated; docs/theory.md §1.8).
-    let a1 = Vector3::new(u1 + r1 * q1, v1 - r1 * p1, w1);
-    let a3 = Vector3::new(u3 - r3 * q3, v3 + r3 * p3, w3);
-    let zero = T::zero();
-    let end1_0 = acc1_0 + Vector3::new(r1 * dq1_0, -r1 * dp1_0, zero) + omega_cross(p1, q1, &a1);
-    let end1_f = acc1_f + Vector3::new(r1 * dq1_f, -r1 * dp1_f, zero);
-    let end3_0 = acc3_0 + Vector3::new(-r3 * dq3_0, r3 * dp3_0, zero) + omega_cross(p3, q3, &a3);
-    let end3_f = acc3_f + Vector3::new(-r3 * dq3_f, r3 * dp3_f, zero);
-
-    // B²(r2 q2', −r2 p2', −r2(p2²+q2²)) = B³ end3 − B¹ end1, in riser axes: the riser's
-    // rotation and its force, solved by substitution (the paper's Eqs. 9, 10, 13 take
-    // another route; docs/theory.md §1.9).
-    let known = b2.tr_mul(&(b3 * end3_0 - b1 * end1_0));
-    let per_f = b2.tr_mul(&(b3 * end3_f - b1 * end1_f));
-    let phi = -(known.z + r2 * (p2 * p2 + q2 * q2)) / per_f.z;
-    let dq2 = (known.x + per_f.x * phi) * inv_r2;
-    let dp2 = -(known.y + per_f.y * phi) * inv_r2;
-
-    let mut dy = State::<T>::zeros();
-    dy.fixed_rows_mut::<3>(at::VELOCITY1)
-        .copy_from(&(acc1_0 + acc1_f * phi));
-    dy.fixed_rows_mut::<3>(at::VELOCITY3)
-        .copy_from(&(acc3_0 + acc3_f * phi));
-    (dy[at::RATES1], dy[at::RATES1 + 1]) = (dp1_0 + dp1_f * phi, dq1_0 + dq1_f * phi);
-    (dy[at::RATES2], dy[at::RATES2 + 1]) = (dp2, dq2);
-    (dy[at::RATES3], dy[at::RATES3 + 1]) = (dp3_0 + dp3_f * phi, dq3_0 + dq3_f * phi);
-    for (j, (p, q)) in [(p1, q1), (p2, q2), (p3, q3)].into_iter().enumerate() {
-        let k = at::ATTITUDE[j];
-        (dy[k], dy[k + 1], dy[k + 2]) = att[j].euler_rates(p, q);
-    }
-    let velocity = b1 * Vector3::new(u1, v1, w1); // Eq. 1: over the ground
-    dy.fixed_rows_mut::<3>(at::POSITION).copy_from(&velocity);
+    let mut dy = SVector::<T, N>::zeros();
+    let d = dy.as_mut_slice();
+    write_body::<T, K>(d, &motion1, &body1, &frame1, phi, at, 0);
+    write_body::<T, K>(d, &motion3, &body3, &frame3, phi, at, 1);
+    (d[at.rates[1]], d[at.rates[1] + 1]) = rates2;
+    K::rates(&riser.frame, riser.p, riser.q, &mut d[at.attitude[1]..]);
+    let velocity = b1 * body1.velocity; // Eq. 1: over the ground
+    let p = at.position;
+    (d[p], d[p + 1], d[p + 2]) = (velocity.x, velocity.y, velocity.z);
     Derivative {
         dy,
         riser_force: f0 + phi,

@@ -1,11 +1,90 @@
-//! The rigid riser: its velocity constraint (Eq. 8) and the projection onto it.
+//! The rigid riser (docs/theory.md §1.8, §1.9, §1.11): a massless link of length r2 between
+//! the hinges, with its own attitude and rates (body 2). It closes the bodies' equations
+//! with its velocity constraint (Eq. 8): the constraint's derivative fixes the riser force
+//! and the riser's rotation. An elastic riser is its sibling, with a force law instead.
 
-use nalgebra::{Matrix3, RealField, Vector3};
+use nalgebra::{Matrix3, RealField, SimdRealField, Vector3};
 
-use super::attitude::direction_cosines;
-use super::layout::at;
+use super::attitude::{direction_cosines, Attitude};
+use super::bodies::Motion;
+use super::constants::constants;
+use super::layout::{at, Blocks};
 use super::{ModelScalar, State};
 use crate::params::System;
+
+constants! {
+    /// The rigid riser's constants.
+    pub(crate) struct RigidRiserConstants {
+        /// r2: its length.
+        r2,
+        /// 1/r2.
+        inv_r2,
+        /// f0 = C_T1(0) − r1g CT0: its steady tension.
+        f0,
+    }
+}
+
+impl RigidRiserConstants<f64> {
+    pub(crate) fn new(system: &System) -> Self {
+        let d = &system.params;
+        Self {
+            r2: d.r2,
+            inv_r2: 1.0 / d.r2,
+            f0: system.parachute.ct0() - d.r1g * d.ct0,
+        }
+    }
+}
+
+/// The riser's attitude and rates, read from the state.
+pub(crate) struct RigidLine<F, T> {
+    pub(crate) frame: F,
+    pub(crate) p: T,
+    pub(crate) q: T,
+}
+
+impl<T: SimdRealField + Copy, F: AsRef<Matrix3<T>>> RigidLine<F, T> {
+    /// The riser's state at `y`, its attitude carried as `K`.
+    #[inline(always)]
+    pub(crate) fn read<K: Attitude<T, Frame = F>>(at: &Blocks, y: &[T]) -> Self {
+        let r = at.rates[1];
+        Self {
+            frame: K::frame(&y[at.attitude[1]..]),
+            p: y[r],
+            q: y[r + 1],
+        }
+    }
+
+    /// The unit vector along the riser, parachute to payload, in Earth axes: z2.
+    #[inline]
+    pub(crate) fn axis(&self) -> Vector3<T> {
+        self.frame.as_ref().column(2).into_owned()
+    }
+
+    /// Close the bodies' equations: φ = f − f0 and the riser's (p2', q2') from the
+    /// differentiated constraint.
+    ///
+    /// B²(r2 q2', −r2 p2', −r2(p2²+q2²)) = B³ hinge3 − B¹ hinge1 is three linear equations
+    /// in (q2', p2', φ); written in the riser's axes they are triangular, so they are solved
+    /// by substitution (the paper's Eqs. 9, 10, 13 take another route; docs/theory.md §1.9).
+    #[inline(always)]
+    pub(crate) fn close(
+        &self,
+        k: &RigidRiserConstants<T>,
+        b1: &Matrix3<T>,
+        b3: &Matrix3<T>,
+        parachute: &Motion<T>,
+        payload: &Motion<T>,
+    ) -> (T, (T, T)) {
+        let b2 = self.frame.as_ref();
+        let (p2, q2, r2) = (self.p, self.q, k.r2);
+        let known = b2.tr_mul(&(b3 * payload.hinge_0 - b1 * parachute.hinge_0));
+        let per_f = b2.tr_mul(&(b3 * payload.hinge_f - b1 * parachute.hinge_f));
+        let phi = -(known.z + r2 * (p2 * p2 + q2 * q2)) / per_f.z;
+        let dq2 = (known.x + per_f.x * phi) * k.inv_r2;
+        let dp2 = -(known.y + per_f.y * phi) * k.inv_r2;
+        (phi, (dp2, dq2))
+    }
+}
 
 /// The twelve velocity states the constraint is linear in: u1 v1 w1 u3 v3 w3 p1 q1 p2 q2
 /// p3 q3.
