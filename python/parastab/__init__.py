@@ -10,12 +10,13 @@ result is checked against.
 
 from __future__ import annotations
 
-from . import aero, dist, events, plot
+from . import aero, dist, events, plot, wind
 from ._core import __version__
 from ._errors import ParameterError, SimulationError
 from .batch import INTERRUPTED, BatchResult, simulate_batch
 from .boundary import lambda_p_map, stability_boundary
 from .case import Case, CaseFileError, load_case
+from .landing import LandingScatter, landing_scatter
 from .linear import (
     LINEAR_STATE_NAMES,
     GeneralSolution,
@@ -50,6 +51,7 @@ __all__ = [
     "CaseFileError",
     "GeneralSolution",
     "I1Convention",
+    "LandingScatter",
     "LinearAnalysis",
     "Linearization",
     "ModeTerm",
@@ -68,6 +70,7 @@ __all__ = [
     "jacobian",
     "lambda_p",
     "lambda_p_map",
+    "landing_scatter",
     "linear_analysis",
     "linearize",
     "load_case",
@@ -85,4 +88,5 @@ __all__ = [
     "stability_boundary",
     "trim",
     "trims",
+    "wind",
 ]
