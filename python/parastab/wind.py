@@ -101,7 +101,7 @@ def _table(name: str, value: object) -> tuple[float, ...]:
     if bad.size:
         i = int(bad[0])
         raise ParameterError(
-            f"{name}[{i}] = {arr[i]!r} is not finite; it must be a finite real number"
+            f"{name}[{i}] = {float(arr[i])!r} is not finite; it must be a finite real number"
         )
     return tuple(float(x) for x in arr)
 
