@@ -132,12 +132,14 @@ class LandingScatter:
         a = math.radians(e.orientation)
         major = np.array([math.cos(a), math.sin(a)])
         minor = np.array([-math.sin(a), math.cos(a)])
-        return np.asarray(
+        out = np.asarray(
             self.mean
             + np.outer(e.semi_major * np.cos(theta), major)
             + np.outer(e.semi_minor * np.sin(theta), minor),
             dtype=np.float64,
         )
+        out[-1] = out[0]
+        return out
 
     def to_dict(self) -> dict[str, float]:
         """The summary's columns, one number each."""
@@ -192,7 +194,9 @@ def _weights(weights: ArrayLike | None, n: int) -> Array:
     bad = np.flatnonzero(~(np.isfinite(w) & (w >= 0.0)))
     if bad.size:
         i = int(bad[0])
-        raise ParameterError(f"weights[{i}] = {w[i]!r} is out of range; it must be finite and >= 0")
+        raise ParameterError(
+            f"weights[{i}] = {float(w[i])!r} is out of range; it must be finite and >= 0"
+        )
     if np.count_nonzero(w) < 3:
         raise ParameterError(
             f"weights has {np.count_nonzero(w)} positive entries; a scatter needs at least 3"
