@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import pickle
 from typing import Any
 
 import numpy as np
@@ -428,8 +429,8 @@ def test_spectra_integrate_to_sigma_squared(form: type) -> None:
 @pytest.mark.parametrize("form", [W.Dryden, W.VonKarman])
 def test_mil_line_variance_matches_sigma_at_every_altitude(form: type) -> None:
     # The synthesis's variance Σ Φ ΔΩ at each altitude against σ(h)²: the band misses
-    # ≤ 0.6 % of the variance (von Kármán's Ω^-5/3 tail past 10³/L) and the jitter moves
-    # each line's share by ≤ ±6 % of a 1/30-decade bin, ~0.5 % over the spectrum; so 2 %
+    # ≤ 0.8 % of the variance (von Kármán's Ω^-5/3 tail past 10³/L) and the jitter moves
+    # each line's share by ≤ ±8 % of a 1/30-decade bin, ~0.5 % over the spectrum; so 2 %
     # in σ. (Measured: ≤ 0.5 % for several seeds.)
     h = np.geomspace(0.5, 600.0, 40)
     for seed in (0, 1):
@@ -450,9 +451,10 @@ def test_mil_line_variance_matches_sigma_at_every_altitude(form: type) -> None:
 # Errors of the estimate against the Dryden/von Kármán band integral: (i) the jitter moves
 # each line's share of its bin by ±Δλ|dlnΦ/dlnΩ|/2 <= ±5.8 % (slope <= 2, Δλ = ln10/40),
 # a uniform error of s.d. 3.3 %, 0.75 % over 20 lines; (ii) leakage across a band edge is
-# part of one line of 20, 2.5 % at worst; (iii) aliasing from above 126/L adds ≈ 2 % to the
-# von Kármán top band (Φ ∝ Ω^-5/3) and ≈ 0.2 % to Dryden's. So the estimate's own scatter
-# is a few % (measured: ≤ 2.6 % across four seeds), well below the 10 % target.
+# part of one line of 20, 2.5 % at worst; (iii) aliasing from above 126/L adds < 1 % to the
+# von Kármán top band (Φ ∝ Ω^-5/3, images from 240/L up) and less to Dryden's. So the
+# estimate's own scatter is a few % (measured: ≤ 2.6 % across four seeds), well below the
+# 10 % target.
 STAT_N, STAT_DH, STAT_SEG = 2**18, 1.0 / 40.0, 2**17
 SIGMAS = (1.0, 0.8, 0.5)
 
@@ -581,6 +583,9 @@ def test_parts_are_immutable_values() -> None:
         assert hash(part) == hash(part.nondimensional(W.Scales(1.0, 1.0)))
         with pytest.raises(AttributeError):
             part.seed = 3  # type: ignore[attr-defined]
+    for part in _every_part():  # values: they pickle (for Monte Carlo workers)
+        assert pickle.loads(pickle.dumps(part)) == part
+    assert pickle.loads(pickle.dumps(sum(_every_part()))) == sum(_every_part())
     assert W.Dryden(seed=1) != W.VonKarman(seed=1)
     with pytest.raises(TypeError):
         W.Uniform(1.0) + 2.0  # type: ignore[operator]
