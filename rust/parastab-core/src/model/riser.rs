@@ -104,12 +104,16 @@ const VELOCITIES: [usize; 12] = [
 ];
 
 /// B1, B2, B3 from the Euler angles of `y`.
+#[inline(always)]
 fn attitudes<T>(y: &State<T>) -> [Matrix3<T>; 3]
 where
     T: ModelScalar,
     T::Element: RealField + Copy,
 {
-    at::ATTITUDE.map(|k| direction_cosines(y[k], y[k + 1], y[k + 2]))
+    // Not `ATTITUDE.map`: its closure is not inlined, which costs 1% of a trajectory.
+    let b = |k: usize| direction_cosines(y[k], y[k + 1], y[k + 2]);
+    let [a1, a2, a3] = at::ATTITUDE;
+    [b(a1), b(a2), b(a3)]
 }
 
 /// The velocity-form riser constraint (Eq. 8), dimensionless, in Earth axes:
