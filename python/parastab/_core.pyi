@@ -16,7 +16,6 @@ from numpy.typing import NDArray
 
 __all__ = [
     "LAYOUT",
-    "STATE_NAMES",
     "SWEEP_SYMBOLS",
     "CoreSystem",
     "DenseOutput",
@@ -35,7 +34,6 @@ __all__ = [
     "simulate_batch",
 ]
 __version__: str
-STATE_NAMES: list[str]
 LAYOUT: dict[str, Any]
 
 @final

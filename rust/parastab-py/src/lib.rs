@@ -486,7 +486,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dimensionless_from_ratios, m)?)?;
     m.add_function(wrap_pyfunction!(dimensionless_from_physical, m)?)?;
     m.add_class::<CoreSystem>()?;
-    m.add("STATE_NAMES", STATE_NAMES.to_vec())?;
     m.add("LAYOUT", layout(m.py())?)?;
     m.add_function(wrap_pyfunction!(rhs, m)?)?;
     m.add_class::<DenseOutput>()?;
