@@ -16,8 +16,8 @@ use super::lanes::{lane_of, set_lane, Lane, LaneProblem, Stages, MAX_LANES};
 use super::start::initial_step;
 use super::tableau::{MAX_NONFINITE_RETRIES, UROUND};
 use super::{
-    validate, Event, EventHit, IntegrateError, Options, Output, Solution, Stats, Status,
-    StepControl,
+    validate_options, validate_run, Event, EventHit, IntegrateError, Options, Output, Solution,
+    Stats, Status, StepControl,
 };
 
 /// A run for [`drive`] to integrate: its span, initial state and events, and `tag`, the
@@ -138,8 +138,8 @@ pub(crate) fn drive<'e, S, P, T, E, const N: usize>(
     let mut lanes: Vec<Option<Run<T, E, N>>> = (0..S::LANES).map(|_| None).collect();
     let mut found: Vec<(f64, usize)> = Vec::new();
     let mut more = true;
-    // Every run shares `options`, so every run that starts has this same tolerance.
-    let mut atol: Option<SVector<f64, N>> = None;
+    // Checked once: every run shares `options`, and a run that starts has this tolerance.
+    let checked = validate_options::<N>(options);
 
     // End the run in `lane`: report it and leave the lane idle.
     macro_rules! end {
@@ -163,9 +163,12 @@ pub(crate) fn drive<'e, S, P, T, E, const N: usize>(
                     more = false;
                     break;
                 };
-                match start(problem, lane, spec, options, t_eval, &mut observer) {
-                    Ok((run, f0, run_atol)) => {
-                        atol.get_or_insert(run_atol);
+                let started = match &checked {
+                    Ok(atol) => start(problem, lane, spec, options, atol, t_eval, &mut observer),
+                    Err(e) => Err((spec.tag, e.clone().into(), Stats::default())),
+                };
+                match started {
+                    Ok((run, f0)) => {
                         set_lane(&mut y, lane, &run.idle.0);
                         set_lane(&mut k1, lane, &f0);
                         *slot = Some(run);
@@ -243,9 +246,9 @@ pub(crate) fn drive<'e, S, P, T, E, const N: usize>(
         let finite = stages.finite();
         // The error norm and the controller's powers, in lanes: err^(0.2 − 0.75β) and
         // err_old^β. Only the lanes of runs that control their step use them.
-        let atol = atol
+        let atol = checked
             .as_ref()
-            .expect("a run has started, so the options gave atol");
+            .expect("a run has started, so the options were valid");
         let err = stages.error_norm(hv, &y, &k1, rtol, atol);
         let mut facold = [1.0; MAX_LANES];
         for (lane, slot) in lanes.iter().enumerate() {
@@ -441,17 +444,17 @@ pub(crate) fn drive<'e, S, P, T, E, const N: usize>(
 }
 
 /// A run's start in `lane`: check it, f(y0), the first step, the first outputs and
-/// observation, and the absolute tolerance per component. `Err` holds what to report for a
-/// run that cannot start.
+/// observation. `Err` holds what to report for a run that cannot start.
 #[allow(clippy::type_complexity)]
 fn start<'e, S, P, T, E, const N: usize>(
     problem: &mut P,
     lane: usize,
     spec: RunSpec<T, E, N>,
     options: &Options,
+    atol: &SVector<f64, N>,
     t_eval: &[f64],
     observer: &mut impl FnMut(&mut P, usize, &mut T, f64, &SVector<f64, N>, Option<f64>),
-) -> Result<(Run<T, E, N>, SVector<f64, N>, SVector<f64, N>), (T, IntegrateError, Stats)>
+) -> Result<(Run<T, E, N>, SVector<f64, N>), (T, IntegrateError, Stats)>
 where
     S: Lane,
     P: LaneProblem<S, N>,
@@ -464,10 +467,9 @@ where
         mut events,
     } = spec;
     let mut stats = Stats::default();
-    let atol = match validate(t_span, &y0, options, events.as_mut()) {
-        Ok(atol) => atol,
-        Err(e) => return Err((tag, e.into(), stats)),
-    };
+    if let Err(e) = validate_run(t_span, &y0, options, events.as_mut()) {
+        return Err((tag, e.into(), stats));
+    }
     let (t0, tf) = t_span;
     let hmax = options.max_step.min(tf - t0);
     let (f0, observed) = eval_lane(problem, lane, t0, &y0);
@@ -494,7 +496,7 @@ where
         (None, None) => {
             stats.nfev += 1;
             let f = |t: f64, y: &SVector<f64, N>| eval_lane::<S, P, N>(problem, lane, t, y).0;
-            initial_step(f, t0, &y0, &f0, hmax, options.rtol, &atol)
+            initial_step(f, t0, &y0, &f0, hmax, options.rtol, atol)
         }
     };
 
@@ -548,5 +550,5 @@ where
         last: false,
         idle: (y0, f0),
     };
-    Ok((run, f0, atol))
+    Ok((run, f0))
 }

@@ -533,46 +533,15 @@ pub(crate) fn validate_times(times: &[f64], t0: f64, tf: f64) -> Result<(), Para
     Ok(())
 }
 
-/// Check the inputs of [`solve`]; return the per-component absolute tolerance.
-fn validate<const N: usize>(
-    (t0, tf): (f64, f64),
-    y0: &SVector<f64, N>,
+/// Check the options that every run of a [`drive`] shares, once; return the per-component
+/// absolute tolerance.
+pub(crate) fn validate_options<const N: usize>(
     options: &Options,
-    events: &[Event<'_, N>],
 ) -> Result<SVector<f64, N>, ParamError> {
-    let not_finite = |name: &str, value: f64| ParamError::NotFinite {
-        name: name.to_owned(),
-        value,
-    };
-    let out_of_range = |name: &str, value: f64, range: &str| ParamError::OutOfRange {
-        name: name.to_owned(),
-        value,
-        range: range.to_owned(),
-    };
-    let finite = |name: &str, value: f64| {
-        if value.is_finite() {
-            Ok(value)
-        } else {
-            Err(not_finite(name, value))
-        }
-    };
-
     if N == 0 {
         return Err(ParamError::Inconsistent(
             "the system has no states; y0 must have at least one".to_owned(),
         ));
-    }
-    finite("t_span[0]", t0)?;
-    finite("t_span[1]", tf)?;
-    if tf <= t0 {
-        return Err(out_of_range(
-            "t_span[1]",
-            tf,
-            &format!("> t_span[0] = {t0:?}"),
-        ));
-    }
-    for (i, &v) in y0.iter().enumerate() {
-        finite(&format!("y0[{i}]"), v)?;
     }
     if finite("rtol", options.rtol)? <= 0.0 {
         return Err(out_of_range("rtol", options.rtol, "> 0"));
@@ -628,6 +597,29 @@ fn validate<const N: usize>(
     if finite("control.beta", c.beta)? < 0.0 || c.beta > 0.2 {
         return Err(out_of_range("control.beta", c.beta, "in [0, 0.2]"));
     }
+    Ok(atol)
+}
+
+/// Check what is a run's own: its span, its initial state, its events, and the output
+/// times against its span.
+pub(crate) fn validate_run<const N: usize>(
+    (t0, tf): (f64, f64),
+    y0: &SVector<f64, N>,
+    options: &Options,
+    events: &[Event<'_, N>],
+) -> Result<(), ParamError> {
+    finite("t_span[0]", t0)?;
+    finite("t_span[1]", tf)?;
+    if tf <= t0 {
+        return Err(out_of_range(
+            "t_span[1]",
+            tf,
+            &format!("> t_span[0] = {t0:?}"),
+        ));
+    }
+    for (i, &v) in y0.iter().enumerate() {
+        finite(&format!("y0[{i}]"), v)?;
+    }
     if let Output::Times(times) = &options.output {
         validate_times(times, t0, tf)?;
     }
@@ -640,7 +632,26 @@ fn validate<const N: usize>(
             ));
         }
     }
-    Ok(atol)
+    Ok(())
+}
+
+fn out_of_range(name: &str, value: f64, range: &str) -> ParamError {
+    ParamError::OutOfRange {
+        name: name.to_owned(),
+        value,
+        range: range.to_owned(),
+    }
+}
+
+fn finite(name: &str, value: f64) -> Result<f64, ParamError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(ParamError::NotFinite {
+            name: name.to_owned(),
+            value,
+        })
+    }
 }
 
 #[cfg(test)]
