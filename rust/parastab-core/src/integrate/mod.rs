@@ -41,7 +41,7 @@ use std::fmt;
 use nalgebra::SVector;
 use thiserror::Error;
 
-use crate::error::ParamError;
+use crate::error::{finite, range_error, ParamError};
 use crate::interrupt::Interrupt;
 
 mod brent;
@@ -544,12 +544,12 @@ pub(crate) fn validate_options<const N: usize>(
         ));
     }
     if finite("rtol", options.rtol)? <= 0.0 {
-        return Err(out_of_range("rtol", options.rtol, "> 0"));
+        return Err(range_error("rtol", options.rtol, "> 0"));
     }
     let atol = match &options.atol_per_component {
         None => {
             if finite("atol", options.atol)? < 0.0 {
-                return Err(out_of_range("atol", options.atol, ">= 0"));
+                return Err(range_error("atol", options.atol, ">= 0"));
             }
             SVector::<f64, N>::repeat(options.atol)
         }
@@ -563,7 +563,7 @@ pub(crate) fn validate_options<const N: usize>(
             for (i, &a) in v.iter().enumerate() {
                 let name = format!("atol_per_component[{i}]");
                 if finite(&name, a)? < 0.0 {
-                    return Err(out_of_range(&name, a, ">= 0"));
+                    return Err(range_error(&name, a, ">= 0"));
                 }
             }
             SVector::<f64, N>::from_fn(|i, _| v[i])
@@ -571,7 +571,7 @@ pub(crate) fn validate_options<const N: usize>(
     };
     if let Some(h) = options.first_step {
         if finite("first_step", h)? <= 0.0 {
-            return Err(out_of_range("first_step", h, "> 0"));
+            return Err(range_error("first_step", h, "> 0"));
         }
     } else if !options.adaptive {
         return Err(ParamError::Inconsistent(
@@ -579,23 +579,23 @@ pub(crate) fn validate_options<const N: usize>(
         ));
     }
     if options.max_step.is_nan() || options.max_step <= 0.0 {
-        return Err(out_of_range("max_step", options.max_step, "> 0"));
+        return Err(range_error("max_step", options.max_step, "> 0"));
     }
     if options.max_steps == 0 {
-        return Err(out_of_range("max_steps", 0.0, ">= 1"));
+        return Err(range_error("max_steps", 0.0, ">= 1"));
     }
     let c = &options.control;
     if finite("control.safety", c.safety)? <= 1e-4 || c.safety >= 1.0 {
-        return Err(out_of_range("control.safety", c.safety, "in (1e-4, 1)"));
+        return Err(range_error("control.safety", c.safety, "in (1e-4, 1)"));
     }
     if finite("control.fac_min", c.fac_min)? <= 0.0 || c.fac_min > 1.0 {
-        return Err(out_of_range("control.fac_min", c.fac_min, "in (0, 1]"));
+        return Err(range_error("control.fac_min", c.fac_min, "in (0, 1]"));
     }
     if finite("control.fac_max", c.fac_max)? < 1.0 {
-        return Err(out_of_range("control.fac_max", c.fac_max, ">= 1"));
+        return Err(range_error("control.fac_max", c.fac_max, ">= 1"));
     }
     if finite("control.beta", c.beta)? < 0.0 || c.beta > 0.2 {
-        return Err(out_of_range("control.beta", c.beta, "in [0, 0.2]"));
+        return Err(range_error("control.beta", c.beta, "in [0, 0.2]"));
     }
     Ok(atol)
 }
@@ -611,7 +611,7 @@ pub(crate) fn validate_run<const N: usize>(
     finite("t_span[0]", t0)?;
     finite("t_span[1]", tf)?;
     if tf <= t0 {
-        return Err(out_of_range(
+        return Err(range_error(
             "t_span[1]",
             tf,
             &format!("> t_span[0] = {t0:?}"),
@@ -625,7 +625,7 @@ pub(crate) fn validate_run<const N: usize>(
     }
     for (i, event) in events.iter().enumerate() {
         if event.terminal == Some(0) {
-            return Err(out_of_range(
+            return Err(range_error(
                 &format!("events[{i}].terminal"),
                 0.0,
                 ">= 1 (None for a non-terminal event)",
@@ -633,25 +633,6 @@ pub(crate) fn validate_run<const N: usize>(
         }
     }
     Ok(())
-}
-
-fn out_of_range(name: &str, value: f64, range: &str) -> ParamError {
-    ParamError::OutOfRange {
-        name: name.to_owned(),
-        value,
-        range: range.to_owned(),
-    }
-}
-
-fn finite(name: &str, value: f64) -> Result<f64, ParamError> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(ParamError::NotFinite {
-            name: name.to_owned(),
-            value,
-        })
-    }
 }
 
 #[cfg(test)]

@@ -71,24 +71,7 @@ pub(super) fn initial_guesses7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f6
         };
     }
     let mut hull = [0usize; 8];
-    let mut h = 0usize;
-    for k in 0..8 {
-        if !logs[k].is_finite() {
-            continue;
-        }
-        while h >= 2 {
-            let (k1, k2) = (hull[h - 2], hull[h - 1]);
-            let cross =
-                (k2 - k1) as f64 * (logs[k] - logs[k1]) - (k - k1) as f64 * (logs[k2] - logs[k1]);
-            if cross >= 0.0 {
-                h -= 1;
-            } else {
-                break;
-            }
-        }
-        hull[h] = k;
-        h += 1;
-    }
+    let h = upper_hull(&logs, &mut hull);
     let mut next = 0usize;
     for e in 0..h - 1 {
         let (k0, k1) = (hull[e], hull[e + 1]);

@@ -39,6 +39,32 @@ pub(super) fn dominant_roots(c: &[f64], n: usize, k0: usize, m: usize, out: &mut
     }
 }
 
+/// The upper convex hull of the points (k, logs\[k\]) with finite logs, by Andrew's monotone
+/// chain: its vertices in `hull`, their count returned (both ends must be finite).
+#[inline(always)]
+pub(super) fn upper_hull(logs: &[f64], hull: &mut [usize]) -> usize {
+    let mut h = 0usize;
+    for (k, &log) in logs.iter().enumerate() {
+        if !log.is_finite() {
+            continue;
+        }
+        while h >= 2 {
+            let (k1, k2) = (hull[h - 2], hull[h - 1]);
+            // Drop k2 if it lies on or below the chord from k1 to k.
+            let cross =
+                (k2 - k1) as f64 * (log - logs[k1]) - (k - k1) as f64 * (logs[k2] - logs[k1]);
+            if cross >= 0.0 {
+                h -= 1;
+            } else {
+                break;
+            }
+        }
+        hull[h] = k;
+        h += 1;
+    }
+    h
+}
+
 /// Starting points from the Newton polygon of the coefficients (Bini 1996).
 ///
 /// The upper convex hull of the points (k, ln|a_k|), with a_k the coefficient of z^k, splits
@@ -52,26 +78,7 @@ pub(super) fn initial_guesses(c: &[f64], z: &mut [C64], hull: &mut [usize], logs
         let a = c[n - k].abs();
         logs[k] = if a > 0.0 { a.ln() } else { f64::NEG_INFINITY };
     }
-    // Andrew's monotone chain, upper hull, over k = 0..=n (both ends are finite).
-    let mut h = 0usize;
-    for k in 0..=n {
-        if !logs[k].is_finite() {
-            continue;
-        }
-        while h >= 2 {
-            let (k1, k2) = (hull[h - 2], hull[h - 1]);
-            // Drop k2 if it lies on or below the chord from k1 to k.
-            let cross =
-                (k2 - k1) as f64 * (logs[k] - logs[k1]) - (k - k1) as f64 * (logs[k2] - logs[k1]);
-            if cross >= 0.0 {
-                h -= 1;
-            } else {
-                break;
-            }
-        }
-        hull[h] = k;
-        h += 1;
-    }
+    let h = upper_hull(&logs[..=n], hull);
     let mut next = 0usize;
     for e in 0..h - 1 {
         let (k0, k1) = (hull[e], hull[e + 1]);
