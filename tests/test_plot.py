@@ -135,3 +135,54 @@ def test_missing_matplotlib_says_how_to_install(
     monkeypatch.setitem(sys.modules, "matplotlib.pyplot", None)  # import fails
     with pytest.raises(ImportError, match=r'pip install "parastab\[plot\]"'):
         plot.time_history(run)
+
+
+def test_landing_draws_the_points_ellipses_and_cep() -> None:
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(300, 2)) * [20.0, 8.0] + [50.0, -10.0]
+    s = ps.landing_scatter(pts)
+    ax = plot.landing(s, pts, sigmas=(1.0, 2.0))
+    # Two ellipses, the CEP circle and the mean marker; the points are one collection.
+    assert len(ax.lines) == 4
+    assert len(ax.collections) == 1
+    # East is x, north is y: the 2σ ellipse's vertices are the scatter's own, swapped.
+    ring = s.ellipse_points(2.0)
+    np.testing.assert_array_equal(ax.lines[1].get_xdata(), ring[:, 1])
+    np.testing.assert_array_equal(ax.lines[1].get_ydata(), ring[:, 0])
+    # The CEP circle's radius about the mean is R50, to rounding.
+    cep = ax.lines[2]
+    r = np.hypot(cep.get_xdata() - s.mean[1], cep.get_ydata() - s.mean[0])
+    np.testing.assert_allclose(r, s.r50, rtol=1e-12)
+    assert "86.5 %" in ax.lines[1].get_label()
+
+
+def test_landing_rejects_what_is_not_a_scatter() -> None:
+    with pytest.raises(ps.ParameterError, match="LandingScatter"):
+        plot.landing(np.zeros((3, 2)))  # type: ignore[arg-type]
+    s = ps.landing_scatter(np.random.default_rng(0).normal(size=(10, 2)))
+    with pytest.raises(ps.ParameterError, match=r"points has shape \(10, 3\)"):
+        plot.landing(s, np.zeros((10, 3)))
+
+
+def test_wind_profile_draws_speed_and_the_from_direction() -> None:
+    h = np.linspace(0.0, 300.0, 31)
+    shear = ps.wind.PowerLaw(8.0, 10.0, 1 / 7, 270.0)
+    ax = plot.wind_profile(shear, h)
+    speed = ax.lines[0]
+    expected = np.hypot(*shear.profile(h)[:, :2].T)
+    np.testing.assert_allclose(speed.get_xdata(), expected, rtol=1e-15)
+    np.testing.assert_array_equal(speed.get_ydata(), h)
+    direction = ax.figure.axes[1].lines[0].get_xdata()
+    # A west wind is from 270°; at h = 0 the power law is calm, so no direction.
+    assert np.isnan(direction[0])
+    np.testing.assert_allclose(direction[1:], 270.0, atol=1e-9)
+    with pytest.raises(ps.ParameterError, match=r"parastab\.wind part"):
+        plot.wind_profile("west", h)
+
+
+def test_ground_track_draws_north_against_east(run: ps.SimulationResult) -> None:
+    ax = plot.ground_track(run, label="fig 9")
+    line = ax.lines[0]
+    np.testing.assert_array_equal(line.get_xdata(), run.y[ps.STATE_NAMES.index("y")])
+    np.testing.assert_array_equal(line.get_ydata(), run.y[ps.STATE_NAMES.index("x")])
+    assert ax.get_xlabel() == "east y / L"

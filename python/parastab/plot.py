@@ -8,6 +8,9 @@ none calls ``plt.show()``. matplotlib is imported when a function is first calle
 - :func:`trajectory`: the parachute's path in the x–z plane.
 - :func:`lambda_p_sweep`: λp against a parameter, with the stability boundary marked.
 - :func:`root_locus`: the roots of the characteristic polynomial as a parameter varies.
+- :func:`landing`: landing points with their 1σ/2σ/3σ ellipses and the CEP circle.
+- :func:`wind_profile`: a wind's mean speed and direction against altitude.
+- :func:`ground_track`: the parachute's path over the ground, north against east.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _layout as layout
 from ._errors import ParameterError
+from .landing import LandingScatter
 from .linear import LINEAR_STATE_NAMES, LinearAnalysis
 from .model import STATE_NAMES
 from .simulate import SimulationResult
@@ -27,7 +31,15 @@ from .simulate import SimulationResult
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["lambda_p_sweep", "root_locus", "time_history", "trajectory"]
+__all__ = [
+    "ground_track",
+    "lambda_p_sweep",
+    "landing",
+    "root_locus",
+    "time_history",
+    "trajectory",
+    "wind_profile",
+]
 
 #: Axis labels for the paper's symbols, in matplotlib's mathtext.
 SYMBOL_LABELS = {
@@ -317,5 +329,173 @@ def root_locus(
     ax.axhline(0.0, color="0.8", linewidth=0.6)
     ax.set_xlabel(r"Re $\lambda$")
     ax.set_ylabel(r"Im $\lambda$")
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def landing(
+    scatter: LandingScatter,
+    points: ArrayLike | None = None,
+    ax: Axes | None = None,
+    *,
+    sigmas: Sequence[float] = (1.0, 2.0, 3.0),
+    unit: str = "m",
+    cep: bool = True,
+) -> Axes:
+    """Plot landing points (east to the right, north up) with their k-σ ellipses.
+
+    Parameters
+    ----------
+    scatter : LandingScatter
+        From :func:`parastab.landing_scatter`.
+    points : array_like (n, 2), optional
+        The (north, east) points the scatter was computed from, drawn as dots.
+    ax : matplotlib Axes, optional
+        Where to draw; default the current axes.
+    sigmas : sequence of float
+        The k of the ellipses drawn, each labelled with its normal probability content.
+    unit : str
+        The points' unit, for the axis labels ("m" or "L").
+    cep : bool
+        Also draw the circle of radius R50 (the CEP) about the mean.
+
+    Returns
+    -------
+    matplotlib Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import numpy as np
+    >>> import parastab as ps
+    >>> pts = np.random.default_rng(0).normal(size=(200, 2)) * [20.0, 8.0]
+    >>> ax = ps.plot.landing(ps.landing_scatter(pts), pts)
+    >>> len(ax.lines)  # three ellipses, the CEP circle and the mean
+    5
+    """
+    if not isinstance(scatter, LandingScatter):
+        raise ParameterError(f"scatter must be a LandingScatter, got {type(scatter).__name__}")
+    ax = _axes(ax)
+    if points is not None:
+        p = np.asarray(points, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != 2:
+            raise ParameterError(f"points has shape {p.shape}; it must be (n, 2): north, east")
+        ax.scatter(p[:, 1], p[:, 0], s=6, alpha=0.5, color="0.4", label=f"{len(p)} landings")
+    for k in sigmas:
+        e = scatter.ellipse(k)
+        ring = scatter.ellipse_points(k)
+        ax.plot(ring[:, 1], ring[:, 0], label=f"{k:g}σ ({100 * e.probability:.1f} %)")
+    if cep:
+        theta = np.linspace(0.0, 2.0 * np.pi, 100)
+        north = scatter.mean[0] + scatter.r50 * np.cos(theta)
+        east = scatter.mean[1] + scatter.r50 * np.sin(theta)
+        ax.plot(east, north, "k--", lw=1, label=f"CEP {scatter.r50:.3g} {unit}")
+    ax.plot([scatter.mean[1]], [scatter.mean[0]], "k+", ms=10, label="mean")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(f"east / {unit}")
+    ax.set_ylabel(f"north / {unit}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def wind_profile(
+    wind: Any,
+    altitudes: ArrayLike,
+    ax: Axes | None = None,
+    *,
+    t: float = 0.0,
+    unit: str = "m",
+    speed_unit: str = "m/s",
+) -> Axes:
+    """Plot a wind's mean horizontal speed against altitude, with its direction (where it
+    blows from, degrees clockwise from north) on a second axis.
+
+    Parameters
+    ----------
+    wind : parastab.wind part
+        Any part or sum of parts (turbulence is left out: the mean wind is drawn).
+    altitudes : array_like
+        The altitudes to draw at, in the wind's length unit.
+    ax : matplotlib Axes, optional
+        Where to draw; default the current axes.
+    t : float
+        The time the field is taken at (gusts triggered by time depend on it).
+    unit, speed_unit : str
+        The labels of the altitude and speed axes.
+
+    Returns
+    -------
+    matplotlib Axes
+        The speed's axes (the direction's is its ``twiny``).
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import numpy as np
+    >>> import parastab as ps
+    >>> shear = ps.wind.PowerLaw(8.0, 10.0, 1 / 7, 270.0)
+    >>> ax = ps.plot.wind_profile(shear, np.linspace(1.0, 500.0, 50))
+    >>> ax.get_xlabel()
+    'speed / m/s'
+    """
+    from .wind import WindPart
+
+    if not isinstance(wind, WindPart):
+        raise ParameterError(f"wind must be a parastab.wind part, got {type(wind).__name__}")
+    h = np.asarray(altitudes, dtype=np.float64)
+    w = wind.profile(h, t=t)
+    ax = _axes(ax)
+    speed = np.hypot(w[:, 0], w[:, 1])
+    ax.plot(speed, h, label="speed")
+    ax.set_xlabel(f"speed / {speed_unit}")
+    ax.set_ylabel(f"altitude / {unit}")
+    ax.grid(True, alpha=0.3)
+    # Meteorological: where it blows from, so the opposite of its velocity.
+    direction = np.degrees(np.arctan2(-w[:, 1], -w[:, 0])) % 360.0
+    calm = speed <= 1e-12 * max(float(speed.max(initial=0.0)), 1e-300)
+    twin = ax.twiny()
+    twin.plot(np.where(calm, np.nan, direction), h, "C1--", label="direction")
+    twin.set_xlim(0.0, 360.0)
+    twin.set_xlabel("direction (from) / °", color="C1")
+    return ax
+
+
+def ground_track(
+    result: SimulationResult,
+    ax: Axes | None = None,
+    *,
+    label: str | None = None,
+    **line_kwargs: Any,
+) -> Axes:
+    """Plot the parachute CG's path over the ground: north (x) up, east (y) to the right,
+    in units of L, with the start marked.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`parastab.simulate`.
+    ax : matplotlib Axes, optional
+        Where to draw; default the current axes.
+    label : str, optional
+        The line's legend entry.
+    **line_kwargs
+        Passed to ``Axes.plot``.
+
+    Returns
+    -------
+    matplotlib Axes
+    """
+    if not isinstance(result, SimulationResult):
+        raise ParameterError(f"result must be a SimulationResult, got {type(result).__name__}")
+    ax = _axes(ax)
+    north, east = result.y[STATE_NAMES.index("x")], result.y[STATE_NAMES.index("y")]
+    (line,) = ax.plot(east, north, label=label, **line_kwargs)
+    ax.plot(east[:1], north[:1], "o", color=line.get_color())
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("east y / L")
+    ax.set_ylabel("north x / L")
     ax.grid(True, alpha=0.3)
     return ax
