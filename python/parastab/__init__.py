@@ -10,12 +10,13 @@ result is checked against.
 
 from __future__ import annotations
 
-from . import aero, dist, events, plot, wind
+from . import aero, critical, dist, events, plot, wind
 from ._core import __version__
 from ._errors import ParameterError, SimulationError
 from .batch import INTERRUPTED, BatchResult, simulate_batch
 from .boundary import lambda_p_map, stability_boundary
 from .case import Case, CaseFileError, load_case
+from .critical import CriticalDisturbance, critical_disturbance
 from .landing import LandingScatter, landing_scatter
 from .linear import (
     LINEAR_STATE_NAMES,
@@ -49,6 +50,7 @@ __all__ = [
     "BatchResult",
     "Case",
     "CaseFileError",
+    "CriticalDisturbance",
     "GeneralSolution",
     "I1Convention",
     "LandingScatter",
@@ -65,6 +67,8 @@ __all__ = [
     "__version__",
     "aero",
     "constraint_residual",
+    "critical",
+    "critical_disturbance",
     "dist",
     "events",
     "jacobian",

@@ -4,14 +4,15 @@ It never imports the Rust extension. Its elimination of the riser constraint dif
 from the core's (all 13 unknowns at once), so the tests can pair the two one to one:
 ``params`` ↔ ``params.rs``, ``aero`` ↔ ``aero.rs``, ``model`` ↔ ``model/``,
 ``integrate`` ↔ ``simulate.rs`` (through ``scipy.integrate.solve_ivp``), ``linear`` ↔
-``linear/``, ``steady`` ↔ ``parastab.steady`` with ``parastab.linearization``, and
-``wind`` ↔ the core's wind field (``parastab.wind``'s parts evaluate through it for now).
+``linear/``, ``steady`` ↔ ``parastab.steady`` with ``parastab.linearization``, ``critical`` ↔
+``parastab.critical`` (plain bisection), and ``wind`` ↔ the core's wind field
+(``parastab.wind``'s parts evaluate through it for now).
 Correctness beats speed here; the benchmarks use it as their baseline.
 """
 
 from __future__ import annotations
 
-from . import wind
+from . import critical, wind
 from .integrate import SimulationResult, angle_event, simulate
 from .linear import LINEAR_STATE_NAMES, LinearAnalysis, linear_analysis
 from .model import (
@@ -36,6 +37,7 @@ __all__ = [
     "SimulationResult",
     "angle_event",
     "constraint_residual",
+    "critical",
     "jacobian",
     "linear_analysis",
     "linearize",
