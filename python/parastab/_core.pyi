@@ -27,6 +27,7 @@ __all__ = [
     "jacobian",
     "lambda_p_batch",
     "linear_analysis",
+    "monodromy",
     "polynomial_roots",
     "rhs",
     "roots_batch",
@@ -114,6 +115,14 @@ class LinearCore:
 
 def linear_analysis(system: CoreSystem) -> LinearCore: ...
 def jacobian(system: CoreSystem, y: NDArray[np.float64]) -> NDArray[np.float64]: ...
+def monodromy(
+    system: CoreSystem,
+    y0: NDArray[np.float64],
+    span: float,
+    rtol: float,
+    atol: float,
+    max_steps: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int]: ...
 def lambda_p_batch(
     columns: Sequence[NDArray[np.float64]],
     froude_is_ratio: bool,

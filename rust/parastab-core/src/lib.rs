@@ -38,6 +38,7 @@ pub mod integrate;
 pub mod interrupt;
 pub mod linear;
 pub mod model;
+pub mod orbit;
 pub mod params;
 pub mod roots;
 #[cfg(any(test, feature = "testing"))]

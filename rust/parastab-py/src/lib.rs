@@ -25,6 +25,7 @@ mod convert;
 mod error;
 mod interrupt;
 mod linear;
+mod orbit;
 #[cfg(feature = "testing")]
 mod testing;
 
@@ -494,6 +495,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(linear::linear_analysis, m)?)?;
     m.add_function(wrap_pyfunction!(linear::jacobian, m)?)?;
+    m.add_function(wrap_pyfunction!(orbit::monodromy, m)?)?;
     m.add_function(wrap_pyfunction!(linear::lambda_p_batch, m)?)?;
     m.add_function(wrap_pyfunction!(linear::roots_batch, m)?)?;
     m.add_function(wrap_pyfunction!(linear::polynomial_roots, m)?)?;
