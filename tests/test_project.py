@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import ast
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -79,3 +81,14 @@ def test_no_state_count_or_index_is_written_into_the_package() -> None:
             if any(re.search(p, line) for p in patterns):
                 found.append(f"{path.name}:{number}: {line.strip()}")
     assert not found, "\n".join(found)
+
+
+def test_import_parastab_leaves_scipy_and_pandas_for_later() -> None:
+    # scipy.stats alone took most of a second; they are imported where they are used.
+    code = (
+        "import sys, parastab\n"
+        "heavy = [m for m in ('scipy', 'pandas', 'matplotlib') if m in sys.modules]\n"
+        "sys.exit(str(heavy) if heavy else 0)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr

@@ -8,7 +8,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from ._errors import ParameterError, check_finite, check_int, check_positive, check_real_array
 from .linear import lambda_p, linear_analysis
@@ -140,6 +139,8 @@ def _refine(f: Callable[[float], float], a: float, b: float, xtol: float) -> flo
     """Brent's method on a bracket: enough iterations for any bracket (bisection alone
     needs log2((b - a)/xtol), up to ~1,100), and a ParameterError, not scipy's
     RuntimeError, if it still does not converge."""
+    from scipy.optimize import brentq  # here: keeps scipy out of ``import parastab``
+
     try:
         return float(brentq(f, a, b, xtol=xtol, maxiter=10_000))
     except RuntimeError:

@@ -12,7 +12,6 @@ from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import stats
 
 from ._errors import ParameterError, check_finite, check_positive
 
@@ -50,6 +49,8 @@ class Normal:
 
     def ppf(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
         """Values at the unit samples ``u``."""
+        from scipy import stats  # here: scipy.stats takes most of a second to import
+
         return np.asarray(stats.norm.ppf(u, loc=self.mean, scale=self.std), dtype=np.float64)
 
 

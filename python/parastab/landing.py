@@ -33,7 +33,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import integrate, optimize
 
 from ._errors import ParameterError, check_int, check_positive, check_real_array
 
@@ -223,6 +222,8 @@ def _empirical(r: Array, w: Array, p: float) -> float:
 
 
 def _normal_quantile(lam: Array, p: float) -> float:
+    from scipy import integrate, optimize  # here: keeps scipy out of ``import parastab``
+
     big, small = float(lam[0]), float(lam[1])
     circle = math.sqrt(-2.0 * math.log1p(-p))  # the quantile of |Z| for a unit circle
     if big == 0.0:

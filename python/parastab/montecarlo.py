@@ -16,8 +16,6 @@ from typing import TYPE_CHECKING, Any, Literal, NoReturn
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import stats
-from scipy.stats import qmc
 
 from . import _layout as layout
 from ._errors import (
@@ -72,6 +70,8 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     confidence = _confidence(confidence)
     if n <= 0:
         return (math.nan, math.nan, math.nan)
+    from scipy import stats  # here: scipy.stats is slow to import
+
     z = float(stats.norm.ppf(0.5 + confidence / 2))
     p = successes / n
     denom = 1 + z * z / n
@@ -180,6 +180,8 @@ def _unit_samples(
         return lambda start, count: np.array(
             [np.random.default_rng([seed, i]).random(d) for i in range(start, start + count)]
         ).reshape(count, d)
+    from scipy.stats import qmc  # here: scipy.stats is slow to import
+
     if sampling == "lhs":
         design = np.asarray(qmc.LatinHypercube(d=d, seed=seed).random(n), dtype=np.float64)
     else:  # "sobol", as monte_carlo checked

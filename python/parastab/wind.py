@@ -33,7 +33,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,7 +46,6 @@ from ._errors import (
     check_positive,
     check_real_array,
 )
-from .reference import wind as _ref
 
 __all__ = [
     "FOOT",
@@ -65,8 +64,24 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
+
+class _Reference:
+    """``parastab.reference.wind``, imported at its first use: it brings scipy, which
+    ``import parastab`` need not pay for."""
+
+    def __getattr__(self, name: str) -> Any:
+        from .reference import wind
+
+        return getattr(wind, name)
+
+
+if TYPE_CHECKING:
+    from .reference import wind as _ref
+else:
+    _ref = _Reference()
+
 #: One foot in metres (exact).
-FOOT = _ref.FOOT
+FOOT = 0.3048
 #: MIL-HDBK-1797's wind speed at 20 ft for each turbulence intensity, in ft/s.
 INTENSITIES = {"light": 25.0, "moderate": 50.0, "severe": 75.0}
 
