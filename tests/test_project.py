@@ -92,3 +92,21 @@ def test_import_parastab_leaves_scipy_and_pandas_for_later() -> None:
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
+
+
+def test_the_licenses_docs_and_examples_go_into_the_sdist() -> None:
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover
+        import tomli as tomllib
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    meta = project["project"]
+    assert meta["license"] == "MIT OR Apache-2.0"
+    for name in meta["license-files"]:
+        assert "Permission is hereby granted" in (ROOT / name).read_text() or (
+            "Apache License" in (ROOT / name).read_text()
+        ), name
+    included = {i["path"] for i in project["tool"]["maturin"]["include"] if i["format"] == "sdist"}
+    assert {"docs/**/*", "examples/**/*"} <= included
+    # What the CLI's help and the README point to is there.
+    assert (ROOT / "docs" / "case-files.md").is_file() and (ROOT / "docs" / "theory.md").is_file()
