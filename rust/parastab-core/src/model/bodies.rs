@@ -150,6 +150,7 @@ where
     let (u1, v1, w1) = (body.velocity.x, body.velocity.y, body.velocity.z);
     let (p1, q1) = (body.p, body.q);
     let fa1 = aero_force_with(aero, k.ct0, air.x, air.y, air.z);
+    // Eq. 12a (u1'), Eq. 12b (v1'), Eq. 4c (w1'), each over k1 r1, with f = f0 + φ.
     let load1 = Vector3::new(
         fa1.x + w1g * b1[(2, 0)] + f0 * br.x,
         fa1.y + w1g * b1[(2, 1)] + f0 * br.y,
@@ -157,6 +158,7 @@ where
     );
     let acc_0 = load1 * inv_m1 + Vector3::new(-q1 * w1, p1 * w1, q1 * u1 - p1 * v1);
     let acc_f = br * inv_m1;
+    // Eq. 12c (p1') and Eq. 12d (q1'), over i1 r1².
     let rates_0 = (-f0 * br.y * inv_j1, f0 * br.x * inv_j1);
     let rates_f = (-br.y * inv_j1, br.x * inv_j1);
     let a1 = Vector3::new(u1 + r1 * q1, v1 - r1 * p1, w1);
@@ -198,6 +200,7 @@ where
     let (u3, v3, w3) = (body.velocity.x, body.velocity.y, body.velocity.z);
     let (p3, q3, one) = (body.p, body.q, T::one());
     let fa3 = aero_force_with(aero, k.ct0, air.x, air.y, air.z) * k.area;
+    // Eq. 12e (u3'), Eq. 12f (v3'), Eq. 12g (w3'), over k3 r3 rA.
     let load3 = Vector3::new(
         fa3.x + w3g * b3[(2, 0)] - f0 * bs.x,
         fa3.y + w3g * b3[(2, 1)] - f0 * bs.y,
@@ -205,6 +208,7 @@ where
     );
     let acc_0 = load3 * inv_m3 + Vector3::new(-q3 * w3, p3 * w3, q3 * u3 - p3 * v3);
     let acc_f = -bs * inv_m3;
+    // Eq. 12h (p3') and Eq. 12i (q3'), over i3 r3³ rA.
     let rates_0 = (
         (-r3 * f0 * bs.y - r4 * fa3.y) * inv_j3,
         (r3 * f0 * bs.x + r4 * fa3.x) * inv_j3,

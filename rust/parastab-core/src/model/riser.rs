@@ -61,7 +61,7 @@ impl<T: SimdRealField + Copy, F: AsRef<Matrix3<T>>> RigidLine<F, T> {
     }
 
     /// Close the bodies' equations: φ = f − f0 and the riser's (p2', q2') from the
-    /// differentiated constraint.
+    /// differentiated constraint (Eq. 9, corrected: docs/theory.md §3.2).
     ///
     /// B²(r2 q2', −r2 p2', −r2(p2²+q2²)) = B³ hinge3 − B¹ hinge1 is three linear equations
     /// in (q2', p2', φ); written in the riser's axes they are triangular, so they are solved
