@@ -2,7 +2,7 @@
 //! the right-hand side and its floor, one DOPRI5 step, a whole trajectory, the degree-7
 //! roots, λp (G's, polynomial, roots), and a batch of trajectories.
 //!
-//! Run with `cargo bench -p parastab-core` (one group: `cargo bench -p parastab-core -- roots`).
+//! Run with `cargo bench -p parastab-bench` (one group: `cargo bench -p parastab-bench -- roots`).
 //! The floor and the samples are behind the crate's `bench` and `testing` features, which
 //! its dev-dependency on itself turns on for its benches and tests.
 //! The comparisons with the peers (scipy, numba, diffrax, numpy) are in `benches/run.py`.
@@ -228,7 +228,7 @@ fn bench_lambda_p(c: &mut Criterion) {
             }
         })
     });
-    // Its parts (formerly the ignored `timing` test of tests/linear.rs): the G's alone,
+    // Its parts (formerly the ignored `timing` test of tests/contract/linear.rs): the G's alone,
     // the polynomial alone, and all seven sorted roots from the ratios.
     group.bench_function("g_coefficients", |b| {
         b.iter(|| {

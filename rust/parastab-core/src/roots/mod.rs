@@ -30,7 +30,7 @@
 //! converge or to verify, the eigenvalues of the balanced companion matrix, from nalgebra's
 //! real Schur form, restart it; and if those do not verify either, the error is returned.
 //! A random test over 1e5 monic polynomials with coefficients ±10^[−30, 30] (and zeros)
-//! found every one solved within the bound (tests/roots_contract.rs).
+//! found every one solved within the bound (tests/contract/roots_contract.rs).
 //! `companion_eigenvalues` (with the `testing` feature) exposes the Schur route as a check.
 //!
 //! The degree-7 entry points ([`roots7`], [`lambda_p_of_polynomial`]) work on fixed-size
