@@ -26,6 +26,8 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from matplotlib import image
 
+import parastab as ps
+from parastab import _core
 from parastab.__main__ import main
 
 if sys.version_info >= (3, 11):
@@ -643,3 +645,16 @@ def test_fuzz_malformed_case_files_keep_the_exit_code_contract(data: bytes, comm
         if code == 2:
             assert stderr.startswith(f"parastab: error: {case}: "), stderr
             assert not caught, [str(w.message) for w in caught]
+
+
+def test_version_prints_the_build_and_the_cpu() -> None:
+    out = run("--version")
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0] == f"parastab {ps.__version__}"
+    assert any(line.startswith("SIMD ensembles: 4 f64 lanes") for line in lines)
+    config = _core.build_config()
+    # The build runs here, so the CPU has every feature it was compiled for.
+    assert config["missing_features"] == []
+    assert set(config["compiled_features"]) <= set(config["cpu_features"])
+    assert "CPU has: " + ", ".join(config["cpu_features"]) in lines

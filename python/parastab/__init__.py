@@ -11,6 +11,7 @@ result is checked against.
 from __future__ import annotations
 
 from . import aero, critical, dist, events, plot, wind
+from ._config import show_config
 from ._core import __version__
 from ._errors import ParameterError, SimulationError
 from .batch import INTERRUPTED, BatchResult, simulate_batch
@@ -87,6 +88,7 @@ __all__ = [
     "rhs",
     "riser_force",
     "roots_batch",
+    "show_config",
     "simulate",
     "simulate_batch",
     "stability_boundary",

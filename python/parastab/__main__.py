@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
 from . import _layout as layout
+from ._config import config_text
 from ._errors import ParameterError, SimulationError
 from ._text import linear_report, table
 from .case import Case, CaseFileError, _one_line, load_case
@@ -222,6 +222,18 @@ def _threads(text: str) -> int:
     return n
 
 
+class _Version(argparse.Action):
+    """--version: :func:`parastab.show_config`'s lines, unwrapped (argparse's own version
+    action would refill them as one paragraph)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, **kwargs)
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any, **kwargs: Any) -> None:
+        print(config_text())
+        parser.exit()
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="parastab",
@@ -229,7 +241,9 @@ def _parser() -> argparse.ArgumentParser:
         epilog="Exit codes: 0 success, 1 failed analysis, 2 usage error, 130 interrupted. "
         "Case files: docs/case-files.md.",
     )
-    parser.add_argument("--version", action="version", version=f"parastab {__version__}")
+    parser.add_argument(
+        "--version", action=_Version, help="print the version, the SIMD path and the CPU's features"
+    )
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     paper = commands.add_parser(

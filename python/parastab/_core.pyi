@@ -21,6 +21,7 @@ __all__ = [
     "DenseOutput",
     "LinearCore",
     "__version__",
+    "build_config",
     "constraint_residual",
     "dimensionless_from_physical",
     "dimensionless_from_ratios",
@@ -115,6 +116,7 @@ class LinearCore:
 
 def linear_analysis(system: CoreSystem) -> LinearCore: ...
 def jacobian(system: CoreSystem, y: NDArray[np.float64]) -> NDArray[np.float64]: ...
+def build_config() -> dict[str, Any]: ...
 def monodromy(
     system: CoreSystem,
     y0: NDArray[np.float64],

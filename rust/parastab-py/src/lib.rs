@@ -21,6 +21,7 @@ use pyo3::types::PyDict;
 mod batch;
 #[cfg(feature = "bench")]
 mod bench;
+mod config;
 mod convert;
 mod error;
 mod interrupt;
@@ -496,6 +497,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::linear_analysis, m)?)?;
     m.add_function(wrap_pyfunction!(linear::jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(orbit::monodromy, m)?)?;
+    m.add_function(wrap_pyfunction!(config::build_config, m)?)?;
     m.add_function(wrap_pyfunction!(linear::lambda_p_batch, m)?)?;
     m.add_function(wrap_pyfunction!(linear::roots_batch, m)?)?;
     m.add_function(wrap_pyfunction!(linear::polynomial_roots, m)?)?;
