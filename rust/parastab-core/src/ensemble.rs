@@ -16,7 +16,9 @@ use simba::simd::WideF64x4;
 use crate::aero::AeroModel;
 use crate::batch::{run_batch, BatchModel, BatchOptions, Sampled};
 use crate::integrate::{drive, Event, IntegrateError, LaneProblem, Options, RunSpec, Solution};
-use crate::model::air::{AirModel, StillAir};
+use nalgebra::Vector3;
+
+use crate::model::air::{Air, AirModel, FieldAir, StillAir};
 use crate::model::{
     self as model, evaluate, Aerodynamics, Constants, Euler, Model, State, LAYOUT, N_STATES,
 };
@@ -111,6 +113,89 @@ impl Aerodynamics<Lanes> for LaneAero<'_> {
     }
 }
 
+/// The air of four lanes.
+#[derive(Debug, Clone)]
+enum LaneAir<'a> {
+    /// Every lane's air is still, so the wind terms are left out.
+    Still,
+    /// Each lane's uniform wind (or still air), from the lanes' constants.
+    Uniform,
+    /// At least one lane's air is a field: each distinct air of the lanes is evaluated in
+    /// lanes and each lane takes its own's ([`LaneFields`]).
+    Fields(LaneFields<'a>),
+}
+
+impl<'a> LaneAir<'a> {
+    fn new(airs: [&'a AirModel; LANES]) -> Self {
+        if airs.iter().all(|a| **a == AirModel::Still) {
+            Self::Still
+        } else if airs.iter().all(|a| !matches!(a, AirModel::Field(_))) {
+            Self::Uniform
+        } else {
+            let first = std::array::from_fn(|l| {
+                (0..l)
+                    .find(|&j| std::ptr::eq(airs[j], airs[l]) || airs[j] == airs[l])
+                    .unwrap_or(l)
+            });
+            Self::Fields(LaneFields { airs, first })
+        }
+    }
+}
+
+/// The lanes' airs, at least one a field. Each distinct air is evaluated in lanes, at every
+/// lane's time and position, and the lanes that have it take their own values: lane l's
+/// wind is what its own air gives in lanes whatever its companions (the lanes' ln, exp and
+/// cos are `wide`'s, lane by lane), so a run does not depend on its companions. One air in
+/// every lane costs one evaluation.
+#[derive(Debug, Clone)]
+struct LaneFields<'a> {
+    airs: [&'a AirModel; LANES],
+    /// The first lane whose air equals lane l's.
+    first: [usize; LANES],
+}
+
+impl LaneFields<'_> {
+    #[inline]
+    fn one(air: &AirModel, t: Lanes, r: &Vector3<Lanes>) -> Vector3<Lanes> {
+        match air {
+            AirModel::Still => Vector3::zeros(),
+            AirModel::Uniform(w) => {
+                Vector3::new(Lanes::splat(w[0]), Lanes::splat(w[1]), Lanes::splat(w[2]))
+            }
+            AirModel::Field(f) => FieldAir(f).velocity(t, r),
+        }
+    }
+}
+
+impl Air<Lanes> for LaneFields<'_> {
+    const STILL: bool = false;
+
+    #[inline]
+    fn varies_in_space(&self) -> bool {
+        self.airs.iter().any(|a| a.varies_in_space())
+    }
+
+    #[inline]
+    fn velocity(&self, t: Lanes, r: &Vector3<Lanes>) -> Vector3<Lanes> {
+        if self.first == [0; LANES] {
+            return Self::one(self.airs[0], t, r);
+        }
+        let mut w = Vector3::<Lanes>::zeros();
+        for i in 0..LANES {
+            if self.first[i] != i {
+                continue;
+            }
+            let v = Self::one(self.airs[i], t, r);
+            for l in (i..LANES).filter(|&l| self.first[l] == i) {
+                for k in 0..3 {
+                    w[k].replace(l, v[k].extract(l));
+                }
+            }
+        }
+        w
+    }
+}
+
 /// Four systems prepared for evaluation in lanes.
 #[derive(Debug, Clone)]
 pub(crate) struct LaneModel<'a> {
@@ -118,8 +203,7 @@ pub(crate) struct LaneModel<'a> {
     constants: Constants<Lanes>,
     parachute: LaneAero<'a>,
     payload: LaneAero<'a>,
-    /// Whether every lane's air is still, so the wind terms can be left out.
-    still: bool,
+    air: LaneAir<'a>,
 }
 
 impl<'a> LaneModel<'a> {
@@ -130,7 +214,7 @@ impl<'a> LaneModel<'a> {
             constants: Constants::new(system).map(&Lanes::splat),
             parachute: LaneAero::new(systems.map(|s| &s.parachute)),
             payload: LaneAero::new(systems.map(|s| &s.payload)),
-            still: system.air == AirModel::Still,
+            air: LaneAir::new(systems.map(|s| &s.air)),
         }
     }
 }
@@ -140,11 +224,17 @@ impl LaneProblem<Lanes, N_STATES> for LaneModel<'_> {
     fn rhs(&mut self, t: Lanes, y: &State<Lanes>, dy: &mut State<Lanes>) -> Lanes {
         let (k, parachute, payload) = (&self.constants, &self.parachute, &self.payload);
         let at = &LAYOUT.at;
-        let d = if self.still {
-            evaluate::<_, Euler, _, _, N_STATES>(at, k, parachute, payload, &StillAir, t, y)
-        } else {
-            let air = k.wind.uniform();
-            evaluate::<_, Euler, _, _, N_STATES>(at, k, parachute, payload, &air, t, y)
+        let d = match &self.air {
+            LaneAir::Still => {
+                evaluate::<_, Euler, _, _, N_STATES>(at, k, parachute, payload, &StillAir, t, y)
+            }
+            LaneAir::Uniform => {
+                let air = k.wind.uniform();
+                evaluate::<_, Euler, _, _, N_STATES>(at, k, parachute, payload, &air, t, y)
+            }
+            LaneAir::Fields(air) => {
+                evaluate::<_, Euler, _, _, N_STATES>(at, k, parachute, payload, air, t, y)
+            }
         };
         *dy = d.dy;
         d.riser_force
@@ -166,7 +256,7 @@ impl<'a> BatchModel<'a, Lanes> for LaneModel<'a> {
             .update(&Constants::new(system), &mut |w, x| w.replace(lane, x));
         self.parachute = LaneAero::new(self.systems.map(|s| &s.parachute));
         self.payload = LaneAero::new(self.systems.map(|s| &s.payload));
-        self.still = self.systems.iter().all(|s| s.air == AirModel::Still);
+        self.air = LaneAir::new(self.systems.map(|s| &s.air));
     }
 
     fn riser_force(&mut self, lane: usize, t: f64, y: &State<f64>) -> f64 {

@@ -217,14 +217,14 @@ fn event_function<'a>(
     model: Model<'a>,
     kind: EventKind,
 ) -> impl FnMut(f64, &SVector<f64, N_STATES>) -> f64 + 'a {
-    move |_t, y| match kind {
+    move |t, y| match kind {
         EventKind::Angle { state, limit } => y[state].abs() - limit,
         EventKind::Divergence { limit } => {
             let (theta3, phi3) = (y[EULER[2] + 1], y[EULER[2] + 2]);
             let total = (theta3.cos() * phi3.cos()).clamp(-1.0, 1.0).acos();
             EULER.iter().map(|&k| y[k + 1].abs()).fold(total, f64::max) - limit
         }
-        EventKind::RiserSlack => model.rhs(y).riser_force,
+        EventKind::RiserSlack => model.rhs_at(t, y).riser_force,
         EventKind::Ground { altitude } => payload_position(model.system(), y).z - altitude,
     }
 }

@@ -1,21 +1,32 @@
 //! The air the bodies move through (docs/theory.md §5.1): its velocity W(t, r) in Earth
-//! axes, dimensionless (in units of the descent speed C0). Each body's aerodynamic load uses
-//! its velocity relative to the air, V − Bᵀ W; the density is constant.
+//! axes (NED, z down), dimensionless: speeds over C0, lengths over L, times over t* = L/C0.
+//! Each body's aerodynamic load uses its velocity relative to the air at its own centre of
+//! pressure, V − Bᵀ W(t, r_cp); the density is constant.
+//!
+//! The air of a system is an [`AirModel`]: still, a uniform wind (the same everywhere and
+//! always), or a [`WindField`], a sum of parts ([`WindSpec`] names them) that vary with
+//! altitude or time: power-law and logarithmic profiles, a sounding (PCHIP in altitude) and
+//! cosine gusts (§5.1.3–§5.1.5). A field is evaluated in the model's scalar (f64, dual
+//! numbers, SIMD lanes), so its derivatives enter the exact Jacobian.
 
-use nalgebra::{RealField, Vector3};
+use nalgebra::{convert, RealField, Vector3};
 
 use super::constants::constants;
 use super::ModelScalar;
-use crate::error::{finite, ParamError};
+use crate::error::{finite, non_negative, positive, range_error, ParamError};
 
 constants! {
-    /// A uniform wind's velocity in Earth axes over C0, zero for still air.
+    /// A uniform wind's velocity in Earth axes over C0, zero for still air (and for a
+    /// field, whose parts are evaluated from the [`AirModel`] itself).
     pub(crate) struct WindConstants { x, y, z }
 }
 
 impl WindConstants<f64> {
     pub(crate) fn new(air: &AirModel) -> Self {
-        let [x, y, z] = air.wind();
+        let [x, y, z] = match air {
+            AirModel::Field(_) => [0.0; 3],
+            other => other.wind(),
+        };
         Self { x, y, z }
     }
 }
@@ -33,6 +44,10 @@ pub trait Air<T> {
     /// terms out, at no cost.
     const STILL: bool;
 
+    /// Whether the velocity depends on the position: the model then evaluates it at each
+    /// body's own centre of pressure, and computes those positions only then.
+    fn varies_in_space(&self) -> bool;
+
     /// The air's velocity in Earth axes at time `t` and position `r` (in L, z down).
     fn velocity(&self, t: T, r: &Vector3<T>) -> Vector3<T>;
 }
@@ -45,6 +60,11 @@ where
     T::Element: RealField + Copy,
 {
     const STILL: bool = true;
+
+    #[inline(always)]
+    fn varies_in_space(&self) -> bool {
+        false
+    }
 
     #[inline(always)]
     fn velocity(&self, _t: T, _r: &Vector3<T>) -> Vector3<T> {
@@ -62,19 +82,46 @@ where
     const STILL: bool = false;
 
     #[inline(always)]
+    fn varies_in_space(&self) -> bool {
+        false
+    }
+
+    #[inline(always)]
     fn velocity(&self, _t: T, _r: &Vector3<T>) -> Vector3<T> {
         self.0
     }
 }
 
+/// A [`WindField`] as the air of one evaluation.
+pub struct FieldAir<'a>(pub &'a WindField);
+
+impl<T: ModelScalar> Air<T> for FieldAir<'_>
+where
+    T::Element: RealField + Copy,
+{
+    const STILL: bool = false;
+
+    #[inline(always)]
+    fn varies_in_space(&self) -> bool {
+        self.0.varies_in_space()
+    }
+
+    #[inline]
+    fn velocity(&self, t: T, r: &Vector3<T>) -> Vector3<T> {
+        self.0.velocity(t, r)
+    }
+}
+
 /// The air of a system.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub enum AirModel {
     /// At rest.
     #[default]
     Still,
     /// A steady wind, the same everywhere: its velocity in Earth axes over C0 (z down).
     Uniform([f64; 3]),
+    /// A wind that varies with altitude or time (a sum of parts).
+    Field(WindField),
 }
 
 impl AirModel {
@@ -95,11 +142,730 @@ impl AirModel {
         })
     }
 
-    /// The wind velocity, zero for still air.
+    /// The sum of `parts` (docs/theory.md §5.1.2), in the core's units: still air for no
+    /// part (or uniform parts that add up to exactly zero), a uniform wind when every part
+    /// is uniform, a [`WindField`] otherwise. The uniform parts are added into one
+    /// velocity, in order.
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError`] naming the part and the parameter (`wind[i].name`) that is not
+    /// finite or out of its range (§5.1.8).
+    pub fn from_parts(parts: &[WindSpec]) -> Result<Self, ParamError> {
+        let mut uniform = [0.0; 3];
+        let mut rest = Vec::new();
+        for (i, spec) in parts.iter().enumerate() {
+            match spec.prepare(i)? {
+                Prepared::Uniform(w) => {
+                    for k in 0..3 {
+                        uniform[k] += w[k];
+                    }
+                }
+                Prepared::Part(part) => rest.push(part),
+            }
+        }
+        if rest.is_empty() {
+            return Self::uniform(uniform);
+        }
+        let varies_in_space = rest.iter().any(WindPart::varies_in_space);
+        Ok(Self::Field(WindField {
+            uniform,
+            parts: rest,
+            varies_in_space,
+        }))
+    }
+
+    /// The wind velocity, zero for still air; for a field, the sum of its uniform parts.
     pub fn wind(&self) -> [f64; 3] {
         match self {
             Self::Still => [0.0; 3],
             Self::Uniform(w) => *w,
+            Self::Field(f) => f.uniform,
         }
+    }
+
+    /// Whether the velocity depends on the position, so that the motion depends on it
+    /// too: all [`super::N_STATES`] states feed back, not only the first
+    /// [`super::N_DYNAMIC`].
+    pub fn varies_in_space(&self) -> bool {
+        matches!(self, Self::Field(f) if f.varies_in_space())
+    }
+
+    /// The velocity at time `t` and position `r`, in f64.
+    pub fn velocity(&self, t: f64, r: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            Self::Still => Vector3::zeros(),
+            Self::Uniform(w) => Vector3::from(*w),
+            Self::Field(f) => f.velocity(t, r),
+        }
+    }
+}
+
+/// What starts a cosine gust (docs/theory.md §5.1.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GustTrigger {
+    /// τ = t − onset: the gust is uniform in space.
+    Time,
+    /// τ = onset − h, the distance descended below the onset altitude: a layer frozen in
+    /// time.
+    Altitude,
+}
+
+/// One part of a wind, with the parameters of `parastab.wind`'s part of the same name, in
+/// the core's units (speeds over C0, lengths over L, times in t*). Directions are
+/// meteorological, in degrees (where the wind blows from, clockwise from north); vertical
+/// speeds are positive upward (docs/theory.md §5.1.1).
+#[derive(Debug, Clone, PartialEq)]
+pub enum WindSpec {
+    /// W = −speed (cos d, sin d, 0) − vertical e_z.
+    Uniform {
+        /// ≥ 0.
+        speed: f64,
+        /// Degrees.
+        direction: f64,
+        /// Positive upward.
+        vertical: f64,
+    },
+    /// u(h) = speed_ref (h/h_ref)^exponent for h > 0, zero at and below the ground.
+    PowerLaw {
+        /// ≥ 0.
+        speed_ref: f64,
+        /// > 0.
+        h_ref: f64,
+        /// In [0, 1].
+        exponent: f64,
+        /// Degrees.
+        direction: f64,
+    },
+    /// u(h) = w20 ln(h/z0)/ln(h20/z0) for h > z0, zero below (MIL-HDBK-1797).
+    Logarithmic {
+        /// ≥ 0: the speed at the reference height.
+        w20: f64,
+        /// z0, in (0, reference_height).
+        roughness: f64,
+        /// Degrees.
+        direction: f64,
+        /// h20, > 0.
+        reference_height: f64,
+    },
+    /// A table of altitude (strictly increasing), speed (≥ 0) and direction, at least two
+    /// rows; PCHIP on the north and east components, held outside the table.
+    Sounding {
+        /// h_k.
+        altitude: Vec<f64>,
+        /// s_k.
+        speed: Vec<f64>,
+        /// d_k, degrees.
+        direction: Vec<f64>,
+    },
+    /// σ(τ)(magnitude d̂ − vertical e_z), JSBSim's 1−cosine shape.
+    CosineGust {
+        /// ≥ 0.
+        magnitude: f64,
+        /// Degrees.
+        direction: f64,
+        /// When (or at which altitude) it starts.
+        onset: f64,
+        /// ≥ 0.
+        rise: f64,
+        /// ≥ 0.
+        hold: f64,
+        /// ≥ 0.
+        fall: f64,
+        /// Positive upward, at the peak.
+        vertical: f64,
+        /// Time or altitude.
+        trigger: GustTrigger,
+    },
+}
+
+enum Prepared {
+    Uniform([f64; 3]),
+    Part(WindPart),
+}
+
+/// −(cos d, sin d): the horizontal unit vector a wind from `direction` (degrees) blows along.
+fn along(direction: f64) -> [f64; 2] {
+    let d = direction.to_radians();
+    [-d.cos(), -d.sin()]
+}
+
+impl WindSpec {
+    fn prepare(&self, i: usize) -> Result<Prepared, ParamError> {
+        let name = |field: &str| format!("wind[{i}].{field}");
+        let finite = |field: &str, v: f64| finite(&name(field), v);
+        let non_negative = |field: &str, v: f64| non_negative(&name(field), v);
+        Ok(match *self {
+            Self::Uniform {
+                speed,
+                direction,
+                vertical,
+            } => {
+                let speed = non_negative("speed", speed)?;
+                let [n, e] = along(finite("direction", direction)?);
+                let vertical = finite("vertical", vertical)?;
+                Prepared::Uniform([speed * n, speed * e, 0.0 - vertical])
+            }
+            Self::PowerLaw {
+                speed_ref,
+                h_ref,
+                exponent,
+                direction,
+            } => {
+                let exponent = finite("exponent", exponent)?;
+                if !(0.0..=1.0).contains(&exponent) {
+                    return Err(range_error(&name("exponent"), exponent, "in [0, 1]"));
+                }
+                Prepared::Part(WindPart::PowerLaw {
+                    speed_ref: non_negative("speed_ref", speed_ref)?,
+                    h_ref: positive(&name("h_ref"), h_ref)?,
+                    exponent,
+                    along: along(finite("direction", direction)?),
+                })
+            }
+            Self::Logarithmic {
+                w20,
+                roughness,
+                direction,
+                reference_height,
+            } => {
+                let roughness = positive(&name("roughness"), roughness)?;
+                let height = positive(&name("reference_height"), reference_height)?;
+                if roughness >= height {
+                    return Err(range_error(
+                        &name("roughness"),
+                        roughness,
+                        &format!("> 0 and < reference_height = {height:?}"),
+                    ));
+                }
+                Prepared::Part(WindPart::Logarithmic {
+                    w20: non_negative("w20", w20)?,
+                    roughness,
+                    log_height: (height / roughness).ln(),
+                    along: along(finite("direction", direction)?),
+                })
+            }
+            Self::Sounding {
+                ref altitude,
+                ref speed,
+                ref direction,
+            } => Prepared::Part(WindPart::Sounding(Sounding::new(
+                i, altitude, speed, direction,
+            )?)),
+            Self::CosineGust {
+                magnitude,
+                direction,
+                onset,
+                rise,
+                hold,
+                fall,
+                vertical,
+                trigger,
+            } => {
+                let magnitude = non_negative("magnitude", magnitude)?;
+                let [n, e] = along(finite("direction", direction)?);
+                let vertical = finite("vertical", vertical)?;
+                Prepared::Part(WindPart::CosineGust(CosineGust {
+                    peak: [magnitude * n, magnitude * e, 0.0 - vertical],
+                    onset: finite("onset", onset)?,
+                    rise: non_negative("rise", rise)?,
+                    hold: non_negative("hold", hold)?,
+                    fall: non_negative("fall", fall)?,
+                    trigger,
+                }))
+            }
+        })
+    }
+}
+
+/// A wind that varies with altitude or time: the sum of a uniform velocity and parts,
+/// prepared from [`WindSpec`]s by [`AirModel::from_parts`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindField {
+    /// The uniform parts, added.
+    uniform: [f64; 3],
+    /// The others, in order.
+    parts: Vec<WindPart>,
+    /// Whether any part depends on the position.
+    varies_in_space: bool,
+}
+
+/// One prepared part of a [`WindField`].
+#[derive(Debug, Clone, PartialEq)]
+enum WindPart {
+    PowerLaw {
+        speed_ref: f64,
+        h_ref: f64,
+        exponent: f64,
+        along: [f64; 2],
+    },
+    Logarithmic {
+        w20: f64,
+        roughness: f64,
+        /// ln(h20/z0).
+        log_height: f64,
+        along: [f64; 2],
+    },
+    Sounding(Sounding),
+    CosineGust(CosineGust),
+}
+
+impl WindPart {
+    fn varies_in_space(&self) -> bool {
+        match self {
+            Self::CosineGust(g) => g.trigger == GustTrigger::Altitude,
+            _ => true,
+        }
+    }
+
+    /// The part's velocity at time `t` and altitude `h`.
+    #[inline]
+    fn velocity<T>(&self, t: T, h: T) -> Vector3<T>
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
+        let zero = T::zero();
+        let horizontal = |u: T, [n, e]: [f64; 2]| {
+            Vector3::new(u * convert::<f64, T>(n), u * convert::<f64, T>(e), zero)
+        };
+        match self {
+            Self::PowerLaw {
+                speed_ref,
+                h_ref,
+                exponent,
+                along,
+            } => {
+                let above = h.simd_gt(zero);
+                let ratio = (h / convert(*h_ref)).select(above, T::one());
+                let u = (convert::<f64, T>(*speed_ref) * ratio.powf(*exponent)).select(above, zero);
+                horizontal(u, *along)
+            }
+            Self::Logarithmic {
+                w20,
+                roughness,
+                log_height,
+                along,
+            } => {
+                let z0: T = convert(*roughness);
+                let above = h.simd_gt(z0);
+                let ratio = (h / z0).select(above, T::one());
+                let u = (convert::<f64, T>(*w20) * ratio.ln() / convert(*log_height))
+                    .select(above, zero);
+                horizontal(u, *along)
+            }
+            Self::Sounding(s) => s.velocity(h),
+            Self::CosineGust(g) => {
+                let tau = match g.trigger {
+                    GustTrigger::Time => t - convert(g.onset),
+                    GustTrigger::Altitude => convert::<f64, T>(g.onset) - h,
+                };
+                let shape = g.shape(tau);
+                let [n, e, z] = g.peak;
+                Vector3::new(shape * convert(n), shape * convert(e), shape * convert(z))
+            }
+        }
+    }
+}
+
+impl WindField {
+    /// Whether the velocity depends on the position (any profile, sounding or
+    /// altitude-triggered gust); time-triggered gusts and uniform parts do not.
+    pub fn varies_in_space(&self) -> bool {
+        self.varies_in_space
+    }
+
+    /// The velocity at time `t` and position `r` (Earth axes, in L; the altitude is −z):
+    /// the uniform parts, then each other part in order.
+    #[inline]
+    pub fn velocity<T>(&self, t: T, r: &Vector3<T>) -> Vector3<T>
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
+        let h = -r.z;
+        let [x, y, z] = self.uniform;
+        let mut w = Vector3::new(convert(x), convert(y), convert(z));
+        for part in &self.parts {
+            w += part.velocity(t, h);
+        }
+        w
+    }
+}
+
+/// A cosine gust, prepared: its peak velocity and its shape's times (or distances).
+#[derive(Debug, Clone, PartialEq)]
+struct CosineGust {
+    /// magnitude d̂ − vertical e_z.
+    peak: [f64; 3],
+    onset: f64,
+    rise: f64,
+    hold: f64,
+    fall: f64,
+    trigger: GustTrigger,
+}
+
+impl CosineGust {
+    /// σ(τ) of docs/theory.md §5.1.5, its cases tested in order (as lane selects: each
+    /// later case is overridden by the earlier ones).
+    #[inline]
+    fn shape<T>(&self, tau: T) -> T
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
+        let (zero, one, half) = (T::zero(), T::one(), convert::<f64, T>(0.5));
+        let pi = std::f64::consts::PI;
+        let top = self.rise + self.hold;
+        let end = top + self.fall;
+        // A zero rise (fall) is a step: its ramp is never selected, so any divisor does.
+        let rise = if self.rise > 0.0 { self.rise } else { 1.0 };
+        let fall = if self.fall > 0.0 { self.fall } else { 1.0 };
+        let (_, cos_up) = ModelScalar::sin_cos(tau * convert::<f64, T>(pi / rise));
+        let (_, cos_down) =
+            ModelScalar::sin_cos((tau - convert::<f64, T>(top)) * convert::<f64, T>(pi / fall));
+        let up = half * (one - cos_up);
+        let down = half * (one + cos_down);
+        zero.select(
+            tau.simd_le(zero),
+            up.select(
+                tau.simd_lt(convert(self.rise)),
+                one.select(
+                    tau.simd_le(convert(top)),
+                    down.select(tau.simd_lt(convert(end)), zero),
+                ),
+            ),
+        )
+    }
+}
+
+/// A sounding, prepared: its altitudes and, per interval, the Hermite data of the north and
+/// east components (docs/theory.md §5.1.4).
+#[derive(Debug, Clone, PartialEq)]
+struct Sounding {
+    altitude: Vec<f64>,
+    /// Per interval k: [h_k, Δ_k, N_k, N_k+1, Δ_k N'_k, Δ_k N'_k+1, E_k, E_k+1, Δ_k E'_k,
+    /// Δ_k E'_k+1].
+    segments: Vec<[f64; SEGMENT]>,
+}
+
+/// The numbers one interval of a sounding needs.
+const SEGMENT: usize = 10;
+
+/// numpy's sign, as an integer: −1, 0 (for ±0) or 1.
+fn sign(x: f64) -> i8 {
+    if x > 0.0 {
+        1
+    } else if x < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+/// PCHIP's node slopes (Fritsch–Carlson with Moler's ends, as scipy's
+/// `PchipInterpolator`; docs/theory.md §5.1.4) for values `y` at nodes spaced `dx`.
+pub fn pchip_slopes(dx: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = y.len();
+    let m: Vec<f64> = (0..n - 1).map(|k| (y[k + 1] - y[k]) / dx[k]).collect();
+    if n == 2 {
+        return vec![m[0], m[0]];
+    }
+    let edge = |h0: f64, h1: f64, m0: f64, m1: f64| {
+        let d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1);
+        if sign(d) != sign(m0) {
+            0.0
+        } else if sign(m0) != sign(m1) && d.abs() > 3.0 * m0.abs() {
+            3.0 * m0
+        } else {
+            d
+        }
+    };
+    let mut slopes = vec![0.0; n];
+    for k in 1..n - 1 {
+        let (a, b) = (m[k - 1], m[k]);
+        // scipy's test: signs that differ, or an exact zero.
+        let flat = sign(a) != sign(b) || sign(a) == 0 || sign(b) == 0;
+        if !flat {
+            let w1 = 2.0 * dx[k] + dx[k - 1];
+            let w2 = dx[k] + 2.0 * dx[k - 1];
+            slopes[k] = 1.0 / ((w1 / a + w2 / b) / (w1 + w2));
+        }
+    }
+    slopes[0] = edge(dx[0], dx[1], m[0], m[1]);
+    slopes[n - 1] = edge(dx[n - 2], dx[n - 3], m[n - 2], m[n - 3]);
+    slopes
+}
+
+impl Sounding {
+    fn new(
+        i: usize,
+        altitude: &[f64],
+        speed: &[f64],
+        direction: &[f64],
+    ) -> Result<Self, ParamError> {
+        let name = |field: &str, k: usize| format!("wind[{i}].{field}[{k}]");
+        if altitude.len() != speed.len() || altitude.len() != direction.len() {
+            return Err(ParamError::Inconsistent(format!(
+                "wind[{i}]: altitude, speed and direction have lengths {}, {} and {}; they \
+                 must be equal",
+                altitude.len(),
+                speed.len(),
+                direction.len()
+            )));
+        }
+        if altitude.len() < 2 {
+            return Err(ParamError::Inconsistent(format!(
+                "wind[{i}]: the sounding has {} rows; it must have at least 2",
+                altitude.len()
+            )));
+        }
+        let n = altitude.len();
+        let (mut north, mut east) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for k in 0..n {
+            finite(&name("altitude", k), altitude[k])?;
+            if k > 0 && altitude[k] <= altitude[k - 1] {
+                return Err(range_error(
+                    &name("altitude", k),
+                    altitude[k],
+                    &format!(
+                        "strictly increasing (> altitude[{}] = {:?})",
+                        k - 1,
+                        altitude[k - 1]
+                    ),
+                ));
+            }
+            let s = non_negative(&name("speed", k), speed[k])?;
+            let [a, b] = along(finite(&name("direction", k), direction[k])?);
+            north.push(s * a);
+            east.push(s * b);
+        }
+        let dx: Vec<f64> = (0..n - 1).map(|k| altitude[k + 1] - altitude[k]).collect();
+        let (dn, de) = (pchip_slopes(&dx, &north), pchip_slopes(&dx, &east));
+        let segments = (0..n - 1)
+            .map(|k| {
+                let d = dx[k];
+                [
+                    altitude[k],
+                    d,
+                    north[k],
+                    north[k + 1],
+                    d * dn[k],
+                    d * dn[k + 1],
+                    east[k],
+                    east[k + 1],
+                    d * de[k],
+                    d * de[k + 1],
+                ]
+            })
+            .collect();
+        Ok(Self {
+            altitude: altitude.to_vec(),
+            segments,
+        })
+    }
+
+    /// The interval's data for an altitude within the table: the last interval that
+    /// starts at or below it.
+    fn segment(&self, h: f64) -> [f64; SEGMENT] {
+        let k = self.altitude.partition_point(|&a| a <= h);
+        self.segments[k.saturating_sub(1).min(self.segments.len() - 1)]
+    }
+
+    #[inline]
+    fn velocity<T>(&self, h: T) -> Vector3<T>
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
+        let (lo, hi): (T, T) = (
+            convert(self.altitude[0]),
+            convert(self.altitude[self.altitude.len() - 1]),
+        );
+        // Clamped: the end rows hold outside the table (with zero derivative).
+        let hc = lo.select(h.simd_lt(lo), hi.select(h.simd_gt(hi), h));
+        let [hk, dk, n0, n1, dn0, dn1, e0, e1, de0, de1] = hc.gather(|x| self.segment(x));
+        let s = (hc - hk) / dk;
+        let (one, two, three) = (T::one(), convert::<f64, T>(2.0), convert::<f64, T>(3.0));
+        let (s2, s3) = (s * s, s * s * s);
+        let h00 = two * s3 - three * s2 + one;
+        let h10 = s3 - two * s2 + s;
+        let h01 = -two * s3 + three * s2;
+        let h11 = s3 - s2;
+        Vector3::new(
+            h00 * n0 + h10 * dn0 + h01 * n1 + h11 * dn1,
+            h00 * e0 + h10 * de0 + h01 * e1 + h11 * de1,
+            T::zero(),
+        )
+    }
+}
+
+#[cfg(test)]
+// The values compared exactly are exact by construction: table rows, the gust's plateaus,
+// the slopes' formulas evaluated in the same order.
+#[allow(clippy::float_cmp)]
+mod tests {
+    use super::*;
+    use num_dual::Dual64;
+
+    fn sounding() -> WindSpec {
+        WindSpec::Sounding {
+            altitude: vec![0.0, 1.0, 3.0, 4.0, 7.0],
+            speed: vec![0.0, 0.2, 0.2, 0.5, 0.1],
+            direction: vec![270.0, 250.0, 200.0, 190.0, 180.0],
+        }
+    }
+
+    fn field(specs: &[WindSpec]) -> WindField {
+        match AirModel::from_parts(specs).unwrap() {
+            AirModel::Field(f) => f,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn uniform_parts_add_into_a_uniform_wind() {
+        let u = |speed, direction| WindSpec::Uniform {
+            speed,
+            direction,
+            vertical: 0.0,
+        };
+        let air = AirModel::from_parts(&[u(1.0, 0.0), u(2.0, 0.0)]).unwrap();
+        assert_eq!(air, AirModel::Uniform([-3.0, -0.0, 0.0]));
+        assert_eq!(AirModel::from_parts(&[]).unwrap(), AirModel::Still);
+        assert!(!air.varies_in_space());
+    }
+
+    #[test]
+    fn the_sounding_passes_its_rows_and_holds_outside() {
+        let f = field(&[sounding()]);
+        let at = |h: f64| f.velocity(0.0, &Vector3::new(0.0, 0.0, -h));
+        // A row: exact, since the Hermite basis is (1, 0, 0, 0) there.
+        let w = at(3.0);
+        let d = 200f64.to_radians();
+        assert_eq!(w.x, -0.2 * d.cos());
+        assert_eq!(at(-5.0), at(0.0));
+        assert_eq!(at(70.0), at(7.0));
+        assert!(f.varies_in_space());
+    }
+
+    #[test]
+    fn pchip_slopes_follow_fritsch_carlson() {
+        // Monotone data: interior slopes are weighted harmonic means; a local extremum
+        // gets a zero slope; the ends follow the three-point rule with its limits.
+        let dx = [1.0, 2.0, 1.0];
+        let y = [0.0, 1.0, 3.0, 2.0];
+        let s = pchip_slopes(&dx, &y);
+        let (m0, m1) = (1.0, 1.0);
+        let w1 = 2.0 * 2.0 + 1.0;
+        let w2 = 2.0 + 2.0 * 1.0;
+        assert_eq!(s[1], 1.0 / ((w1 / m0 + w2 / m1) / (w1 + w2)));
+        assert_eq!(s[2], 0.0);
+        assert_eq!(s[0], ((2.0 * 1.0 + 2.0) * 1.0 - 1.0 * 1.0) / 3.0);
+        assert_eq!(pchip_slopes(&[2.0], &[1.0, 3.0]), vec![1.0, 1.0]);
+    }
+
+    #[test]
+    fn the_gust_shape_rises_holds_and_falls() {
+        let g = CosineGust {
+            peak: [1.0, 0.0, 0.0],
+            onset: 0.0,
+            rise: 2.0,
+            hold: 1.0,
+            fall: 2.0,
+            trigger: GustTrigger::Time,
+        };
+        let s = |tau: f64| g.shape(tau);
+        assert_eq!(s(-1.0), 0.0);
+        assert_eq!(s(0.0), 0.0);
+        assert!((s(1.0) - 0.5).abs() < 1e-15);
+        assert_eq!(s(2.0), 1.0);
+        assert_eq!(s(3.0), 1.0);
+        assert!((s(4.0) - 0.5).abs() < 1e-15);
+        assert_eq!(s(5.0), 0.0);
+        let step = CosineGust {
+            rise: 0.0,
+            fall: 0.0,
+            ..g
+        };
+        assert_eq!(step.shape(0.0), 0.0);
+        assert_eq!(step.shape(1e-9), 1.0);
+        assert_eq!(step.shape(1.0), 1.0);
+        assert_eq!(step.shape(1.0 + 1e-9), 0.0);
+    }
+
+    /// Dual numbers give the field's derivative in altitude, against central differences.
+    #[test]
+    fn duals_differentiate_every_part() {
+        let specs = [
+            WindSpec::PowerLaw {
+                speed_ref: 0.3,
+                h_ref: 2.0,
+                exponent: 0.3,
+                direction: 45.0,
+            },
+            WindSpec::Logarithmic {
+                w20: 0.2,
+                roughness: 0.01,
+                direction: 100.0,
+                reference_height: 0.5,
+            },
+            sounding(),
+            WindSpec::CosineGust {
+                magnitude: 0.1,
+                direction: 10.0,
+                onset: 6.0,
+                rise: 1.0,
+                hold: 0.5,
+                fall: 2.0,
+                vertical: 0.05,
+                trigger: GustTrigger::Altitude,
+            },
+        ];
+        let f = field(&specs);
+        for h in [0.3, 1.7, 3.4, 5.2, 5.8] {
+            let dual = f.velocity(
+                Dual64::from(0.0),
+                &Vector3::new(0.0.into(), 0.0.into(), Dual64::from(-h).derivative()),
+            );
+            let step = 1e-6;
+            // d/dz, z = −h.
+            let up = f.velocity(0.0, &Vector3::new(0.0, 0.0, -h + step));
+            let down = f.velocity(0.0, &Vector3::new(0.0, 0.0, -h - step));
+            for k in 0..3 {
+                let fd = (up[k] - down[k]) / (2.0 * step);
+                // Central differences: truncation h² W''' ~ 1e-12, rounding 1e-16/h = 1e-10.
+                assert!((dual[k].eps - fd).abs() < 1e-8, "h = {h}, {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn bad_parts_name_their_parameter() {
+        let e = AirModel::from_parts(&[WindSpec::PowerLaw {
+            speed_ref: 1.0,
+            h_ref: 1.0,
+            exponent: 1.5,
+            direction: 0.0,
+        }])
+        .unwrap_err();
+        assert!(e.to_string().contains("wind[0].exponent"), "{e}");
+        let e = AirModel::from_parts(&[
+            sounding(),
+            WindSpec::Sounding {
+                altitude: vec![0.0, 2.0, 1.0],
+                speed: vec![1.0; 3],
+                direction: vec![0.0; 3],
+            },
+        ])
+        .unwrap_err();
+        assert!(e.to_string().contains("wind[1].altitude[2]"), "{e}");
+        let e = AirModel::from_parts(&[WindSpec::Uniform {
+            speed: f64::NAN,
+            direction: 0.0,
+            vertical: 0.0,
+        }])
+        .unwrap_err();
+        assert!(e.to_string().contains("wind[0].speed"), "{e}");
     }
 }

@@ -27,7 +27,7 @@ mod scalar;
 use aerodynamics::aero_force;
 pub use aerodynamics::aero_force_shifted;
 pub(crate) use aerodynamics::Aerodynamics;
-use air::{Air, AirModel, StillAir, WindConstants};
+use air::{Air, AirModel, FieldAir, StillAir, WindConstants};
 pub use attitude::direction_cosines;
 pub(crate) use attitude::{Attitude, Euler};
 use bodies::{BodyState, Motion, ParachuteConstants, PayloadConstants};
@@ -45,7 +45,9 @@ pub const LAYOUT: Layout = EULER_RIGID;
 /// Number of states: 21 of motion and attitude, then the parachute CG position.
 pub const N_STATES: usize = at::N_STATES;
 
-/// Number of states that the motion itself depends on (the position is an output).
+/// Number of states that the motion itself depends on in still air or a wind that does not
+/// vary in space (the position is then an output); in a wind that does
+/// ([`AirModel::varies_in_space`]) it depends on all [`N_STATES`] (see [`jacobian_full`]).
 pub const N_DYNAMIC: usize = LAYOUT.n_dynamic;
 
 /// A state vector, ordered as its model's layout: Wolf's model's by default.
@@ -163,7 +165,7 @@ impl<'a> Model<'a> {
         self.system
     }
 
-    /// [`rhs`] at `y`, for air that does not change with time (every air model so far).
+    /// [`rhs`] at `y` and time 0 (any time, for air that does not change with time).
     pub fn rhs<T>(&self, y: &State<T>) -> Derivative<T>
     where
         T: ModelScalar,
@@ -181,12 +183,16 @@ impl<'a> Model<'a> {
         let k = self.constants.map(&|x| -> T { convert(x) });
         let (parachute, payload) = (&self.system.parachute, &self.system.payload);
         let at = &LAYOUT.at;
-        match self.system.air {
+        match &self.system.air {
             AirModel::Still => {
                 evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &StillAir, t, y)
             }
             AirModel::Uniform(_) => {
                 let air = k.wind.uniform();
+                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &air, t, y)
+            }
+            AirModel::Field(field) => {
+                let air = FieldAir(field);
                 evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &air, t, y)
             }
         }
@@ -295,11 +301,24 @@ where
     let (u3, v3, w3) = (body3.velocity.x, body3.velocity.y, body3.velocity.z);
     let mut air3 = Vector3::new(u3 + r4 * body3.q, v3 - r4 * body3.p, w3);
     if !W::STILL {
-        // A uniform wind is the same at both bodies; the wind issue places each body.
+        // Each body meets the wind at its own centre of pressure (docs/theory.md §5.1):
+        // the parachute's force acts at its CG, the payload's at r4 along z3 from its CG,
+        // which lies at the parachute CG + r1 z1 + r2 z2 + r3 z3. A wind that does not vary
+        // in space needs no position but the parachute's.
         let p = at.position;
-        let wind = air.velocity(t, &Vector3::new(y[p], y[p + 1], y[p + 2]));
-        air1 -= b1.tr_mul(&wind);
-        air3 -= b3.tr_mul(&wind);
+        let x1 = Vector3::new(y[p], y[p + 1], y[p + 2]);
+        let (wind1, wind3) = if air.varies_in_space() {
+            let x3 = x1
+                + b1.column(2) * k.parachute.r1
+                + riser_axis * k.riser.r2
+                + b3.column(2) * (k.payload.r3 + r4);
+            (air.velocity(t, &x1), air.velocity(t, &x3))
+        } else {
+            let wind = air.velocity(t, &x1);
+            (wind, wind)
+        };
+        air1 -= b1.tr_mul(&wind1);
+        air3 -= b3.tr_mul(&wind3);
     }
 
     let f0 = k.riser.f0;
@@ -323,7 +342,8 @@ where
 }
 
 /// The exact Jacobian of the first 21 derivatives with respect to the first 21 states
-/// (the position does not feed back), at any state.
+/// (the position does not feed back in still air or a uniform wind), at any state and
+/// time 0: [`jacobian_at`] at t = 0.
 ///
 /// Forward-mode dual numbers through the same generic [`rhs`]: one pass per column, exact
 /// to rounding, and valid about any state, not only steady descent: at α = 90° (w = 0),
@@ -334,8 +354,29 @@ where
 /// polynomial models: the lateral force's direction is undefined there (the rhs takes it
 /// as zero) and the Jacobian gives the derivative with the lateral force held at zero.
 pub fn jacobian(system: &System, y: &State<f64>) -> SMatrix<f64, N_DYNAMIC, N_DYNAMIC> {
-    let mut jac = SMatrix::<f64, N_DYNAMIC, N_DYNAMIC>::zeros();
-    for j in 0..N_DYNAMIC {
+    jacobian_at(system, 0.0, y)
+}
+
+/// [`jacobian`] at time `t` (a gust's time matters): the derivatives of the first 21 rows
+/// with respect to the first 21 states. In a wind that varies in space the motion depends
+/// on the position too; [`jacobian_full`] has those columns.
+pub fn jacobian_at(system: &System, t: f64, y: &State<f64>) -> SMatrix<f64, N_DYNAMIC, N_DYNAMIC> {
+    dual_jacobian(system, t, y)
+}
+
+/// The exact Jacobian of all 24 derivatives with respect to all 24 states at time `t`: what
+/// the motion needs in a wind that varies in space ([`AirModel::varies_in_space`]), where
+/// each body's wind depends on where it is. The position's columns are zero otherwise, and
+/// its rows (Eq. 1) depend on the parachute's velocity and attitude only.
+pub fn jacobian_full(system: &System, t: f64, y: &State<f64>) -> SMatrix<f64, N_STATES, N_STATES> {
+    dual_jacobian(system, t, y)
+}
+
+/// The top-left N×N block of the Jacobian, one dual-number pass per column.
+fn dual_jacobian<const N: usize>(system: &System, t: f64, y: &State<f64>) -> SMatrix<f64, N, N> {
+    let model = Model::new(system);
+    let mut jac = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
         let seeded = State::<Dual64>::from_fn(|i, _| {
             let x = Dual64::from(y[i]);
             if i == j {
@@ -344,8 +385,8 @@ pub fn jacobian(system: &System, y: &State<f64>) -> SMatrix<f64, N_DYNAMIC, N_DY
                 x
             }
         });
-        let d = rhs(system, &seeded);
-        for i in 0..N_DYNAMIC {
+        let d = model.rhs_at(Dual64::from(t), &seeded);
+        for i in 0..N {
             jac[(i, j)] = d.dy[i].eps;
         }
     }

@@ -22,6 +22,14 @@ where
     fn sqrt(self) -> Self {
         self.simd_sqrt()
     }
+    /// The natural logarithm (of a positive value).
+    fn ln(self) -> Self;
+    /// self^p, for self > 0.
+    fn powf(self, p: f64) -> Self;
+    /// For each lane, `f` of its value (the real part of a dual number), as constants of the
+    /// scalar (no derivative): a table's look-up of the interval that holds the value, which
+    /// differs from lane to lane.
+    fn gather<const M: usize>(self, f: impl Fn(f64) -> [f64; M]) -> [Self; M];
 }
 
 impl ModelScalar for f64 {
@@ -32,6 +40,18 @@ impl ModelScalar for f64 {
     #[inline]
     fn atan2(self, x: f64) -> f64 {
         libm::atan2(self, x)
+    }
+    #[inline]
+    fn ln(self) -> f64 {
+        libm::log(self)
+    }
+    #[inline]
+    fn powf(self, p: f64) -> f64 {
+        libm::pow(self, p)
+    }
+    #[inline]
+    fn gather<const M: usize>(self, f: impl Fn(f64) -> [f64; M]) -> [f64; M] {
+        f(self)
     }
 }
 
@@ -57,6 +77,21 @@ impl ModelScalar for Dual64 {
         let r = self.re.sqrt();
         Dual64::new(r, self.eps / (2.0 * r))
     }
+    /// d ln x = dx/x.
+    #[inline]
+    fn ln(self) -> Self {
+        Dual64::new(libm::log(self.re), self.eps / self.re)
+    }
+    /// d x^p = p x^(p−1) dx, written p x^p/x so that p = 0 gives 0 (x > 0).
+    #[inline]
+    fn powf(self, p: f64) -> Self {
+        let v = libm::pow(self.re, p);
+        Dual64::new(v, p * v / self.re * self.eps)
+    }
+    #[inline]
+    fn gather<const M: usize>(self, f: impl Fn(f64) -> [f64; M]) -> [Self; M] {
+        f(self.re).map(Dual64::from)
+    }
 }
 
 /// Lanes use `wide`'s vectorised sine, cosine and atan2 (simba's atan2 goes lane by lane
@@ -70,5 +105,19 @@ impl ModelScalar for WideF64x4 {
     #[inline]
     fn atan2(self, x: Self) -> Self {
         Self(self.0.atan2(x.0))
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        Self(self.0.ln())
+    }
+    #[inline]
+    fn powf(self, p: f64) -> Self {
+        Self(self.0.powf(p))
+    }
+    /// Lane by lane: each lane's interval is its own.
+    #[inline]
+    fn gather<const M: usize>(self, f: impl Fn(f64) -> [f64; M]) -> [Self; M] {
+        let lanes = self.0.to_array().map(f);
+        std::array::from_fn(|m| Self(wide::f64x4::from(lanes.map(|l| l[m]))))
     }
 }
