@@ -497,6 +497,77 @@ def case_trajectory(report: Report, sizes: Sizes, numba: ModuleType | None) -> d
     return per_run
 
 
+def case_wind(report: Report, sizes: Sizes) -> None:
+    """The trajectory of case_trajectory in moving air against calm, side by side: a
+    power-law profile (each body at its own centre of pressure, so the position feeds
+    back), a time gust and an altitude gust. Issue 15's target: the wind adds at most 25%
+    for profiles and gusts, so calm/windy >= 0.8."""
+    print("\n== wind: the Fig. 9 trajectory in a profile and in gusts, against calm")
+    system = ps.paper_sample(aero="cubic")
+    z, u1, u3 = (ps.STATE_NAMES.index(n) for n in ("z", "u1", "u3"))
+    y0 = ps.pitched_state(system, PITCH_DEG)
+    y0[z] = -900.0  # 900 L up: it descends about 800 L over the span
+    grid = np.linspace(*T_SPAN, 401)
+    winds: dict[str, ps.wind.WindPart | None] = {
+        "calm": None,
+        "power law": ps.wind.PowerLaw(0.1, h_ref=10.0, exponent=1 / 7, direction=270.0),
+        "time gust": ps.wind.CosineGust(
+            0.05, 270.0, onset=100.0, rise=10.0, hold=20.0, fall=10.0, vertical=0.01
+        ),
+        "altitude gust": ps.wind.CosineGust(
+            0.05, 270.0, onset=600.0, rise=10.0, hold=20.0, fall=10.0, trigger="altitude"
+        ),
+    }
+
+    def start(wind: ps.wind.WindPart | None) -> FloatArray:
+        # Both bodies moving with the air at the release: the same relative start.
+        y = y0.copy()
+        if wind is not None:
+            w = wind.velocity(0.0, y0[[z - 2, z - 1, z]])
+            y[[u1, u3]] += w[0]
+            y[[u1 + 1, u3 + 1]] += w[1]
+        return y
+
+    def run(wind: ps.wind.WindPart | None) -> Callable[[], None]:
+        y = start(wind)
+
+        def five() -> None:
+            for _ in range(5):
+                ps.simulate(system, T_SPAN, y, rtol=RTOL, atol=ATOL, t_eval=grid, wind=wind)
+
+        return five
+
+    nfev = {
+        name: int(
+            ps.simulate(system, T_SPAN, start(w), rtol=RTOL, atol=ATOL, t_eval=grid, wind=w).nfev
+        )
+        for name, w in winds.items()
+    }
+    report.extra["wind_nfev"] = nfev
+    times = paired({name: run(w) for name, w in winds.items()}, max(sizes.repeat, 3))
+    for name in winds:
+        if name == "calm":
+            continue
+        per_eval = (statistics.median(times[name]) / nfev[name]) / (
+            statistics.median(times["calm"]) / nfev["calm"]
+        )
+        report.add(
+            ratio_row(
+                f"trajectory in wind: {name}",
+                f"simulate, {name}",
+                times[name],
+                "simulate, calm",
+                times["calm"],
+                per=5.0,
+                target=0.8,
+                note=(
+                    f"calm/windy time; nfev {nfev[name]} vs {nfev['calm']}; per evaluation "
+                    f"the wind costs {100 * (per_eval - 1):+.0f}%"
+                ),
+            )
+        )
+
+
 def case_monte_carlo(
     report: Report, sizes: Sizes, numba: ModuleType | None, jaxm: ModuleType | None
 ) -> None:
@@ -869,14 +940,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--only",
         nargs="+",
-        choices=("rhs", "trajectory", "monte_carlo", "lambda_p", "roots"),
+        choices=("rhs", "trajectory", "wind", "monte_carlo", "lambda_p", "roots"),
         help="run these cases only",
     )
     args = parser.parse_args(argv)
     sizes = QUICK if args.quick else FULL
     if args.repeat:
         sizes = Sizes(**{**asdict(sizes), "repeat": args.repeat})
-    chosen = set(args.only or ("rhs", "trajectory", "monte_carlo", "lambda_p", "roots"))
+    chosen = set(args.only or ("rhs", "trajectory", "wind", "monte_carlo", "lambda_p", "roots"))
     started = time.perf_counter()
     report = Report(quick=args.quick, sizes=sizes, machine=machine())
     m = report.machine
@@ -898,6 +969,7 @@ def main(argv: list[str] | None = None) -> int:
         for name, run in (
             ("rhs", lambda: case_rhs(report, sizes, numba, jaxm)),
             ("trajectory", lambda: case_trajectory(report, sizes, numba)),
+            ("wind", lambda: case_wind(report, sizes)),
             ("monte_carlo", lambda: case_monte_carlo(report, sizes, numba, jaxm)),
             ("lambda_p", lambda: case_lambda_p(report, sizes)),
             ("roots", lambda: case_roots(report, sizes)),

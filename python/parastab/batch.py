@@ -14,11 +14,15 @@ from . import _core
 from . import _layout as layout
 from ._errors import ParameterError, check_bool, check_finite, check_int, check_real_array
 from .linear import _threads
+from .model import _core_for
 from .simulate import _span, _tolerances
 from .system import System
 
 if TYPE_CHECKING:
     import pandas as pd
+
+    from ._core import CoreSystem
+    from .wind import WindPart
 
 __all__ = ["INTERRUPTED", "BatchResult", "simulate_batch"]
 
@@ -82,6 +86,7 @@ def simulate_batch(
     n_threads: int | None = ...,
     simd: bool = ...,
     t_eval: None = ...,
+    wind: WindPart | Sequence[WindPart | None] | None = ...,
 ) -> pd.DataFrame: ...
 
 
@@ -99,6 +104,7 @@ def simulate_batch(
     n_threads: int | None = ...,
     simd: bool = ...,
     t_eval: ArrayLike,
+    wind: WindPart | Sequence[WindPart | None] | None = ...,
 ) -> BatchResult: ...
 
 
@@ -116,6 +122,7 @@ def simulate_batch(
     n_threads: int | None = ...,
     simd: bool = ...,
     t_eval: ArrayLike | None = ...,
+    wind: WindPart | Sequence[WindPart | None] | None = ...,
 ) -> pd.DataFrame | BatchResult: ...
 
 
@@ -132,6 +139,7 @@ def simulate_batch(
     n_threads: int | None = None,
     simd: bool = True,
     t_eval: ArrayLike | None = None,
+    wind: WindPart | Sequence[WindPart | None] | None = None,
 ) -> pd.DataFrame | BatchResult:
     """Integrate many runs in parallel and keep one summary row per run.
 
@@ -161,6 +169,11 @@ def simulate_batch(
     t_eval : array_like, optional
         Keep every run's states at these times (strictly increasing, within ``t_span``),
         from the integrator's dense output. Without it only the summaries are kept.
+    wind : parastab.wind part, or a sequence of them (or None), optional
+        One wind for every run, or one per run (None for still air), as
+        :func:`parastab.simulate` takes it: SI parts for a ``System.from_physical``,
+        dimensionless ones otherwise, each converted for its run's system. In SIMD lanes
+        each run keeps its own wind; a run's result does not depend on its companions'.
 
     Returns
     -------
@@ -202,6 +215,9 @@ def simulate_batch(
             f"{len(chosen)} systems and {states.shape[0]} initial states do not match; "
             "give one of either, or the same number of both"
         )
+    winds = _winds(wind)
+    if winds is not None and n == 1:
+        n = len(winds)  # one system and one state for every wind
     bad = np.argwhere(~np.isfinite(states))
     if bad.size:
         i, k = (int(v) for v in bad[0])
@@ -223,7 +239,7 @@ def simulate_batch(
         raise ParameterError(f"y0[{i}] starts with a pitch at or past euler_guard_deg = {guard}")
     t0, t1 = _span(t_span)
     times = None if t_eval is None else _times(t_eval, t0, t1)
-    cores = [s._core for s in chosen] * (n if len(chosen) == 1 else 1)
+    cores = _cores(chosen, n, [wind] * n if winds is None else winds)
     y = np.ascontiguousarray(np.broadcast_to(states, (n, layout.N_STATES)))
     out = _core.simulate_batch(
         cores,
@@ -269,6 +285,44 @@ def simulate_batch(
     if times is None:
         return frame
     return BatchResult(frame, times, states)
+
+
+def _winds(wind: object) -> list[WindPart | None] | None:
+    """One wind per run (a sequence), or None for one wind (or still air) for all."""
+    from .wind import WindPart
+
+    if wind is None or isinstance(wind, WindPart):
+        return None
+    if isinstance(wind, Sequence) and not isinstance(wind, str):
+        winds = list(wind)
+        if not winds:
+            raise ParameterError("wind is an empty sequence; give one wind per run, or one")
+        return winds
+    raise ParameterError(
+        f"wind = {wind!r} is not a wind; it must be a parastab.wind part, a sequence of them "
+        "(one per run) or None"
+    )
+
+
+def _cores(systems: list[System], n: int, winds: Sequence[object]) -> list[CoreSystem]:
+    """The n runs' cores: each run's system in its wind. Runs that share a system and a
+    wind share one core."""
+    if len(winds) != n:
+        raise ParameterError(
+            f"wind has {len(winds)} entries for {n} runs; give one wind for all, or one per run"
+        )
+    runs = systems * n if len(systems) == 1 else systems
+    made: dict[tuple[int, int], CoreSystem] = {}
+    out = []
+    for i, (system, w) in enumerate(zip(runs, winds, strict=True)):
+        key = (id(system), id(w))
+        if key not in made:
+            try:
+                made[key] = _core_for(system, w)  # type: ignore[arg-type]
+            except ParameterError as error:
+                raise ParameterError(f"wind[{i}]: {error}") from None
+        out.append(made[key])
+    return out
 
 
 def _times(t_eval: ArrayLike, t0: float, t1: float) -> NDArray[np.float64]:

@@ -16,12 +16,22 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core, _sample
-from ._errors import ParameterError, SimulationError, check_choice, check_int, check_real_array
-from .model import _finite_model, _state, _system
+from ._errors import (
+    ParameterError,
+    SimulationError,
+    check_bool,
+    check_choice,
+    check_finite,
+    check_int,
+    check_real_array,
+)
+from .model import _core_for, _finite_model, _state, _system
 from .system import I1Convention, System
 
 if TYPE_CHECKING:
     import pandas as pd
+
+    from .wind import WindPart
 
 __all__ = [
     "LINEAR_STATE_NAMES",
@@ -348,18 +358,50 @@ def linear_analysis(system: System) -> LinearAnalysis:
     return LinearAnalysis(core, system)
 
 
-def jacobian(system: System, y: ArrayLike) -> FloatArray:
-    """The exact Jacobian ∂(dy/dt*)/∂y of the states the motion depends on (all but the position) at
-    ``y``, a square array over them.
+def jacobian(
+    system: System,
+    y: ArrayLike,
+    *,
+    t: float = 0.0,
+    wind: WindPart | None = None,
+    full: bool | None = None,
+) -> FloatArray:
+    """The exact Jacobian ∂(dy/dt*)/∂y at time ``t`` and state ``y``.
 
     Computed with dual numbers through the right-hand side itself, so it is exact to
     rounding at any state, not only at steady descent.
+
+    In still air, a uniform wind or a gust triggered by time, the motion does not depend on
+    the position, and the Jacobian is over the other states (``DYNAMIC_NAMES`` of
+    ``parastab.linearization``), a square array over them. In a wind that varies with
+    altitude (a profile, a sounding, a gust triggered by altitude) each body's load depends
+    on where it is, so the position feeds back and the default is the Jacobian over every
+    state of ``STATE_NAMES``. ``full=True`` or ``False`` asks for one of the two whatever the
+    wind (the smaller is then the derivative with the position held).
+
+    ``wind`` and ``t`` as in :func:`parastab.rhs` (SI parts for a physical system,
+    dimensionless ones otherwise).
+
+    >>> import parastab as ps
+    >>> s = ps.paper_sample()
+    >>> y = ps.reference_state(s)
+    >>> n = len(ps.STATE_NAMES)
+    >>> ps.jacobian(s, y).shape == (n - 3, n - 3)  # without the position
+    True
+    >>> shear = ps.wind.PowerLaw(0.1, h_ref=10.0, exponent=1 / 7)
+    >>> y[ps.STATE_NAMES.index("z")] = -50.0  # 50 L up
+    >>> ps.jacobian(s, y, wind=shear).shape == (n, n)
+    True
     """
     state = _state(y)
-    out: FloatArray = _core.jacobian(_system(system)._core, state)
+    chosen = _system(system)
+    core = _core_for(chosen, wind)
+    t = check_finite("t", t)
+    whole = core.wind_varies_in_space if full is None else check_bool("full", full)
+    out: FloatArray = _core.jacobian(core, state, t, whole)
     if not np.all(np.isfinite(out)):
         # Where the model itself is not finite, y is out of range: rhs names it.
-        _finite_model(system, state)
+        _finite_model(chosen, state, t, wind)
     return out
 
 

@@ -70,13 +70,17 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from . import _layout as layout
-from ._errors import ParameterError, _short
-from .linear import _damp, _mode_rows, _modes_frame, _sort_roots, jacobian
-from .model import STATE_NAMES, _state, _system
+from ._errors import ParameterError, _short, check_finite
+from .linear import _damp, _mode_rows, _modes_frame, _sort_roots
+from .model import STATE_NAMES, _core_for, _state, _system
+from .reference.model import direction_cosines
 from .system import System
 
 if TYPE_CHECKING:
     import pandas as pd
+
+    from ._core import CoreSystem
+    from .wind import WindPart
 
 __all__ = ["Linearization", "linearize"]
 
@@ -164,22 +168,73 @@ def gauge_generators(y: ArrayLike) -> FloatArray:
     rate (0, 0, 1): (ψ, θ, φ)' = (cos φ / cos θ, −sin φ, cos φ tan θ), and turns its
     body-axis components: (u, v)' = (v, −u), (p, q)' = (q, −p).
     """
-    state = _state(y)
-    z = _dynamic(state)
-    out = np.zeros((len(DYNAMIC_NAMES), 1 + len(_BODIES)))
+    return _generators(_state(y), DYNAMIC_NAMES, None)
+
+
+def _generators(
+    state: FloatArray, names: tuple[str, ...], winds: dict[str, FloatArray] | None
+) -> FloatArray:
+    """:func:`gauge_generators` over ``names``, in the air whose velocity at each body
+    (``winds``, by body digit, Earth axes) is given (None: still air).
+
+    In a uniform wind the joint heading turns the bodies but not the air, so it is a
+    symmetry only with each body's velocity over the ground moved to keep its velocity
+    relative to the air: δv_j = −B_jᵀ(e_z × W_j), and the relative equilibrium is the calm
+    one. The spins turn the relative velocity with the body and stay as they are. Where
+    the names include the position (a wind that varies in space), the heading is no
+    symmetry (the field's direction does not turn) and is left out, and x and y are
+    symmetries: no part of a wind depends on the horizontal position.
+    """
+    index = {name: k for k, name in enumerate(names)}
+    z = state[[STATE_NAMES.index(n) for n in names]]
+    horizontal = [n for n in POSITION_NAMES[:2] if n in index]
+    out = np.zeros((len(names), 1 + len(_BODIES) + len(horizontal)))
     for body in _BODIES:
-        out[_INDEX["psi" + body], 0] = 1.0
+        out[index["psi" + body], 0] = 0.0 if horizontal else 1.0
+    if winds is not None and not horizontal:
+        for body, w in winds.items():
+            frame = _body_axes(state, body)
+            shift = -frame.T @ np.cross([0.0, 0.0, 1.0], w)
+            for i, axis in enumerate("uvw"):
+                out[index[axis + body], 0] += shift[i]
     for col, body in enumerate(_BODIES, start=1):
-        th, phi = float(z[_INDEX["th" + body]]), float(z[_INDEX["phi" + body]])
-        out[_INDEX["psi" + body], col] = math.cos(phi) / math.cos(th)
-        out[_INDEX["th" + body], col] = -math.sin(phi)
-        out[_INDEX["phi" + body], col] = math.cos(phi) * math.tan(th)
+        th, phi = float(z[index["th" + body]]), float(z[index["phi" + body]])
+        out[index["psi" + body], col] = math.cos(phi) / math.cos(th)
+        out[index["th" + body], col] = -math.sin(phi)
+        out[index["phi" + body], col] = math.cos(phi) * math.tan(th)
         for a, b in (("u", "v"), ("p", "q")):
-            if a + body in _INDEX and b + body in _INDEX:
-                ia, ib = _INDEX[a + body], _INDEX[b + body]
+            if a + body in index and b + body in index:
+                ia, ib = index[a + body], index[b + body]
                 out[ia, col] = z[ib]
                 out[ib, col] = -z[ia]
-    return out
+    for k, name in enumerate(horizontal, start=1 + len(_BODIES)):
+        out[index[name], k] = 1.0
+    return out[:, 1:] if horizontal else out
+
+
+def _body_axes(state: FloatArray, body: str) -> FloatArray:
+    """B_j, body to Earth axes, from the Euler angles of body ``body``."""
+    psi, th, phi = (float(state[STATE_NAMES.index(a + body)]) for a in ("psi", "th", "phi"))
+    return direction_cosines(psi, th, phi)
+
+
+def _winds_at(
+    core: CoreSystem, system: System, state: FloatArray, t: float
+) -> dict[str, FloatArray] | None:
+    """The air's velocity where each body with velocity states meets it: the parachute at
+    its CG, the payload at its centre of pressure (None in still air)."""
+    if not core.windy:
+        return None
+    d = system.dimensionless
+    x1 = state[list(layout.POSITION)]
+    axis = {body: _body_axes(state, body)[:, 2] for body in _BODIES}
+    cp3 = x1 + d["r1"] * axis["1"] + d["r2"] * axis["2"] + (d["r3"] + d["r4"]) * axis["3"]
+    where = {"1": x1, "3": cp3}
+    return {
+        body: np.array(core.wind_velocity(t, [float(c) for c in where[body]]))
+        for body in where
+        if "u" + body in STATE_NAMES
+    }
 
 
 def _orthonormal_columns(m: FloatArray) -> FloatArray:
@@ -237,15 +292,26 @@ class _Reduction:
     reader: FloatArray  # P, m × n: x' = P δz'
 
 
-def _reduction(system: System, y: FloatArray) -> _Reduction:
-    n = len(DYNAMIC_NAMES)
+def _reduction(
+    system: System,
+    y: FloatArray,
+    names: tuple[str, ...] = DYNAMIC_NAMES,
+    winds: dict[str, FloatArray] | None = None,
+) -> _Reduction:
+    n = len(names)
+    index = {name: k for k, name in enumerate(names)}
     everything = list(range(n))
-    gauge_basis = _orthonormal_columns(gauge_generators(y))
-    gauge = _pick(gauge_basis, [_INDEX[s] for s in _GAUGE_PREFERENCE], everything)
-    # The constraint's rows, orthonormalised: the same null space, better conditioned.
-    rows = _orthonormal_columns(constraint_jacobian(system, y).T)
+    gauge_basis = _orthonormal_columns(_generators(y, names, winds))
+    first = [*POSITION_NAMES[:2], *_GAUGE_PREFERENCE]
+    gauge = _pick(gauge_basis, [index[s] for s in first if s in index], everything)
+    # The constraint's rows, orthonormalised: the same null space, better conditioned. The
+    # constraint does not involve the position.
+    dynamic = constraint_jacobian(system, y)
+    full = np.zeros((3, n))
+    full[:, [index[name] for name in DYNAMIC_NAMES]] = dynamic
+    rows = _orthonormal_columns(full.T)
     free = [i for i in everything if i not in gauge]
-    preference = [_INDEX[s] for s in _CONSTRAINT_PREFERENCE if s in _INDEX] + free[::-1]
+    preference = [index[s] for s in _CONSTRAINT_PREFERENCE if s in index] + free[::-1]
     solved = _pick(rows, preference, free)
     kept = [i for i in free if i not in solved]
     m = len(kept)
@@ -293,14 +359,19 @@ class Linearization:
         Column k is a unit eigenvector of A for ``roots[k]``, over ``state_names``.
     basis : ndarray, shape (len(DYNAMIC_NAMES), m)
         S: a perturbation x of the kept states is δz = S x of the integrated states
-        (DYNAMIC_NAMES order), satisfying the linearised riser constraint.
+        (DYNAMIC_NAMES order; STATE_NAMES order, every state, in a wind that varies in
+        space), satisfying the linearised riser constraint.
     gauge_states : tuple of str
         The states held fixed against the symmetries (the joint heading, the body spins).
     constraint_states : tuple of str
         The states the riser constraint is solved for.
     residual : float
-        max |dz/dt*| at ``state``: 0 (to rounding) at a trim, where the eigenvalues are
-        those of the motion about it.
+        max |dz/dt*| at ``state`` over DYNAMIC_NAMES: 0 (to rounding) at a trim, where the
+        eigenvalues are those of the motion about it.
+    t : float
+        The time it was linearised at.
+    wind : parastab.wind part or None
+        The air it was linearised in.
     """
 
     system: System
@@ -314,6 +385,8 @@ class Linearization:
     constraint_states: tuple[str, ...]
     residual: float
     _rows: list[tuple[float, ...]] = field(repr=False)
+    t: float = 0.0
+    wind: WindPart | None = None
 
     @property
     def lambda_p(self) -> float:
@@ -332,7 +405,7 @@ class Linearization:
 
     def __reduce__(self) -> tuple[Any, ...]:
         # A deterministic function of the system (which pickles) and the state.
-        return (linearize, (self.system, self.state.tolist()))
+        return (_linearize_again, (self.system, self.state.tolist(), self.t, self.wind))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Linearization):
@@ -354,7 +427,9 @@ class Linearization:
         )
 
 
-def linearize(system: System, y: ArrayLike) -> Linearization:
+def linearize(
+    system: System, y: ArrayLike, *, t: float = 0.0, wind: WindPart | None = None
+) -> Linearization:
     """The state-space matrix of ``system`` at the state ``y``, from the exact Jacobian,
     reduced to the states the motion depends on.
 
@@ -369,7 +444,19 @@ def linearize(system: System, y: ArrayLike) -> Linearization:
     system : System
         The system.
     y : array_like, shape (len(STATE_NAMES),)
-        The state, ordered as ``STATE_NAMES``; the position does not matter.
+        The state, ordered as ``STATE_NAMES``; the position does not matter, unless the
+        wind varies with altitude.
+    t : float, default 0
+        The time t*, for a gust triggered by time.
+    wind : parastab.wind part, optional
+        The air, as :func:`parastab.simulate` takes it (SI parts for a
+        ``System.from_physical``, dimensionless otherwise). In a uniform wind the joint
+        heading's symmetry moves the velocities over the ground with it (see
+        ``_generators``), and at the relative trim (:func:`parastab.trim` with the same
+        wind) the roots are the calm ones. In a wind that varies with altitude the position
+        feeds back: the Jacobian is over every state, x and y are symmetries (no part
+        depends on them) and z is kept, as ``state_names`` shows; the roots describe the
+        motion frozen at that instant, since the bodies descend through the field.
 
     Returns
     -------
@@ -407,13 +494,17 @@ def linearize(system: System, y: ArrayLike) -> Linearization:
         raise ParameterError(
             f"y = {_short(state.tolist())} is not finite; every state must be a finite real"
         )
-    jac = jacobian(system, state)
-    if jac.shape != (len(DYNAMIC_NAMES), len(DYNAMIC_NAMES)):  # pragma: no cover - layout
-        raise RuntimeError(
-            f"ps.jacobian has shape {jac.shape}, not that of the states {DYNAMIC_NAMES}"
+    t = check_finite("t", t)
+    core = _core_for(system, wind)
+    full = core.wind_varies_in_space
+    names = STATE_NAMES if full else DYNAMIC_NAMES
+    jac = np.asarray(_core.jacobian(core, state, t, full))
+    if not np.all(np.isfinite(jac)):
+        raise ParameterError(
+            f"y = {_short(state.tolist())} is out of range: the model is not finite there"
         )
-    dy, _ = _core.rhs(system._core, state)
-    red = _reduction(system, state)
+    dy, _ = _core.rhs(core, state, t)
+    red = _reduction(system, state, names, _winds_at(core, system, state, t))
     a = red.reader @ jac @ red.basis
     values, vectors = np.linalg.eig(a)
     # A root within rounding of the real axis is real, as the core's roots are (the
@@ -421,20 +512,26 @@ def linearize(system: System, y: ArrayLike) -> Linearization:
     values = np.where(np.abs(values.imag) <= _REAL_TOL * np.abs(values), values.real, values)
     roots = _sort_roots(values)
     order = _match(values, roots)
-    names = tuple(DYNAMIC_NAMES[i] for i in red.kept)
+    kept = tuple(names[i] for i in red.kept)
     return Linearization(
         system=system,
         state=_readonly(state),
-        state_names=names,
+        state_names=kept,
         state_matrix=_readonly(a),
         roots=_readonly(roots),
         eigenvectors=_readonly(np.asarray(vectors, dtype=np.complex128)[:, order]),
         basis=_readonly(red.basis),
-        gauge_states=tuple(DYNAMIC_NAMES[i] for i in red.gauge),
-        constraint_states=tuple(DYNAMIC_NAMES[i] for i in red.solved),
+        gauge_states=tuple(names[i] for i in red.gauge),
+        constraint_states=tuple(names[i] for i in red.solved),
         residual=float(np.max(np.abs(_dynamic(np.asarray(dy))))),
         _rows=[tuple(r) for r in _mode_rows(roots)],
+        t=t,
+        wind=wind,
     )
+
+
+def _linearize_again(system: System, state: Any, t: float, wind: WindPart | None) -> Linearization:
+    return linearize(system, state, t=t, wind=wind)
 
 
 def _match(values: ComplexArray, roots: ComplexArray) -> list[int]:

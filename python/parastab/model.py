@@ -7,6 +7,7 @@ its pure-Python twin.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -15,6 +16,9 @@ from . import _core
 from . import _layout as layout
 from ._errors import ParameterError, _short, check_finite, check_real_array
 from .system import System
+
+if TYPE_CHECKING:
+    from .wind import WindPart
 
 __all__ = [
     "STATE_NAMES",
@@ -50,6 +54,25 @@ def _system(system: object) -> System:
     return system
 
 
+def _core_for(system: System, wind: WindPart | None) -> _core.CoreSystem:
+    """``system``'s core in the air of ``wind`` (a ``parastab.wind`` part or None).
+
+    Units (docs/theory.md §5.1.1): for a system built by ``System.from_physical`` the
+    part's numbers are SI (m/s, m, s), converted once with ``Scales.of(system)``; for any
+    other system they are taken as already dimensionless (speeds over C0, lengths over L,
+    times in t*). Turbulence parts raise a ParameterError: runs do not take them yet.
+    """
+    from .wind import _core_spec
+
+    spec = _core_spec(wind, system)
+    core = system._core
+    return core if spec is None else core.with_wind(spec)
+
+
+def _time(t: object) -> float:
+    return check_finite("t", t)
+
+
 def reference_state(system: System) -> NDArray[np.float64]:
     """Steady vertical descent (Eq. 26): w1 = w3 = 1 and every other state 0."""
     _system(system)
@@ -76,26 +99,52 @@ def pitched_state(system: System, degrees: float) -> NDArray[np.float64]:
     return y
 
 
-def rhs(system: System, y: ArrayLike) -> NDArray[np.float64]:
-    """dy/dt* at state ``y`` (one value per state, ordered as STATE_NAMES), docs/theory.md §1.7.
+def rhs(
+    system: System, y: ArrayLike, *, t: float = 0.0, wind: WindPart | None = None
+) -> NDArray[np.float64]:
+    """dy/dt* at time ``t`` and state ``y`` (one value per state, ordered as STATE_NAMES),
+    docs/theory.md §1.7.
+
+    ``wind`` is a ``parastab.wind`` part (or a sum of parts) or None for still air
+    (docs/theory.md §5.1). The states stay velocities over the ground; each body's
+    aerodynamic load uses its velocity relative to the air at its own centre of pressure
+    (the parachute's CG, the payload's r4 along z3 from its CG), where the field is
+    evaluated. For a ``System.from_physical`` the part's numbers are SI and converted once
+    (``ps.wind.Scales.of``); for a dimensionless system they are taken as dimensionless.
+    ``t`` (t*) matters for a gust triggered by time.
 
     Raises ParameterError naming ``y`` where the derivative is not finite (a state so
     far out, 1e300 say, that the model overflows double precision).
+
+    >>> import parastab as ps
+    >>> s = ps.paper_sample()
+    >>> y = ps.reference_state(s)
+    >>> calm = ps.rhs(s, y)
+    >>> windy = ps.rhs(s, y, wind=ps.wind.Uniform(0.1, direction=270.0))  # from the west
+    >>> v1 = ps.STATE_NAMES.index("v1")
+    >>> bool(calm[v1] == 0.0 < windy[v1])  # it pushes the parachute east
+    True
     """
-    dy, _ = _finite_model(system, y)
+    dy, _ = _finite_model(system, y, t, wind)
     return dy
 
 
-def riser_force(system: System, y: ArrayLike) -> float:
-    """The riser force f = F2/(½ ρ C0² A1) at state ``y``; negative means the riser pushes."""
-    _, f = _finite_model(system, y)
+def riser_force(
+    system: System, y: ArrayLike, *, t: float = 0.0, wind: WindPart | None = None
+) -> float:
+    """The riser force f = F2/(½ ρ C0² A1) at state ``y``; negative means the riser pushes.
+
+    ``t`` and ``wind`` as in :func:`rhs`."""
+    _, f = _finite_model(system, y, t, wind)
     return f
 
 
-def _finite_model(system: object, y: ArrayLike) -> tuple[NDArray[np.float64], float]:
+def _finite_model(
+    system: object, y: ArrayLike, t: object = 0.0, wind: WindPart | None = None
+) -> tuple[NDArray[np.float64], float]:
     """The core's (dy, f) at ``y``, or ParameterError naming y where either is not finite."""
     state = _state(y)
-    dy, f = _core.rhs(_system(system)._core, state)
+    dy, f = _core.rhs(_core_for(_system(system), wind), state, _time(t))
     if not (np.all(np.isfinite(dy)) and math.isfinite(f)):
         bad = [STATE_NAMES[i] + "'" for i in np.flatnonzero(~np.isfinite(dy))[:3]]
         if not math.isfinite(f):

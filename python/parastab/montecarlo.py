@@ -41,6 +41,8 @@ if TYPE_CHECKING:
     from distributed import Client
     from tqdm import tqdm
 
+    from .wind import WindPart
+
 __all__ = ["INITIAL_CONDITIONS", "MonteCarloResult", "monte_carlo", "wilson_interval"]
 
 #: Dispersible initial conditions, beside the system's own inputs.
@@ -212,6 +214,7 @@ class _Settings:
     n_threads: int | None
     simd: bool
     t_eval: NDArray[np.float64] | None
+    wind: WindPart | None = None
 
 
 _Chunk = tuple["pd.DataFrame", NDArray[np.float64] | None]
@@ -251,6 +254,7 @@ def _run_chunk(
             n_threads=settings.n_threads,
             simd=settings.simd,
             t_eval=settings.t_eval,
+            wind=settings.wind,
         )
     if isinstance(result, BatchResult):
         return _with_inputs(result.summary, start, columns), result.y
@@ -289,6 +293,14 @@ def _with_inputs(
     return out
 
 
+def _wind(wind: object, system: System) -> WindPart | None:
+    """``wind`` checked up front (a bad one names itself before any sample runs)."""
+    from .wind import _core_spec
+
+    _core_spec(wind, system)
+    return wind  # type: ignore[return-value]
+
+
 def monte_carlo(
     system: System,
     n: int,
@@ -308,6 +320,7 @@ def monte_carlo(
     chunk_size: int = 256,
     simd: bool = True,
     t_eval: ArrayLike | None = None,
+    wind: WindPart | None = None,
 ) -> MonteCarloResult:
     """Disperse inputs, run the nonlinear model for each sample, and summarise.
 
@@ -353,6 +366,12 @@ def monte_carlo(
         Keep every sample's trajectory at these times (``result.trajectories``). Memory
         then grows with n (at most MAX_TRAJECTORY_VALUES = 10⁹ values in all); without
         it, only the summary rows are kept.
+    wind : parastab.wind part, optional
+        The air of every sample, as :func:`parastab.simulate_batch` takes it (SI parts
+        for a ``System.from_physical``, converted with each sample's own C0 and L). The
+        samples start where ``initial_pitch_deg`` puts them, at the origin (altitude 0)
+        with their velocity over the ground as in calm air, so a profile is felt at its
+        ground value and the wind strikes at once.
 
     Returns
     -------
@@ -423,6 +442,7 @@ def monte_carlo(
         n_threads=n_threads,
         simd=bool(simd),
         t_eval=None if t_eval is None else _times(t_eval, *span),
+        wind=_wind(wind, system),
     )
     starts = list(range(0, n, chunk_size))
 

@@ -6,7 +6,7 @@ import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,8 +23,11 @@ from ._errors import (
     check_real_array,
 )
 from .events import Event
-from .model import _state, _system
+from .model import _core_for, _state, _system
 from .system import System
+
+if TYPE_CHECKING:
+    from .wind import WindPart
 
 __all__ = ["SimulationResult", "simulate"]
 
@@ -153,6 +156,7 @@ def simulate(
     first_step: float | None = None,
     max_steps: int = 100_000,
     euler_guard_deg: float = 89.0,
+    wind: WindPart | None = None,
 ) -> SimulationResult:
     """Integrate the nonlinear model (docs/theory.md §1) from ``y0`` over ``t_span``.
 
@@ -184,6 +188,16 @@ def simulate(
     euler_guard_deg : float, default 89
         The run stops with status 1 when any |θj| reaches it, before the Euler angles'
         singularity at 90°.
+    wind : parastab.wind part, optional
+        The air the system descends through (docs/theory.md §5.1): a ``ps.wind`` part or
+        a sum of them (Uniform, PowerLaw, Logarithmic, Sounding, CosineGust); None is
+        still air. Each body's load uses its velocity relative to the air at its own
+        centre of pressure; the states stay velocities over the ground, so the position
+        drifts with the wind. For a ``System.from_physical`` the part's numbers are SI
+        (m/s, m, s), converted once with ``ps.wind.Scales.of(system)``; for any other
+        system they are dimensionless (speeds over C0, lengths over L, times in t*).
+        Altitudes are h = −z: start ``y0`` at z = −h0 for a release at h0. Turbulence
+        (Dryden, VonKarman) is not available in runs yet (ParameterError).
 
     Returns
     -------
@@ -193,9 +207,22 @@ def simulate(
     ------
     ParameterError
         For a bad input (non-finite y0, reversed span, rtol <= 0, ...).
+
+    Examples
+    --------
+    A uniform wind changes nothing but the drift (Galilean invariance):
+
+    >>> import numpy as np, parastab as ps
+    >>> s = ps.paper_sample()
+    >>> y0 = ps.reference_state(s)
+    >>> u1, u3, x = (ps.STATE_NAMES.index(n) for n in ("u1", "u3", "x"))
+    >>> y0[[u1, u3]] = 0.2  # both bodies moving north with a 0.2 C0 wind from the south
+    >>> res = ps.simulate(s, (0.0, 10.0), y0, wind=ps.wind.Uniform(0.2, direction=180.0))
+    >>> bool(np.isclose(res.y[x, -1], 0.2 * 10.0))  # 0.2 C0 north for 10 t*
+    True
     """
     chosen = _system(system)
-    core = chosen._core
+    core = _core_for(chosen, wind)
     t0, t1 = _span(t_span)
     y = _state(y0, "y0")
     rtol, atol = _tolerances(rtol, atol)

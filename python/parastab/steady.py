@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,20 +37,25 @@ from ._errors import (
     check_int,
     check_positive,
 )
-from .linear import jacobian
 from .linearization import (
     _GAUGE_PREFERENCE,
     DYNAMIC_NAMES,
     Linearization,
+    _body_axes,
     _dynamic,
     _orthonormal_columns,
     _pick,
+    _winds_at,
     constraint_jacobian,
     gauge_generators,
     linearize,
 )
-from .model import STATE_NAMES, _state, _system, pitched_state, reference_state
+from .model import STATE_NAMES, _core_for, _state, _system, pitched_state, reference_state
 from .system import System
+
+if TYPE_CHECKING:
+    from ._core import CoreSystem
+    from .wind import WindPart
 
 __all__ = ["Trim", "TrimError", "trim", "trims"]
 
@@ -150,6 +155,11 @@ class Trim:
         vertical.
     riser_force : float
         f; negative means the rigid riser pushes, which a real one cannot.
+    wind : parastab.wind part or None
+        The air it was trimmed in. The velocities in ``state`` are over the ground, so in
+        a uniform wind W they are the calm trim's plus each body's Bᵀ W, ``velocity``
+        includes the drift W, and α1, α3 are taken from the velocities relative to the
+        air.
     """
 
     system: System
@@ -166,6 +176,7 @@ class Trim:
     tilt2: float
     tilt3: float
     riser_force: float
+    wind: WindPart | None = None
 
     @property
     def speed(self) -> float:
@@ -179,7 +190,7 @@ class Trim:
 
     def linearize(self) -> Linearization:
         """The linearisation about this trim (:func:`parastab.linearize`)."""
-        return linearize(self.system, self.state)
+        return linearize(self.system, self.state, wind=self.wind)
 
     def _key(self) -> FloatArray:
         """What the trim is, independent of its heading: for telling trims apart."""
@@ -196,7 +207,10 @@ class Trim:
         )
 
     def __reduce__(self) -> tuple[Any, ...]:
-        return (_trim_from, (self.system, self.state.tolist(), self.residual_norm, self.iterations))
+        return (
+            _trim_again,
+            (self.system, self.state.tolist(), self.residual_norm, self.iterations, self.wind),
+        )
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Trim):
@@ -206,6 +220,7 @@ class Trim:
             and np.array_equal(self.state, other.state)
             and self.residual_norm == other.residual_norm
             and self.iterations == other.iterations
+            and self.wind == other.wind
         )
 
     __hash__ = None  # type: ignore[assignment]
@@ -218,15 +233,42 @@ class Trim:
         )
 
 
-def _trim_from(system: System, state: Any, residual_norm: float, iterations: int) -> Trim:
+def _trim_again(
+    system: System, state: Any, residual_norm: float, iterations: int, wind: WindPart | None
+) -> Trim:
+    return _trim_from(system, state, residual_norm, iterations, _core_for(system, wind), wind)
+
+
+def _relative(core: CoreSystem, system: System, y: FloatArray) -> FloatArray:
+    """``y`` with each body's velocity made relative to the air where it meets it."""
+    winds = _winds_at(core, system, y, 0.0)
+    if winds is None:
+        return y
+    out: FloatArray = y.copy()
+    for body, w in winds.items():
+        k = [STATE_NAMES.index(a + body) for a in "uvw"]
+        out[k] -= _body_axes(y, body).T @ w
+    return out
+
+
+def _trim_from(
+    system: System,
+    state: Any,
+    residual_norm: float,
+    iterations: int,
+    core: CoreSystem | None = None,
+    wind: WindPart | None = None,
+) -> Trim:
+    core = system._core if core is None else core
     y = np.array(state, dtype=np.float64)
-    dy, f = _core.rhs(system._core, y)
+    dy, f = _core.rhs(core, y)
+    rel = _relative(core, system, y)
     velocity = np.array([dy[k] for k in _RATES])
     horizontal = math.hypot(float(velocity[0]), float(velocity[1]))
     r4 = float(system.dimensionless["r4"])
 
     def s(name: str) -> float:
-        return float(y[_INDEX[name]])
+        return float(rel[_INDEX[name]])
 
     return Trim(
         system=system,
@@ -243,13 +285,14 @@ def _trim_from(system: System, state: Any, residual_norm: float, iterations: int
         tilt2=_tilt(y, "2"),
         tilt3=_tilt(y, "3"),
         riser_force=float(f),
+        wind=wind,
     )
 
 
-def _residuals(system: System, y: FloatArray) -> FloatArray | None:
+def _residuals(core: CoreSystem, y: FloatArray) -> FloatArray | None:
     """[dz/dt*; c] at y, or None where the model is not finite."""
-    dy, _ = _core.rhs(system._core, y)
-    out = np.concatenate([_dynamic(np.asarray(dy)), _core.constraint_residual(system._core, y)])
+    dy, _ = _core.rhs(core, y)
+    out = np.concatenate([_dynamic(np.asarray(dy)), _core.constraint_residual(core, y)])
     return out if np.all(np.isfinite(out)) else None
 
 
@@ -268,6 +311,7 @@ def trim(
     *,
     tol: float = DEFAULT_TOL,
     max_iter: int = 200,
+    wind: WindPart | None = None,
 ) -> Trim:
     """A steady state of ``system`` near ``guess``, by Gauss–Newton on the exact Jacobian.
 
@@ -289,6 +333,15 @@ def trim(
     max_iter : int, default 200
         The most Gauss–Newton iterations. From a guess tens of degrees off, a glide
         can take a hundred damped steps before the quadratic convergence sets in.
+    wind : parastab.wind part, optional
+        The air, as :func:`parastab.simulate` takes it (SI parts for a
+        ``System.from_physical``, dimensionless otherwise). A uniform wind leaves the
+        relative equilibrium unchanged: the trim is the calm one with each body's velocity
+        over the ground moved by Bᵀ W, drifting with the wind (the default guess is the
+        reference state so moved, a trim at once). In a wind that varies with altitude the
+        motion is made steady at the guess's position, with the air as it is there (the
+        position is held): a steady shear changes the trim, which then holds only
+        instantaneously, as the bodies descend through the field. Time (for a gust) is 0.
 
     Returns
     -------
@@ -319,16 +372,26 @@ def trim(
     ...     CNa1=0.1, CT1=1.0, CNa3=1.0, CT3=0.5, CT0=1.5 * 1.21, equilibrium=False)
     >>> round(ps.trim(heavy).descent_speed ** 2, 12)
     1.21
+
+    In a uniform wind the trim is the calm one, drifting with the air (here 0.2 C0 from
+    the east, so westward):
+
+    >>> t = ps.trim(ps.paper_sample(), wind=ps.wind.Uniform(0.2, direction=90.0))
+    >>> t.iterations, t.alpha1, round(float(t.velocity[1]), 12), t.descent_speed
+    (0, 0.0, -0.2, 1.0)
     """
     system = _system(system)
+    core = _core_for(system, wind)
     y = reference_state(system) if guess is None else _state(guess, "guess").copy()
     if not np.all(np.isfinite(y)):
         raise ParameterError(
             f"guess = {_short(y.tolist())} is not finite; every state must be a finite real"
         )
+    if guess is None:
+        y = _in_wind(core, system, y)
     tol = check_positive("tol", tol)
     max_iter = check_int("max_iter", max_iter, minimum=1, maximum=100_000)
-    r = _residuals(system, y)
+    r = _residuals(core, y)
     if r is None:
         raise ParameterError(
             f"guess = {_short(y.tolist())} is out of range: the model is not finite there"
@@ -352,13 +415,16 @@ def trim(
             polish += 1
         elif iterations == max_iter:
             raise _not_converged(norm, iterations, tol, y, "max_iter reached")
-        matrix = np.vstack([jacobian(system, y), constraint_jacobian(system, y), fixing])
+        jac = _core.jacobian(core, y, 0.0, False)
+        if not np.all(np.isfinite(jac)):
+            raise _not_converged(norm, iterations, tol, y, "the Jacobian is not finite there")
+        matrix = np.vstack([jac, constraint_jacobian(system, y), fixing])
         rhs = np.concatenate([r, np.zeros(len(gauge))])
         step = -np.linalg.lstsq(matrix, rhs, rcond=None)[0]
         if polish:
             trial = y.copy()
             trial[_FULL] += step
-            r_trial = _residuals(system, trial)
+            r_trial = _residuals(core, trial)
             if not _norm(r_trial) <= 0.5 * norm:
                 break
             y, r, norm = trial, r_trial, _norm(r_trial)
@@ -371,7 +437,7 @@ def trim(
         while True:
             trial = y.copy()
             trial[_FULL] += t * step
-            r_trial = _residuals(system, trial)
+            r_trial = _residuals(core, trial)
             # Armijo's condition on ½‖r‖², whose slope along the step is −‖r‖² where the
             # linearised equations are solved exactly.
             if _merit(r_trial) <= (1.0 - 1e-4 * t) * merit:
@@ -383,7 +449,20 @@ def trim(
                 )
         y, r = trial, r_trial
         norm = _norm(r)
-    return _trim_from(system, y, norm, iterations)
+    return _trim_from(system, y, norm, iterations, core, wind)
+
+
+def _in_wind(core: CoreSystem, system: System, y: FloatArray) -> FloatArray:
+    """``y`` with each body's velocity over the ground moved by the wind where it meets
+    it, so that its velocity relative to the air is ``y``'s."""
+    winds = _winds_at(core, system, y, 0.0)
+    if winds is None:
+        return y
+    out: FloatArray = y.copy()
+    for body, w in winds.items():
+        k = [STATE_NAMES.index(a + body) for a in "uvw"]
+        out[k] += _body_axes(y, body).T @ w
+    return out
 
 
 def _not_converged(norm: float, iterations: int, tol: float, y: FloatArray, why: str) -> TrimError:
@@ -420,6 +499,7 @@ def trims(
     tol: float = DEFAULT_TOL,
     max_iter: int = 200,
     distinct: float = 1e-6,
+    wind: WindPart | None = None,
 ) -> tuple[Trim, ...]:
     """All the trims of ``system`` whose parachute angle of attack lies in ``alpha1``.
 
@@ -446,6 +526,8 @@ def trims(
         As :func:`trim`.
     distinct : float, default 1e-6
         How far apart two trims must be to count as two.
+    wind : parastab.wind part, optional
+        As :func:`trim`; the guesses' velocities are relative to the air.
 
     Returns
     -------
@@ -469,7 +551,8 @@ def trims(
     for alpha in starts:
         for guess in _guesses(system, alpha):
             try:
-                t = trim(system, guess, tol=tol, max_iter=max_iter)
+                start = guess if wind is None else _in_wind(_core_for(system, wind), system, guess)
+                t = trim(system, start, tol=tol, max_iter=max_iter, wind=wind)
             except TrimError:
                 continue
             if not lo - distinct <= t.alpha1 <= hi + distinct:

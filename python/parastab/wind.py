@@ -19,13 +19,28 @@ clockwise from north) and vertical speeds are positive upward. A part's numbers 
 turns it into the core's units (speeds over C0, lengths over L, times over t* = L/C0).
 
 Every part validates its parameters (a :class:`~parastab.ParameterError` names the one at
-fault). ``velocity`` is evaluated by ``parastab.reference.wind`` for now.
+fault). ``velocity`` is evaluated by ``parastab.reference.wind``; the runs (``wind=`` of
+:func:`parastab.simulate`, :func:`parastab.simulate_batch`, :func:`parastab.rhs`,
+:func:`parastab.jacobian`, :func:`parastab.linearize`, :func:`parastab.trim`) evaluate every
+part but turbulence in the Rust core, at each body's centre of pressure, with the part's
+numbers in SI for a ``System.from_physical`` and dimensionless for any other system.
 
 >>> import parastab as ps
 >>> air = ps.wind.Uniform(5.0, direction=270.0) + ps.wind.CosineGust(
 ...     2.0, direction=270.0, onset=10.0, rise=1.0, hold=2.0, fall=1.0)
 >>> air.velocity(11.5, [0.0, 0.0, -100.0]).round(12)  # from the west: blowing east
 array([0., 7., 0.])
+
+A run in it, for a physical system (SI numbers, converted with C0 and L):
+
+>>> s = ps.System.from_physical(m1=10.0, m3=90.0, I1=2.0, I3=15.0, ma=5.0, Ia=1.0,
+...     D1=8.0, D3=0.8, L1=4.0, L2=2.0, L3=0.6, L4=0.3, rho=1.2,
+...     aero_parachute=ps.aero.Linear(0.1, 0.8), aero_payload=ps.aero.Linear(1.0, 0.5))
+>>> y0 = ps.reference_state(s)
+>>> y0[ps.STATE_NAMES.index("z")] = -300.0 / ps.wind.Scales.of(s).length  # 300 m up
+>>> res = ps.simulate(s, (0.0, 20.0), y0, wind=air)
+>>> bool(res.y[ps.STATE_NAMES.index("y"), -1] > 0.0)  # carried east
+True
 """
 
 from __future__ import annotations
@@ -157,6 +172,26 @@ class Scales:
         return cls(speed=float(c0), length=float(inputs["L1"] + inputs["L2"] + inputs["L3"]))
 
 
+def _scales(system: Any) -> Scales:
+    """The units of a wind's numbers for ``system``: SI for a physical system (C0, L),
+    already dimensionless (the identity) for any other."""
+    return Scales.of(system) if getattr(system, "C0", None) is not None else Scales(1.0, 1.0)
+
+
+def _core_spec(wind: object, system: Any) -> list[dict[str, Any]] | None:
+    """What the core takes for ``wind=`` of a run of ``system``: None for no wind, else the
+    parts' dicts in the core's units (§5.1.1: SI parts of a physical system converted
+    once, with :meth:`Scales.of`; a dimensionless system's taken as they are)."""
+    if wind is None:
+        return None
+    if not isinstance(wind, WindPart):
+        raise ParameterError(
+            f"wind = {wind!r} is not a wind; it must be a parastab.wind part (Uniform, "
+            "PowerLaw, Logarithmic, Sounding, CosineGust or a sum of them) or None"
+        )
+    return wind.nondimensional(_scales(system))._core_spec()
+
+
 # --- the parts ------------------------------------------------------------------------------
 class WindPart(ABC):
     """A wind field W(t, r) in Earth axes, in its own units; add parts with ``+``."""
@@ -186,6 +221,16 @@ class WindPart(ABC):
     def nondimensional(self, scales: Scales) -> WindPart:
         """The same part with its numbers in ``scales``' units (speeds over
         ``scales.speed``, lengths over ``scales.length``, times over ``scales.time``)."""
+
+    def _core_spec(self) -> list[dict[str, Any]]:
+        """The part as the core takes it: a list of plain dicts (one per part of a sum),
+        each with its ``kind`` and numbers, in the part's own units (call it on the
+        :meth:`nondimensional` part). Turbulence is not run by the core yet."""
+        raise ParameterError(
+            f"wind = {type(self).__name__}(...): turbulence in runs is not available yet; "
+            "the runs take Uniform, PowerLaw, Logarithmic, Sounding and CosineGust parts "
+            "(evaluate turbulence with .velocity or .profile)"
+        )
 
     def profile(self, altitudes: ArrayLike, *, t: float = 0.0, mean: bool = True) -> Array:
         """W at altitudes h (1-D), at north = east = 0 and time ``t`` → (n, 3).
@@ -250,6 +295,9 @@ class Sum(WindPart):
     def nondimensional(self, scales: Scales) -> Sum:
         return Sum(tuple(p.nondimensional(scales) for p in self.parts))
 
+    def _core_spec(self) -> list[dict[str, Any]]:
+        return [spec for p in self.parts for spec in p._core_spec()]
+
 
 @dataclass(frozen=True)
 class Uniform(WindPart):
@@ -280,6 +328,16 @@ class Uniform(WindPart):
 
     def nondimensional(self, scales: Scales) -> Uniform:
         return Uniform(self.speed / scales.speed, self.direction, self.vertical / scales.speed)
+
+    def _core_spec(self) -> list[dict[str, Any]]:
+        return [
+            {
+                "kind": "uniform",
+                "speed": self.speed,
+                "direction": self.direction,
+                "vertical": self.vertical,
+            }
+        ]
 
 
 @dataclass(frozen=True)
@@ -329,6 +387,17 @@ class PowerLaw(WindPart):
             self.exponent,
             self.direction,
         )
+
+    def _core_spec(self) -> list[dict[str, Any]]:
+        return [
+            {
+                "kind": "power_law",
+                "speed_ref": self.speed_ref,
+                "h_ref": self.h_ref,
+                "exponent": self.exponent,
+                "direction": self.direction,
+            }
+        ]
 
 
 @dataclass(frozen=True)
@@ -385,6 +454,17 @@ class Logarithmic(WindPart):
             self.reference_height / scales.length,
         )
 
+    def _core_spec(self) -> list[dict[str, Any]]:
+        return [
+            {
+                "kind": "logarithmic",
+                "w20": self.w20,
+                "roughness": self.roughness,
+                "direction": self.direction,
+                "reference_height": self.reference_height,
+            }
+        ]
+
 
 @dataclass(frozen=True)
 class Sounding(WindPart):
@@ -439,6 +519,16 @@ class Sounding(WindPart):
             tuple(s / scales.speed for s in self.speed),
             self.direction,
         )
+
+    def _core_spec(self) -> list[dict[str, Any]]:
+        return [
+            {
+                "kind": "sounding",
+                "altitude": list(self.altitude),
+                "speed": list(self.speed),
+                "direction": list(self.direction),
+            }
+        ]
 
 
 @dataclass(frozen=True)
@@ -510,6 +600,21 @@ class CosineGust(WindPart):
             self.vertical / scales.speed,
             self.trigger,
         )
+
+    def _core_spec(self) -> list[dict[str, Any]]:
+        return [
+            {
+                "kind": "cosine_gust",
+                "magnitude": self.magnitude,
+                "direction": self.direction,
+                "onset": self.onset,
+                "rise": self.rise,
+                "hold": self.hold,
+                "fall": self.fall,
+                "vertical": self.vertical,
+                "trigger": self.trigger,
+            }
+        ]
 
 
 def _w20(value: object) -> float:

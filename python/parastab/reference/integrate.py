@@ -18,7 +18,16 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from .._errors import ParameterError, check_finite
-from .model import N_STATES, STATE_NAMES, SystemLike, _constraint_residual, _prepare, _rhs, _solve
+from .model import (
+    N_STATES,
+    STATE_NAMES,
+    SystemLike,
+    _constraint_residual,
+    _prepare,
+    _rhs,
+    _solve,
+    wind_field,
+)
 
 __all__ = [
     "EULER_GUARD_DEG",
@@ -290,6 +299,7 @@ def simulate(
     events: EventFunction | Sequence[EventFunction] = (),
     max_step: float = math.inf,
     method: str = "RK45",
+    wind: object = None,
 ) -> SimulationResult:
     """Integrate the 24-state nonlinear model with ``scipy.integrate.solve_ivp``.
 
@@ -315,6 +325,8 @@ def simulate(
         Largest step, > 0.
     method : str, default "RK45"
         One of ``METHODS``.
+    wind : parastab.wind part, optional
+        The air, as :func:`parastab.reference.model.rhs` takes it. None: still air.
 
     Returns
     -------
@@ -330,9 +342,10 @@ def simulate(
         t_span, y0, rtol, atol, t_eval, events, max_step, method
     )
     model = _prepare(system)
+    air = wind_field(system, wind)
 
     def fun(t: float, y: FloatArray) -> FloatArray:
-        return _rhs(model, y)
+        return _rhs(model, y, t, air)
 
     res = solve_ivp(
         fun,
@@ -359,7 +372,7 @@ def simulate(
         )
     t = np.asarray(res.t, dtype=np.float64)
     y = np.asarray(res.y, dtype=np.float64).reshape(N_STATES, t.size)
-    force = np.array([_solve(model, y[:, k]).f for k in range(t.size)])
+    force = np.array([_solve(model, y[:, k], float(t[k]), air).f for k in range(t.size)])
     residual = np.array(
         [np.max(np.abs(_constraint_residual(model, y[:, k]))) for k in range(t.size)]
     )

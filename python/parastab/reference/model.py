@@ -46,7 +46,7 @@ solved for φ in place of f.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Final, Protocol
 
@@ -54,6 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError, check_finite
+from . import wind as _wind
 from .aero import PreparedAero, prepare
 
 __all__ = [
@@ -293,7 +294,109 @@ def _state(y: ArrayLike) -> FloatArray:
     return arr
 
 
-def _solve(m: _Model, y: FloatArray) -> _Solution:
+# --------------------------------------------------------------------------------------
+# Wind (docs/theory.md §5.1)
+
+#: W(t, r) in Earth axes, dimensionless, at one time and one position (3,).
+WindField = Callable[[float, FloatArray], FloatArray]
+
+
+def _wind_units(system: object) -> tuple[float, float]:
+    """(speed, length) of a wind's numbers for ``system``: (C0, L1 + L2 + L3) in SI for a
+    system built from physical inputs, (1, 1) for any other (dimensionless numbers)."""
+    c0 = getattr(system, "C0", None)
+    if c0 is None:
+        return 1.0, 1.0
+    inputs = system.inputs  # type: ignore[attr-defined]
+    return float(c0), float(inputs["L1"]) + float(inputs["L2"]) + float(inputs["L3"])
+
+
+def _wind_parts(wind: object, speed: float, length: float) -> list[WindField]:
+    """The fields of ``wind``'s parts (a ``parastab.wind`` part or sum, read by its class
+    name and fields, not imported), each a function of (t*, r) in the core's units."""
+    kind = type(wind).__name__
+    time = length / speed
+    p: Any = wind
+    if kind == "Sum":
+        return [f for part in p.parts for f in _wind_parts(part, speed, length)]
+    if kind == "Uniform":
+        return [
+            lambda t, r: _wind.uniform(
+                t, r, speed=p.speed / speed, direction=p.direction, vertical=p.vertical / speed
+            )
+        ]
+    if kind == "PowerLaw":
+        return [
+            lambda t, r: _wind.power_law(
+                t,
+                r,
+                speed_ref=p.speed_ref / speed,
+                h_ref=p.h_ref / length,
+                exponent=p.exponent,
+                direction=p.direction,
+            )
+        ]
+    if kind == "Logarithmic":
+        return [
+            lambda t, r: _wind.logarithmic(
+                t,
+                r,
+                w20=p.w20 / speed,
+                roughness=p.roughness / length,
+                direction=p.direction,
+                reference_height=p.reference_height / length,
+            )
+        ]
+    if kind == "Sounding":
+        altitude = tuple(a / length for a in p.altitude)
+        speeds = tuple(s / speed for s in p.speed)
+        return [
+            lambda t, r: _wind.sounding(
+                t, r, altitude=altitude, speed=speeds, direction=p.direction
+            )
+        ]
+    if kind == "CosineGust":
+        unit = time if p.trigger == "time" else length
+        return [
+            lambda t, r: _wind.cosine_gust(
+                t,
+                r,
+                magnitude=p.magnitude / speed,
+                direction=p.direction,
+                onset=p.onset / unit,
+                rise=p.rise / unit,
+                hold=p.hold / unit,
+                fall=p.fall / unit,
+                vertical=p.vertical / speed,
+                trigger=p.trigger,
+            )
+        ]
+    if kind in ("Dryden", "VonKarman"):
+        raise ParameterError(
+            f"wind = {kind}(...): turbulence in runs is not available yet; the runs take "
+            "Uniform, PowerLaw, Logarithmic, Sounding and CosineGust parts"
+        )
+    raise ParameterError(f"wind = {wind!r} is not a parastab.wind part")
+
+
+def wind_field(system: object, wind: object) -> WindField | None:
+    """``wind`` (a ``parastab.wind`` part or sum, or None) as a function W(t*, r) of the
+    core's units for ``system``: SI numbers converted with C0 and L for a physical system,
+    taken as dimensionless otherwise (docs/theory.md §5.1.1). None for no wind."""
+    if wind is None:
+        return None
+    parts = _wind_parts(wind, *_wind_units(system))
+
+    def field(t: float, r: FloatArray) -> FloatArray:
+        out = np.zeros(3)
+        for f in parts:
+            out = out + f(t, r)
+        return out
+
+    return field
+
+
+def _solve(m: _Model, y: FloatArray, t: float = 0.0, wind: WindField | None = None) -> _Solution:
     (u1, v1, w1, u3, v3, w3, p1, q1, p2, q2, p3, q3) = (float(c) for c in y[:12])
     psi1, th1, phi1, psi2, th2, phi2, psi3, th3, phi3 = (float(c) for c in y[12:21])
     b1 = _dcm(psi1, th1, phi1)
@@ -303,9 +406,18 @@ def _solve(m: _Model, y: FloatArray) -> _Solution:
     br = b1.T @ riser_axis  # Eq. 5
     bs = b3.T @ riser_axis  # Eq. 7
 
-    fa1x, fa1y, fa1z = _air_load(m.aero1, m.ct1_0, u1, v1, w1)
-    # The payload's air velocity is taken at its centre of pressure, +r4 along z3.
-    fa3x, fa3y, fa3z = _air_load(m.aero3, m.ct3_0, u3 + m.r4 * q3, v3 - m.r4 * p3, w3)
+    # The velocities relative to the air: the parachute's at its CG (where its force
+    # acts), the payload's at its centre of pressure, +r4 along z3 (docs/theory.md §5.1).
+    a1 = np.array([u1, v1, w1])
+    a3 = np.array([u3 + m.r4 * q3, v3 - m.r4 * p3, w3])
+    if wind is not None:
+        x1 = np.array(y[21:24], dtype=np.float64)
+        x3 = x1 + m.r1 * b1[:, 2] + m.r2 * b2[:, 2] + m.r3 * b3[:, 2]  # payload CG
+        cp3 = x3 + m.r4 * b3[:, 2]
+        a1 = a1 - b1.T @ wind(t, x1)
+        a3 = a3 - b3.T @ wind(t, cp3)
+    fa1x, fa1y, fa1z = _air_load(m.aero1, m.ct1_0, *(float(c) for c in a1))
+    fa3x, fa3y, fa3z = _air_load(m.aero3, m.ct3_0, *(float(c) for c in a3))
 
     mass1 = m.k1 * m.r1
     inertia1 = m.i1 * m.r1 * m.r1
@@ -389,8 +501,8 @@ def _solve(m: _Model, y: FloatArray) -> _Solution:
     return _Solution(x=x, b1=b1, b3=b3, f=f0 + float(x[12]))
 
 
-def _rhs(m: _Model, y: FloatArray) -> FloatArray:
-    sol = _solve(m, y)
+def _rhs(m: _Model, y: FloatArray, t: float = 0.0, wind: WindField | None = None) -> FloatArray:
+    sol = _solve(m, y, t, wind)
     x = sol.x
     u1, v1, w1 = float(y[0]), float(y[1]), float(y[2])
     p1, q1, p2, q2, p3, q3 = (float(c) for c in y[6:12])
@@ -484,7 +596,7 @@ def pitched_state(system: SystemLike, degrees: float) -> FloatArray:
     return y
 
 
-def rhs(system: SystemLike, y: ArrayLike) -> FloatArray:
+def rhs(system: SystemLike, y: ArrayLike, *, t: float = 0.0, wind: object = None) -> FloatArray:
     """The right-hand side dy/dt* of the 24-state model (docs/theory.md §1.7).
 
     The ten dynamic equations (Eqs. 11–12) and the differentiated riser constraint
@@ -497,6 +609,12 @@ def rhs(system: SystemLike, y: ArrayLike) -> FloatArray:
         The system.
     y : array_like, shape (24,)
         The state, in ``STATE_NAMES`` order.
+    t : float, default 0
+        The time t* (a gust triggered by time depends on it).
+    wind : parastab.wind part, optional
+        The air (docs/theory.md §5.1), evaluated by :mod:`parastab.reference.wind` at the
+        parachute CG and the payload's centre of pressure; SI numbers for a system with
+        C0 (``System.from_physical``), dimensionless for any other. None: still air.
 
     Returns
     -------
@@ -510,10 +628,10 @@ def rhs(system: SystemLike, y: ArrayLike) -> FloatArray:
     ParameterError
         If ``y`` has the wrong shape or the system is degenerate.
     """
-    return _rhs(_prepare(system), _state(y))
+    return _rhs(_prepare(system), _state(y), check_finite("t", t), wind_field(system, wind))
 
 
-def riser_force(system: SystemLike, y: ArrayLike) -> float:
+def riser_force(system: SystemLike, y: ArrayLike, *, t: float = 0.0, wind: object = None) -> float:
     """The dimensionless riser tension f = F2 / (½ρC0²A1) (docs/theory.md §1.4).
 
     Negative f means the rigid connector is pushing; a real riser would be slack.
@@ -530,7 +648,7 @@ def riser_force(system: SystemLike, y: ArrayLike) -> float:
     float
         f; C_T1(0) − r1g·CT0 in steady vertical descent.
     """
-    return _solve(_prepare(system), _state(y)).f
+    return _solve(_prepare(system), _state(y), check_finite("t", t), wind_field(system, wind)).f
 
 
 def constraint_residual(system: SystemLike, y: ArrayLike) -> FloatArray:

@@ -1,6 +1,7 @@
 //! Typed conversion at the boundary: each Python argument becomes a Rust type field by
 //! field, and a malformed one is a ParameterError naming the field.
 
+use parastab_core::model::air::{AirModel, GustTrigger, WindSpec};
 use parastab_core::simulate::{EventKind, EventSpec};
 use parastab_core::{AeroModel, Dimensionless};
 use pyo3::prelude::*;
@@ -140,4 +141,137 @@ pub(crate) fn event(obj: &Bound<'_, PyAny>) -> PyResult<EventSpec> {
         direction: Direction::from_sign(e.direction),
         terminal: e.terminal,
     })
+}
+
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct UniformArg {
+    speed: f64,
+    direction: f64,
+    vertical: f64,
+}
+
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct PowerLawArg {
+    speed_ref: f64,
+    h_ref: f64,
+    exponent: f64,
+    direction: f64,
+}
+
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct LogarithmicArg {
+    w20: f64,
+    roughness: f64,
+    direction: f64,
+    reference_height: f64,
+}
+
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct SoundingArg {
+    altitude: Vec<f64>,
+    speed: Vec<f64>,
+    direction: Vec<f64>,
+}
+
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct CosineGustArg {
+    magnitude: f64,
+    direction: f64,
+    onset: f64,
+    rise: f64,
+    hold: f64,
+    fall: f64,
+    vertical: f64,
+    trigger: String,
+}
+
+/// One wind part from the dict of `parastab.wind`'s `_core_spec()`, in the core's units:
+/// its `kind` says which fields it has.
+fn wind_part(i: usize, data: &Bound<'_, PyDict>) -> PyResult<WindSpec> {
+    let kind: String = match data.get_item("kind")? {
+        Some(kind) => typed(&kind, &format!("wind part {i}'s kind"))?,
+        None => return Err(crate::error::missing(&format!("wind[{i}].kind"))),
+    };
+    let what = |name: &str| format!("wind part {i} ({name})");
+    Ok(match kind.as_str() {
+        "uniform" => {
+            let a: UniformArg = typed(data, &what("uniform"))?;
+            WindSpec::Uniform {
+                speed: a.speed,
+                direction: a.direction,
+                vertical: a.vertical,
+            }
+        }
+        "power_law" => {
+            let a: PowerLawArg = typed(data, &what("power_law"))?;
+            WindSpec::PowerLaw {
+                speed_ref: a.speed_ref,
+                h_ref: a.h_ref,
+                exponent: a.exponent,
+                direction: a.direction,
+            }
+        }
+        "logarithmic" => {
+            let a: LogarithmicArg = typed(data, &what("logarithmic"))?;
+            WindSpec::Logarithmic {
+                w20: a.w20,
+                roughness: a.roughness,
+                direction: a.direction,
+                reference_height: a.reference_height,
+            }
+        }
+        "sounding" => {
+            let a: SoundingArg = typed(data, &what("sounding"))?;
+            WindSpec::Sounding {
+                altitude: a.altitude,
+                speed: a.speed,
+                direction: a.direction,
+            }
+        }
+        "cosine_gust" => {
+            let a: CosineGustArg = typed(data, &what("cosine_gust"))?;
+            let trigger = match a.trigger.as_str() {
+                "time" => GustTrigger::Time,
+                "altitude" => GustTrigger::Altitude,
+                other => {
+                    return Err(parameter_error(format!(
+                        "wind[{i}].trigger = {other:?} is out of range; it must be \"time\" or \
+                         \"altitude\""
+                    )))
+                }
+            };
+            WindSpec::CosineGust {
+                magnitude: a.magnitude,
+                direction: a.direction,
+                onset: a.onset,
+                rise: a.rise,
+                hold: a.hold,
+                fall: a.fall,
+                vertical: a.vertical,
+                trigger,
+            }
+        }
+        other => {
+            return Err(parameter_error(format!(
+                "wind[{i}].kind = {other:?} is not a wind part the core runs; expected uniform, \
+                 power_law, logarithmic, sounding or cosine_gust"
+            )))
+        }
+    })
+}
+
+/// The air of a run from its parts' dicts (a sum; none is still air), validated by the
+/// core.
+pub(crate) fn wind(parts: &[Bound<'_, PyDict>]) -> PyResult<AirModel> {
+    let specs = parts
+        .iter()
+        .enumerate()
+        .map(|(i, d)| wind_part(i, d))
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok(AirModel::from_parts(&specs).map_err(CoreError::from)?)
 }

@@ -177,6 +177,34 @@ impl CoreSystem {
         out.set_item("CT3", s.payload.ct0())?;
         Ok(out)
     }
+
+    /// The same system in the air of `wind`, a list of parts' dicts (`_core_spec()` of
+    /// `parastab.wind`, in the core's units); an empty list is still air.
+    fn with_wind(&self, wind: Vec<Bound<'_, PyDict>>) -> PyResult<Self> {
+        let air = convert::wind(&wind)?;
+        Ok(Self {
+            inner: self.inner.clone().with_air(air),
+        })
+    }
+
+    /// Whether its air is not still.
+    #[getter]
+    fn windy(&self) -> bool {
+        self.inner.air != parastab_core::model::air::AirModel::Still
+    }
+
+    /// Whether its air's velocity depends on the position, so that the motion depends on
+    /// all 24 states.
+    #[getter]
+    fn wind_varies_in_space(&self) -> bool {
+        self.inner.air.varies_in_space()
+    }
+
+    /// Its air's velocity (Earth axes, over C0) at time `t` and position `r` (in L).
+    fn wind_velocity(&self, t: f64, r: [f64; 3]) -> [f64; 3] {
+        let w = self.inner.air.velocity(t, &r.into());
+        [w.x, w.y, w.z]
+    }
 }
 
 pub(crate) fn state_from(y: &PyReadonlyArray1<'_, f64>) -> PyResult<State<f64>> {
@@ -213,15 +241,23 @@ fn layout(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(out)
 }
 
-/// The right-hand side at state `y` (ordered as STATE_NAMES) and the riser force: (dy, f).
+/// The right-hand side at time `t` and state `y` (ordered as STATE_NAMES) and the riser
+/// force: (dy, f).
 #[pyfunction]
+#[pyo3(signature = (system, y, t = 0.0))]
 fn rhs<'py>(
     py: Python<'py>,
     system: &CoreSystem,
     y: PyReadonlyArray1<'py, f64>,
+    t: f64,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
     let state = state_from(&y)?;
-    let d = model::rhs(&system.inner, &state);
+    if !t.is_finite() {
+        return Err(error::parameter_error(format!(
+            "t = {t:?} is not finite; it must be a finite real number"
+        )));
+    }
+    let d = model::Model::new(&system.inner).rhs_at(t, &state);
     Ok((PyArray1::from_slice(py, d.dy.as_slice()), d.riser_force))
 }
 

@@ -163,16 +163,31 @@ pub fn linear_analysis(system: &CoreSystem) -> PyResult<LinearCore> {
     Ok(LinearCore { inner })
 }
 
-/// The exact Jacobian (21, 21) of the right-hand side at `y`.
+/// The exact Jacobian of the right-hand side at time `t` and state `y`: over the first 21
+/// states (21, 21), or over all 24 with `full` (the position feeds back in a wind that
+/// varies in space).
 #[pyfunction]
+#[pyo3(signature = (system, y, t = 0.0, full = false))]
 pub fn jacobian<'py>(
     py: Python<'py>,
     system: &CoreSystem,
     y: PyReadonlyArray1<'py, f64>,
+    t: f64,
+    full: bool,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let state: State<f64> = crate::state_from(&y)?;
-    let j = py.detach(|| model::jacobian(&system.inner, &state));
-    matrix(py, N_DYNAMIC, N_DYNAMIC, |r, c| j[(r, c)])
+    if !t.is_finite() {
+        return Err(error::parameter_error(format!(
+            "t = {t:?} is not finite; it must be a finite real number"
+        )));
+    }
+    if full {
+        let j = py.detach(|| model::jacobian_full(&system.inner, t, &state));
+        matrix(py, model::N_STATES, model::N_STATES, |r, c| j[(r, c)])
+    } else {
+        let j = py.detach(|| model::jacobian_at(&system.inner, t, &state));
+        matrix(py, N_DYNAMIC, N_DYNAMIC, |r, c| j[(r, c)])
+    }
 }
 
 const SYMBOLS: [&str; 15] = [
