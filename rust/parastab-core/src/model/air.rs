@@ -10,6 +10,7 @@
 //! numbers, SIMD lanes), so its derivatives enter the exact Jacobian.
 
 use nalgebra::{convert, RealField, Vector3};
+use simba::simd::SimdBool;
 
 use super::constants::constants;
 use super::ModelScalar;
@@ -39,7 +40,7 @@ impl<T: Copy> WindConstants<T> {
 }
 
 /// A field of air velocity, in the scalar of evaluation.
-pub trait Air<T> {
+pub trait Air<T: Copy> {
     /// Whether the air is still everywhere: the model then leaves the relative-velocity
     /// terms out, at no cost.
     const STILL: bool;
@@ -50,6 +51,13 @@ pub trait Air<T> {
 
     /// The air's velocity in Earth axes at time `t` and position `r` (in L, z down).
     fn velocity(&self, t: T, r: &Vector3<T>) -> Vector3<T>;
+
+    /// The velocities at two positions (the two bodies'), which a field may evaluate
+    /// together.
+    #[inline]
+    fn velocities(&self, t: T, a: &Vector3<T>, b: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
+        (self.velocity(t, a), self.velocity(t, b))
+    }
 }
 
 /// Air at rest: Wolf's model.
@@ -109,6 +117,11 @@ where
     #[inline]
     fn velocity(&self, t: T, r: &Vector3<T>) -> Vector3<T> {
         self.0.velocity(t, r)
+    }
+
+    #[inline]
+    fn velocities(&self, t: T, a: &Vector3<T>, b: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
+        self.0.velocities(t, a, b)
     }
 }
 
@@ -411,6 +424,61 @@ enum WindPart {
 }
 
 impl WindPart {
+    /// The part's velocity at time `t` and two altitudes: the profiles' powers and
+    /// logarithms two at once ([`ModelScalar::powf2`]), the same values as one by one.
+    #[inline]
+    fn velocities<T>(&self, t: T, h1: T, h3: T) -> (Vector3<T>, Vector3<T>)
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
+        let zero = T::zero();
+        let horizontal = |u: T, [n, e]: [f64; 2]| {
+            Vector3::new(u * convert::<f64, T>(n), u * convert::<f64, T>(e), zero)
+        };
+        match self {
+            Self::PowerLaw {
+                speed_ref,
+                h_ref,
+                exponent,
+                along,
+            } => {
+                let (a1, a3) = (h1.simd_gt(zero), h3.simd_gt(zero));
+                let href: T = convert(*h_ref);
+                let (x1, x3) = (
+                    (h1 / href).select(a1, T::one()),
+                    (h3 / href).select(a3, T::one()),
+                );
+                let (p1, p3) = T::powf2(x1, x3, *exponent);
+                let s: T = convert(*speed_ref);
+                (
+                    horizontal((s * p1).select(a1, zero), *along),
+                    horizontal((s * p3).select(a3, zero), *along),
+                )
+            }
+            Self::Logarithmic {
+                w20,
+                roughness,
+                log_height,
+                along,
+            } => {
+                let z0: T = convert(*roughness);
+                let (a1, a3) = (h1.simd_gt(z0), h3.simd_gt(z0));
+                let (x1, x3) = (
+                    (h1 / z0).select(a1, T::one()),
+                    (h3 / z0).select(a3, T::one()),
+                );
+                let (l1, l3) = T::ln2(x1, x3);
+                let (w, d): (T, T) = (convert(*w20), convert(*log_height));
+                (
+                    horizontal((w * l1 / d).select(a1, zero), *along),
+                    horizontal((w * l3 / d).select(a3, zero), *along),
+                )
+            }
+            _ => (self.velocity(t, h1), self.velocity(t, h3)),
+        }
+    }
+
     fn varies_in_space(&self) -> bool {
         match self {
             Self::CosineGust(g) => g.trigger == GustTrigger::Altitude,
@@ -491,6 +559,24 @@ impl WindField {
         }
         w
     }
+
+    /// [`WindField::velocity`] at two positions at once (the two bodies'), the same values.
+    #[inline]
+    pub fn velocities<T>(&self, t: T, a: &Vector3<T>, b: &Vector3<T>) -> (Vector3<T>, Vector3<T>)
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
+        let [x, y, z] = self.uniform;
+        let uniform = Vector3::new(convert(x), convert(y), convert(z));
+        let (mut wa, mut wb) = (uniform, uniform);
+        for part in &self.parts {
+            let (pa, pb) = part.velocities(t, -a.z, -b.z);
+            wa += pa;
+            wb += pb;
+        }
+        (wa, wb)
+    }
 }
 
 /// A cosine gust, prepared: its peak velocity and its shape's times (or distances).
@@ -507,7 +593,9 @@ struct CosineGust {
 
 impl CosineGust {
     /// σ(τ) of docs/theory.md §5.1.5, its cases tested in order (as lane selects: each
-    /// later case is overridden by the earlier ones).
+    /// later case is overridden by the earlier ones). A ramp's cosine is computed only when
+    /// some lane is on it: before the onset and after the end the shape is an exact zero at
+    /// the cost of two comparisons.
     #[inline]
     fn shape<T>(&self, tau: T) -> T
     where
@@ -518,22 +606,31 @@ impl CosineGust {
         let pi = std::f64::consts::PI;
         let top = self.rise + self.hold;
         let end = top + self.fall;
-        // A zero rise (fall) is a step: its ramp is never selected, so any divisor does.
-        let rise = if self.rise > 0.0 { self.rise } else { 1.0 };
-        let fall = if self.fall > 0.0 { self.fall } else { 1.0 };
-        let (_, cos_up) = ModelScalar::sin_cos(tau * convert::<f64, T>(pi / rise));
-        let (_, cos_down) =
-            ModelScalar::sin_cos((tau - convert::<f64, T>(top)) * convert::<f64, T>(pi / fall));
-        let up = half * (one - cos_up);
-        let down = half * (one + cos_down);
+        // "Otherwise" of the cases: past the hold and at or past the end.
+        let before = tau.simd_le(zero);
+        let after = tau.simd_ge(convert(end)) & tau.simd_gt(convert(top));
+        if (before | after).all() {
+            return zero;
+        }
+        let on_up = tau.simd_lt(convert(self.rise));
+        let on_down = tau.simd_gt(convert(top));
+        let ramp = |on: T::SimdBool, shift: f64, length: f64, sign: f64| {
+            if (on & !before & !after).any() {
+                // A zero rise (fall) is a step: its ramp is never selected.
+                let length = if length > 0.0 { length } else { 1.0 };
+                let (_, c) = ModelScalar::sin_cos((tau - convert(shift)) * convert(pi / length));
+                half * (one + convert::<f64, T>(sign) * c)
+            } else {
+                one
+            }
+        };
+        let up = ramp(on_up, 0.0, self.rise, -1.0);
+        let down = ramp(on_down, top, self.fall, 1.0);
         zero.select(
-            tau.simd_le(zero),
+            before,
             up.select(
-                tau.simd_lt(convert(self.rise)),
-                one.select(
-                    tau.simd_le(convert(top)),
-                    down.select(tau.simd_lt(convert(end)), zero),
-                ),
+                on_up,
+                one.select(tau.simd_le(convert(top)), down.select(!after, zero)),
             ),
         )
     }

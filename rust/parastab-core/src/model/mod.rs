@@ -312,7 +312,7 @@ where
                 + b1.column(2) * k.parachute.r1
                 + riser_axis * k.riser.r2
                 + b3.column(2) * (k.payload.r3 + r4);
-            (air.velocity(t, &x1), air.velocity(t, &x3))
+            air.velocities(t, &x1, &x3)
         } else {
             let wind = air.velocity(t, &x1);
             (wind, wind)

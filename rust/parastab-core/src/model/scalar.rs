@@ -26,6 +26,17 @@ where
     fn ln(self) -> Self;
     /// self^p, for self > 0.
     fn powf(self, p: f64) -> Self;
+    /// (ln a, ln b): two at once, which f64 computes in one SIMD register (the wind at the
+    /// two bodies).
+    #[inline]
+    fn ln2(a: Self, b: Self) -> (Self, Self) {
+        (a.ln(), b.ln())
+    }
+    /// (a^p, b^p), as [`ModelScalar::ln2`].
+    #[inline]
+    fn powf2(a: Self, b: Self, p: f64) -> (Self, Self) {
+        (a.powf(p), b.powf(p))
+    }
     /// For each lane, `f` of its value (the real part of a dual number), as constants of the
     /// scalar (no derivative): a table's look-up of the interval that holds the value, which
     /// differs from lane to lane.
@@ -41,13 +52,15 @@ impl ModelScalar for f64 {
     fn atan2(self, x: f64) -> f64 {
         libm::atan2(self, x)
     }
+    /// The system library's: faster than libm's here (the wind profiles' cost).
     #[inline]
     fn ln(self) -> f64 {
-        libm::log(self)
+        f64::ln(self)
     }
+    /// exp(p ln x) by the system library: cheaper than its pow, to the last bits.
     #[inline]
     fn powf(self, p: f64) -> f64 {
-        libm::pow(self, p)
+        (p * f64::ln(self)).exp()
     }
     #[inline]
     fn gather<const M: usize>(self, f: impl Fn(f64) -> [f64; M]) -> [f64; M] {
@@ -80,12 +93,12 @@ impl ModelScalar for Dual64 {
     /// d ln x = dx/x.
     #[inline]
     fn ln(self) -> Self {
-        Dual64::new(libm::log(self.re), self.eps / self.re)
+        Dual64::new(ModelScalar::ln(self.re), self.eps / self.re)
     }
     /// d x^p = p x^(p−1) dx, written p x^p/x so that p = 0 gives 0 (x > 0).
     #[inline]
     fn powf(self, p: f64) -> Self {
-        let v = libm::pow(self.re, p);
+        let v = ModelScalar::powf(self.re, p);
         Dual64::new(v, p * v / self.re * self.eps)
     }
     #[inline]
