@@ -240,7 +240,7 @@ def test_a_shear_changes_the_trim() -> None:
     guess = ps.reference_state(system)
     guess[Z] = -50.0
     t = ps.trim(system, guess, wind=shear)
-    assert t.residual_norm < 1e-10
+    assert t.residual_norm < 1e-10  # trim's default tol
     # The payload, an L lower, meets a slower wind than the parachute: the bodies lean.
     assert t.alpha1 > 1e-5
     lin = t.linearize()
@@ -332,3 +332,50 @@ def test_bad_inputs_name_the_parameter() -> None:
     for spec, message in bad:
         with pytest.raises(ps.ParameterError, match=message):
             core.with_wind([spec])
+
+
+def soundings() -> list[ps.wind.Sounding]:
+    """Two rows, three, flat stretches, a veer through calm, extrema, uneven spacing."""
+    rng = np.random.default_rng(5)
+    out = [
+        ps.wind.Sounding([0.0, 10.0], [1.0, 3.0], [0.0, 90.0]),
+        ps.wind.Sounding([0.0, 1.0, 5.0], [2.0, 2.0, 1.0], [180.0, 180.0, 180.0]),
+        ps.wind.Sounding([0.0, 2.0, 4.0, 6.0], [1.0, 0.0, 1.0, 1.0], [90.0, 0.0, 270.0, 270.0]),
+    ]
+    for n in (5, 9):
+        altitude = np.cumsum(rng.uniform(0.2, 5.0, n))
+        out.append(ps.wind.Sounding(altitude, rng.uniform(0.0, 1.0, n), rng.uniform(0, 360, n)))
+    return out
+
+
+def test_the_core_evaluates_each_part_as_the_reference_does() -> None:
+    """The core's field (its own PCHIP slopes, its gust shape) against
+    ``parastab.reference.wind`` (scipy's PchipInterpolator), at the rows, between them,
+    outside the table and on every edge of a gust's shape."""
+    parts: list[ps.wind.WindPart] = [*soundings(), *PARTS.values()]
+    parts.append(ps.wind.CosineGust(1.0, 45.0, onset=1.0, rise=0.0, hold=1.0, fall=0.0))
+    for part in parts:
+        core = CUBIC._core.with_wind(part._core_spec())
+        spans = [getattr(part, "altitude", (0.0, 60.0))]
+        lo, hi = float(spans[0][0]), float(spans[0][-1])
+        heights = [*np.linspace(lo - 2.0, hi + 2.0, 97), *(getattr(part, "altitude", ()))]
+        times = [0.0, 1.0, 2.0, 2.5, 3.0, 4.5, 5.0, 2.0 + 1e-9, 3.5]
+        for h in heights:
+            for t in times:
+                r = [0.3, -0.2, -float(h)]
+                ours = np.array(core.wind_velocity(t, r))
+                theirs = part.velocity(t, r)
+                # PCHIP in monomial (scipy) and Hermite (core) form, pow and cos by two
+                # libraries: rounding of the wind's size, ~1e-16; 1e-13 leaves room.
+                assert np.max(np.abs(ours - theirs)) <= 1e-13 * max(1.0, np.max(np.abs(theirs)))
+
+
+def test_monte_carlo_takes_a_wind() -> None:
+    wind = ps.wind.Uniform(0.1, direction=180.0)
+    kw: dict[str, Any] = {"seed": 3, "t_span": (0.0, 20.0), "progress": False}
+    dispersions = {"initial_pitch_deg": ps.dist.Uniform(1.0, 3.0)}
+    windy = ps.monte_carlo(CUBIC, 8, dispersions, wind=wind, **kw)
+    calm = ps.monte_carlo(CUBIC, 8, dispersions, **kw)
+    assert not windy.summary["max_abs_th3"].equals(calm.summary["max_abs_th3"])
+    with pytest.raises(ps.ParameterError, match="turbulence in runs is not available yet"):
+        ps.monte_carlo(CUBIC, 8, dispersions, wind=ps.wind.Dryden(), **kw)

@@ -34,8 +34,10 @@ pub struct Layout {
     pub blocks: &'static [Block],
     /// Indices of the states that are angles, in radians.
     pub angles: &'static [usize],
-    /// The motion depends on states `0..n_dynamic` only; the rest are outputs (the
-    /// position), which integrate the motion and never feed back.
+    /// The motion depends on states `0..n_dynamic` only in still air or a wind that does
+    /// not vary in space; the rest (the position) are then outputs, which integrate the
+    /// motion and do not feed back. A wind that varies in space feeds the position back
+    /// (`AirModel::varies_in_space`).
     pub n_dynamic: usize,
     /// Each body's pitch angle (its angle from the vertical for small roll), which the
     /// divergence and Euler-guard events watch: bodies 1 (parachute), 2 (riser), 3 (payload).

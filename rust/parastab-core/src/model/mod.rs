@@ -3,7 +3,8 @@
 //!
 //! Wolf's model is one composition of parts, each its own module, so that a sibling can
 //! stand in for any of them: the attitude kinematics ([`attitude`], Euler angles), the riser
-//! ([`riser`], rigid), the air ([`air`], still or a uniform wind) and the aerodynamics
+//! ([`riser`], rigid), the air ([`air`]: still, a uniform wind or a field of winds and
+//! gusts, met by each body at its own centre of pressure) and the aerodynamics
 //! ([`aerodynamics`], quasi-steady). The state layout is data ([`layout`]).
 //!
 //! Generic over the scalar: `f64` for integration, dual numbers for exact Jacobians, SIMD
