@@ -26,8 +26,9 @@ where
     fn ln(self) -> Self;
     /// self^p, for self > 0.
     fn powf(self, p: f64) -> Self;
-    /// (ln a, ln b): two at once, which f64 computes in one SIMD register (the wind at the
-    /// two bodies).
+    /// (ln a, ln b): the wind at the two bodies, a hook for a scalar that computes both
+    /// at once (each scalar here computes them one by one: `wide`'s f64x2 was slower than
+    /// the system library's two).
     #[inline]
     fn ln2(a: Self, b: Self) -> (Self, Self) {
         (a.ln(), b.ln())
