@@ -7,3 +7,4 @@ mod linear;
 mod params_contract;
 mod roots_contract;
 mod wind;
+mod wind_field;
