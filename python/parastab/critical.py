@@ -37,6 +37,7 @@ search then runs in the same batches.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal, overload
@@ -44,7 +45,7 @@ from typing import Literal, overload
 import numpy as np
 from numpy.typing import NDArray
 
-from ._errors import ParameterError, check_choice, check_int, check_positive
+from ._errors import ParameterError, SimulationError, check_choice, check_int, check_positive
 from .batch import simulate_batch
 from .model import STATE_NAMES, pitched_state
 from .system import System
@@ -209,6 +210,10 @@ def critical_disturbance(
     ParameterError
         For a bracket that is not 0 <= lo < hi, a tolerance that is not positive, an unknown
         kind, or fewer than 1 point.
+    SimulationError
+        If a run of the search fails to integrate.
+    KeyboardInterrupt
+        On Ctrl-C, within a step of the runs in progress (the batch engine stops them).
     """
     single = isinstance(system, System)
     systems: list[System] = [system] if isinstance(system, System) else list(system)
@@ -301,19 +306,24 @@ class _Search:
         ]
         if not systems:
             return [np.zeros(0, dtype=bool) for _ in which]
-        summary = simulate_batch(
-            systems,
-            self.t_span,
-            np.array(y0),
-            rtol=rtol,
-            atol=rtol * 1e-3,
-            divergence_deg=self.divergence_deg,
-            n_threads=self.n_threads,
-        )
+        with warnings.catch_warnings():
+            # An interrupted batch warns; the search stops instead (below).
+            warnings.simplefilter("ignore", RuntimeWarning)
+            summary = simulate_batch(
+                systems,
+                self.t_span,
+                np.array(y0),
+                rtol=rtol,
+                atol=rtol * 1e-3,
+                divergence_deg=self.divergence_deg,
+                n_threads=self.n_threads,
+            )
+        if summary.attrs.get("interrupted"):
+            raise KeyboardInterrupt("critical_disturbance was interrupted")
         status = summary["status"].to_numpy()
         if (status < 0).any():
             bad = int(np.flatnonzero(status < 0)[0])
-            raise ParameterError(
+            raise SimulationError(
                 f"a run of the search failed to integrate (status {status[bad]}); "
                 "try a looser rtol or a shorter t_span"
             )
