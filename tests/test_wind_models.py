@@ -313,9 +313,10 @@ def test_nondimensional_round_trip() -> None:
         assert type(nd) is type(part)
         back = scales.speed * nd.velocity(t / scales.time, r / scales.length)
         # Mean parts: a few roundings in each unit conversion (1e-12 relative to the wind's
-        # size, ~10 m/s). Turbulence: the phase Ω h is up to ~1e5 rad, whose rounding under
-        # the rescaled Ω and h is ~1e5·1e-16 rad per line, so 1e-9 m/s is ample.
-        tol = 1e-9 if part.turbulent else 1e-12 * max(1.0, np.abs(si).max())
+        # size, ~10 m/s). Turbulence: the phase Ω̂ s is up to 100 × 15 rad here (s in scale
+        # lengths, ≤ 15 over these 300 m), whose rounding under the rescaled h and L is
+        # ~1500·2e-16 rad per line, ~1e-13 σ over 128 lines; 1e-11 m/s is ample.
+        tol = 1e-11 if part.turbulent else 1e-12 * max(1.0, np.abs(si).max())
         assert_allclose(back, si, rtol=0, atol=tol, err_msg=repr(part))
         # Scales(1, 1) is the identity.
         assert part.nondimensional(W.Scales(1.0, 1.0)) == part
@@ -337,10 +338,14 @@ def test_splitmix64_known_answers() -> None:
     u = ref.uniforms(0, 1)
     assert u[0] == (0xE220A8397B1DCDAF >> 11) * 2.0**-53
     assert ref.uniforms(2**64 - 1, 10).max() < 1.0
+    # The vectorised uniforms are the definition's, bit for bit (wrapping uint64 arithmetic).
+    for seed in (0, 1, 99, 2**63, 2**64 - 1):
+        scalar = [(x >> 11) * 2.0**-53 for x in ref.splitmix64(seed, 700)]
+        assert_array_equal(ref.uniforms(seed, 700), scalar)
 
 
 def test_lines_follow_the_documented_draw_order() -> None:
-    M, lo, hi = 24, 1e-3, 1e3
+    M, lo, hi = 24, 1e-2, 1e2
     ln = ref.Lines(99, M, lo, hi)
     u = ref.uniforms(99, 4 * M)
     dlam = (math.log(hi) - math.log(lo)) / M
@@ -351,9 +356,62 @@ def test_lines_follow_the_documented_draw_order() -> None:
     assert_allclose(ln.domega, np.diff(edges), rtol=2e-15)
     assert np.all((ln.omega > edges[:-1]) & (ln.omega < edges[1:]))
     assert_array_equal(ln.phase, 2 * np.pi * u[M:].reshape(3, M))
-    # The band: 1e-3/L_max to 1e3/L_min, MIL's from 10 ft and 1000 ft.
-    assert ref.band((2.0, 2.0, 5.0), FT) == (1e-3 / 5.0, 1e3 / 2.0)
-    assert ref.band(None, FT) == (1e-3 / (1000 * FT), 1e3 / (10 * FT))
+    # The band is in units of the local scale length, the same for every part.
+    assert ref.band() == ref.BAND == (1e-2, 1e2)
+    assert W.Dryden("moderate").band == W.VonKarman(sigma=1.0, scale_length=7.0).band == ref.BAND
+    assert W.Dryden().lines == ref.LINES == 128
+
+
+@pytest.mark.parametrize("form", ["dryden", "von_karman"])
+def test_unit_amplitudes_are_normalised(form: ref.Form) -> None:
+    # Σ â²/2 = 1 exactly (to the rounding of 128 terms, 1e-14): ξ has unit variance, so σ is
+    # the specification's whatever the jitter and the band's truncation. The band [1e-2,
+    # 1e2] leaves out 1.27 % of the variance for Dryden (all components), 3.4 % (u) and
+    # 4.0 % (v, w) for von Kármán's Ω^-5/3 tail: the normalisation gives it to the band.
+    ln = ref.spectral_lines(5, ref.LINES, *ref.BAND)
+    a = ref.unit_amplitudes(form, ln)
+    assert_allclose(0.5 * np.sum(a**2, axis=-1), 1.0, rtol=1e-14)
+    left_out = (0.0127, 0.0127, 0.0127) if form == "dryden" else (0.034, 0.040, 0.040)
+    for i, missing in enumerate(left_out):
+        inside = integrate.quad(
+            lambda w, i=i: float(ref.spectrum(form, i, w, 1.0, 1.0)), *ref.BAND, limit=200
+        )[0]
+        assert 1.0 - inside == pytest.approx(missing, abs=0.001)
+
+
+def test_stretched_coordinate() -> None:
+    # Fixed scale lengths: s = h/L from h0 = 0 (exact: one division).
+    p = W.Dryden(seed=0, sigma=1.0, scale_length=(2.0, 4.0, 8.0))
+    assert_array_equal(p.stretched([0.0, 8.0]), [[0.0, 0.0, 0.0], [4.0, 2.0, 1.0]])
+    # The handbook's, h0 = 10 ft: s_w = ln(h/10 ft) in closed form; s_u = s_v the 32-point
+    # Gauss–Legendre rule, exact to rounding; against scipy's adaptive quad of 1/L_u to its
+    # own 1e-13 (its tolerance here). Linear outside [10 ft, 1000 ft] with the end values'
+    # scale lengths.
+    q = W.Dryden("moderate")
+    h = np.array([0.0, 1.0, 10 * FT, 12.0, 100.0, 1000 * FT, 500.0, 2000.0])
+    s = q.stretched(h)
+    assert_array_equal(s[:, 0], s[:, 1])
+    assert s[2, 0] == 0.0 and s[2, 2] == 0.0
+    _, length = q.parameters(h)
+    for k in range(h.size):
+        exact = integrate.quad(
+            lambda x: 1.0 / float(q.parameters([x])[1][0, 0]),
+            10 * FT,
+            h[k],
+            epsabs=1e-13,
+            epsrel=1e-13,
+            limit=200,
+            points=[1000 * FT] if h[k] > 1000 * FT else None,
+        )[0]
+        assert s[k, 0] == pytest.approx(exact, abs=1e-12), h[k]
+        hc = min(max(h[k], 10 * FT), 1000 * FT)
+        s_w = math.log(hc / (10 * FT)) + (h[k] - hc) / float(length[k, 2])
+        assert s[k, 2] == pytest.approx(s_w, abs=1e-14), h[k]
+    assert ref.S_UV_1000 == pytest.approx(1.3710887991139866, abs=1e-15)
+    assert ref.S_W_1000 == math.log(100.0)
+    # In units of length only through h/foot: a dimensionless part has the same s.
+    nd = q.nondimensional(W.Scales(4.0, 3.9))
+    assert_allclose(nd.stretched(h / 3.9), s, rtol=1e-13, atol=1e-15)
 
 
 def test_turbulence_is_reproducible_from_its_seed() -> None:
@@ -373,6 +431,22 @@ def test_turbulence_is_reproducible_from_its_seed() -> None:
     rr = r.copy()
     rr[:, :2] = np.random.default_rng(0).uniform(-500, 500, (500, 2))
     assert_array_equal(d.velocity(123.0, rr), d.velocity(0.0, r))
+
+
+def test_turbulence_is_smooth_in_altitude() -> None:
+    # The field is a smooth function of h: σ_i(h) ξ_i(s_i(h)) with ξ_i a sum of cosines in
+    # the stretched coordinate, whose top line has the wavelength 2π L/100. Central
+    # differences over δ = 1e-4 m (L/100 ≥ 0.03 m at 10 ft) agree with one-sided ones to
+    # O(δ |W''|) ≤ δ σ (100/L)² ~ 1e-4 × 3 × 1e3: no jumps (a discontinuity of the old
+    # per-altitude amplitudes would leave σ-sized gaps at nothing like this rate).
+    p = W.VonKarman("moderate", seed=9)
+    h = np.linspace(1.0, 600.0, 997)
+    delta = 1e-4
+    v = [p.velocity(0.0, at(*(h + k * delta))) for k in (-1, 0, 1)]
+    left, right = (v[1] - v[0]) / delta, (v[2] - v[1]) / delta
+    sigma, length = p.parameters(h)
+    bound = 2.0 * delta * sigma * (100.0 / length) ** 2
+    assert np.all(np.abs(left - right) <= bound)
 
 
 def test_turbulence_axes_follow_the_mean_wind() -> None:
@@ -427,35 +501,54 @@ def test_spectra_integrate_to_sigma_squared(form: type) -> None:
 
 
 @pytest.mark.parametrize("form", [W.Dryden, W.VonKarman])
-def test_mil_line_variance_matches_sigma_at_every_altitude(form: type) -> None:
-    # The synthesis's variance Σ Φ ΔΩ at each altitude against σ(h)²: the band misses
-    # ≤ 0.8 % of the variance (von Kármán's Ω^-5/3 tail past 10³/L) and the jitter moves
-    # each line's share by ≤ ±8 % of a 1/30-decade bin, ~0.5 % over the spectrum; so 2 %
-    # in σ. (Measured: ≤ 0.5 % for several seeds.)
+def test_line_variance_is_sigma_squared_at_every_altitude(form: type) -> None:
+    # σ_i(h)² Σ â²/2 with Σ â²/2 = 1: the specification's σ(h)² to rounding (1e-14).
     h = np.geomspace(0.5, 600.0, 40)
     for seed in (0, 1):
         p = form("moderate", seed=seed)
         sigma, _ = p.parameters(h)
-        assert_allclose(np.sqrt(p.line_variance(h)), sigma, rtol=0.02)
+        assert_allclose(p.line_variance(h), sigma**2, rtol=1e-14)
 
 
-# The statistics of issue 15's Targets, on a stationary field in units of L = 1:
-# - lines: M = 240 over Ω L in [1e-3, 1e3], 40 per decade, bin edges on the decades;
-# - sample: h = 0, L/40, ... over 2^18 points (6554 L), so Nyquist is 40π/L ≈ 126/L;
-# - Welch: Hann segments of 2^17 points (3277 L), 50 % overlap, resolution 0.0019/L, a
-#   third of the smallest line spacing in the test band (0.1/L × ln10/40 = 0.0058/L), so
-#   every line is resolved and its power lands within ±2 frequency bins of it;
+@pytest.mark.parametrize("form", [W.Dryden, W.VonKarman])
+def test_sigma_follows_the_handbook_with_altitude(form: type) -> None:
+    # The ensemble σ of each component at fixed altitudes, over 4000 seeds, against
+    # MIL-HDBK-1797's σ_i(h) from 1 m to 600 m (σ_u/σ_w from 1.96 at 10 ft to 1 at 1000 ft).
+    # Each W_i(h) is a sum of 128 cosines of independent uniform phases, so the estimate
+    # of σ has a relative s.d. of 1/√(2N) = 1.1 %: the target's 5 % is 4.5 s.d. (measured:
+    # ≤ 2.5 % over the 21 estimates). The same seeds each time, so the test is deterministic.
+    h = np.array([1.0, 3.048, 10.0, 40.0, 120.0, 304.8, 600.0])
+    r = at(*h)
+    samples = np.stack(
+        [form("moderate", seed=seed, direction=0.0).velocity(0.0, r) for seed in range(4000)]
+    )
+    sigma, _ = form("moderate").parameters(h)
+    measured = np.sqrt(np.mean(samples**2, axis=0))  # zero mean by construction
+    assert_allclose(measured, sigma, rtol=0.05)
+
+
+# The statistics of issue 15's Targets, on a stationary field in units of L = 1, where the
+# stretched coordinate is the altitude (s = h/L):
+# - lines: M = 128 over Ω L in [1e-2, 1e2], 32 per decade, bin edges on the decades;
+# - sample: h = 0, L/32, ... over 2^19 points (16384 L), so Nyquist is 32π/L ≈ 100.5/L,
+#   above the top line (100/L): no aliasing;
+# - Welch: one Hann segment over the whole record, resolution 2π/16384 = 0.00038/L, 1/19 of
+#   the smallest line spacing in the test band (0.1/L × ln10/32 = 0.0072/L). The field is
+#   a sum of cosines, so averaging shorter segments would only blur the lines: the
+#   estimate's error is leakage, and a long segment keeps it small;
 # - two decades, Ω L in [0.1, 10], in four half-decade bands whose edges are bin edges of
-#   the lines, 20 lines each: the band power is then the lines' own, up to the leakage of
+#   the lines, 16 lines each: the band power is then the lines' own, up to the leakage of
 #   the lines next to the band edges.
-# Errors of the estimate against the Dryden/von Kármán band integral: (i) the jitter moves
-# each line's share of its bin by ±Δλ|dlnΦ/dlnΩ|/2 <= ±5.8 % (slope <= 2, Δλ = ln10/40),
-# a uniform error of s.d. 3.3 %, 0.75 % over 20 lines; (ii) leakage across a band edge is
-# part of one line of 20, 2.5 % at worst; (iii) aliasing from above 126/L adds < 1 % to the
-# von Kármán top band (Φ ∝ Ω^-5/3, images from 240/L up) and less to Dryden's. So the
-# estimate's own scatter is a few % (measured: ≤ 2.6 % across four seeds), well below the
-# 10 % target.
-STAT_N, STAT_DH, STAT_SEG = 2**18, 1.0 / 40.0, 2**17
+# Errors of the estimate against the Dryden/von Kármán band integral: (i) the
+# normalisation Σ â²/2 = 1 lifts the whole band by 1/(1 − missing), +1.3 % (Dryden) to
+# +4.1 % (von Kármán v, w), a bias; (ii) the jitter moves each line's share of its bin by
+# ±Δλ|dlnΦ/dlnΩ|/2 <= ±7.2 % (slope <= 2, Δλ = ln10/32), a uniform error of s.d. 4.2 %,
+# 1.0 % over 16 lines; (iii) a line within the Hann main lobe (±2 bins) of a band edge, 10 %
+# of the edge lines at 0.1/L and fewer above, leaks part of its 1/16 share across it: ≤ 3 %
+# and usually far less. So the estimate is the bias plus a scatter of ~1 % (measured over
+# 12 seeds, the worst band: ≤ 2.1 % for Dryden, ≤ 4.8 % for von Kármán), within the 10 %
+# target with room.
+STAT_N, STAT_DH, STAT_SEG = 2**19, 1.0 / 32.0, 2**19
 SIGMAS = (1.0, 0.8, 0.5)
 
 
@@ -467,9 +560,10 @@ def record(request: pytest.FixtureRequest) -> tuple[Any, np.ndarray]:
 
 
 def test_turbulence_sigma_within_5_percent(record: tuple[Any, np.ndarray]) -> None:
-    # The issue's target. Over 6554 L the sample σ of a sum of cosines is its lines' σ to
-    # O(1/(Ω T)) for the few lines below 10/T (≈ 0.1 % of the variance); that differs from
-    # σ by the band's truncation and the jitter (≈ 0.5 %, above).
+    # The issue's target. The lines' variance is σ² exactly (normalised amplitudes); over
+    # 16384 L the sample σ of a sum of cosines is that to O(1/(Ω T)) for the lines below
+    # 10/T, the bottom decade's ≈ 6 % of the variance at most, each off by ≤ 0.6 %: so
+    # ~0.1 % (measured over 12 seeds: ≤ 0.15 %).
     _, v = record
     measured = v.std(axis=0)
     assert_allclose(measured, SIGMAS, rtol=0.05)
@@ -482,7 +576,7 @@ def test_turbulence_spectrum_within_10_percent(record: tuple[Any, np.ndarray]) -
     domega = omega[1] - omega[0]
     lam = np.log(part.band[0])
     dlam = (np.log(part.band[1]) - lam) / part.lines
-    edges = np.exp(lam + dlam * np.arange(80, 161, 20))  # Ω L = 0.1, 10^-0.5, 1, 10^0.5, 10
+    edges = np.exp(lam + dlam * np.arange(32, 97, 16))  # Ω L = 0.1, 10^-0.5, 1, 10^0.5, 10
     assert_allclose(edges[[0, -1]], [0.1, 10.0], rtol=1e-12)
     for i in range(3):
         for a, b in itertools.pairwise(edges):

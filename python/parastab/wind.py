@@ -547,7 +547,7 @@ class _Turbulence(WindPart):
         direction: float | None = None,
         sigma: float | Sequence[float] | None = None,
         scale_length: float | Sequence[float] | None = None,
-        lines: int = 240,
+        lines: int = _ref.LINES,
         foot: float = FOOT,
     ) -> None:
         _set(
@@ -573,8 +573,9 @@ class _Turbulence(WindPart):
 
     @property
     def band(self) -> tuple[float, float]:
-        """[Ω_min, Ω_max], the spatial frequencies (rad per length unit) of the lines."""
-        return _ref.band(self.scale_length, self.foot)
+        """[Ω̂_min, Ω̂_max] = [1e-2, 1e2], the unit-scale frequencies of the lines (rad per
+        scale length: a line Ω̂ has the wavelength 2π L_i(h)/Ω̂ at altitude h)."""
+        return _ref.band()
 
     def _args(self) -> dict[str, Any]:
         return {
@@ -617,9 +618,18 @@ class _Turbulence(WindPart):
         )
 
     def line_variance(self, altitudes: ArrayLike) -> Array:
-        """The variance the synthesis gives each component at each altitude, Σ Φ_i ΔΩ
-        over the lines → (n, 3), to compare with σ²."""
+        """The variance the synthesis gives each component at each altitude,
+        σ_i(h)² Σ_n â_i,n²/2 over the lines → (n, 3): σ² to rounding, since the unit
+        amplitudes are normalised to Σ â²/2 = 1."""
         return _ref.line_variance(self._altitudes(altitudes), **self._args())
+
+    def stretched(self, altitudes: ArrayLike) -> Array:
+        """The stretched coordinate s_i(h) = ∫ dh/L_i of each component (in scale lengths,
+        from 0 at h = 0 for a fixed scale length, at 10 ft for MIL-HDBK-1797's) → (n, 3);
+        the field is W_i(h) = σ_i(h) ξ_i(s_i(h)) with ξ_i stationary in s_i."""
+        return _ref.stretched(
+            self._altitudes(altitudes), foot=self.foot, scale_length=self.scale_length
+        )
 
     def nondimensional(self, scales: Scales) -> _Turbulence:
         return type(self)(
@@ -642,9 +652,11 @@ _TURBULENCE_DOC = """Continuous {title} turbulence (docs/theory.md §5.1.6).
     A field frozen in space that depends on altitude only (Taylor's hypothesis: the body
     drifts with the mean wind, so it moves through the air mass mostly vertically): per
     component u (along the mean wind, which blows from ``direction``; north when None), v
-    (across it, to the right looking downwind) and w (down), a sum of ``lines`` random-phase
-    cosines in altitude whose amplitudes follow the {title} spectrum at the local σ and scale
-    length. The same ``seed`` gives the same field, bit for bit.
+    (across it, to the right looking downwind) and w (down), W_i(h) = σ_i(h) ξ_i(s_i(h)):
+    ξ_i is a unit-variance sum of ``lines`` random-phase cosines whose amplitudes follow the
+    unit-scale {title} spectrum over [1e-2, 1e2] rad per scale length, and s_i(h) = ∫ dh/L_i
+    counts scale lengths, so the local σ and scale length are σ_i(h) and L_i(h). The same
+    ``seed`` gives the same field, bit for bit.
 
     Parameters
     ----------
@@ -660,8 +672,8 @@ _TURBULENCE_DOC = """Continuous {title} turbulence (docs/theory.md §5.1.6).
     sigma, scale_length : float or three floats (u, v, w), optional
         Fixed intensities (>= 0) and scale lengths (> 0) in place of MIL-HDBK-1797's; with
         both, the field is stationary.
-    lines : int, default 240
-        M, the number of spectral lines (1 to 65536).
+    lines : int, default 128
+        M, the number of spectral lines (1 to 65536), log-spaced over the band.
     foot : float, default 0.3048
         One foot in the part's length unit, for the MIL-HDBK-1797 formulas; set by
         :meth:`nondimensional`, leave it alone in SI.

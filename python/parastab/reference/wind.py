@@ -36,8 +36,12 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import PchipInterpolator
 
 __all__ = [
+    "BAND",
     "FOOT",
+    "LINES",
     "LOW_ALTITUDE_RANGE_FT",
+    "S_UV_1000",
+    "S_W_1000",
     "VON_KARMAN_A",
     "Lines",
     "band",
@@ -52,10 +56,12 @@ __all__ = [
     "spectral_lines",
     "spectrum",
     "splitmix64",
+    "stretched",
     "turbulence",
     "turbulence_axes",
     "uniform",
     "uniforms",
+    "unit_amplitudes",
 ]
 
 Array = NDArray[np.float64]
@@ -69,6 +75,10 @@ LOW_ALTITUDE_RANGE_FT = (10.0, 1000.0)
 #: The von Kármán constant a = Γ(1/3)/(√π Γ(5/6)) = 1.33898…, MIL-F-8785C's 1.339, the one
 #: that makes ∫Φ dΩ = σ² exactly.
 VON_KARMAN_A = math.gamma(1.0 / 3.0) / (math.sqrt(math.pi) * math.gamma(5.0 / 6.0))
+#: The band of the spectral lines, [Ω̂_min, Ω̂_max], in rad per scale length (§5.1.6).
+BAND = (1e-2, 1e2)
+#: The default number of lines M (32 per decade of the band).
+LINES = 128
 #: Points evaluated at once by a turbulence sum (bounds the (points × lines) temporaries).
 _CHUNK = 2048
 
@@ -94,8 +104,18 @@ def splitmix64(seed: int, count: int) -> list[int]:
 
 
 def uniforms(seed: int, count: int) -> Array:
-    """SplitMix64's outputs mapped to [0, 1) as (x >> 11)·2⁻⁵³ (exact in double precision)."""
-    return np.array([(x >> 11) * 2.0**-53 for x in splitmix64(seed, count)], dtype=np.float64)
+    """SplitMix64's outputs mapped to [0, 1) as (x >> 11)·2⁻⁵³ (exact in double precision).
+
+    The k-th state is seed + k·γ mod 2^64, so the outputs are computed all at once in
+    numpy's uint64 arithmetic, which wraps modulo 2^64 as the definition does: the same
+    bits as :func:`splitmix64`, which the tests check.
+    """
+    k = np.arange(1, count + 1, dtype=np.uint64)
+    z = np.uint64(seed) + k * np.uint64(0x9E3779B97F4A7C15)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return np.asarray((z >> np.uint64(11)).astype(np.float64) * 2.0**-53, dtype=np.float64)
 
 
 # --- shared helpers -------------------------------------------------------------------------
@@ -266,7 +286,7 @@ def spectrum(form: Form, component: int, omega: ArrayLike, sigma: ArrayLike, L: 
     Dryden (MIL-F-8785C): Φ_u = σ² (2L/π)/(1 + (LΩ)²) and, for the lateral and vertical
     components (1, 2), Φ = σ² (L/π)(1 + 3(LΩ)²)/(1 + (LΩ)²)². Von Kármán:
     Φ_u = σ² (2L/π)/(1 + (aLΩ)²)^(5/6), Φ = σ² (L/π)(1 + (8/3)(aLΩ)²)/(1 + (aLΩ)²)^(11/6),
-    a = :data:`VON_KARMAN_A`.
+    a = :data:`VON_KARMAN_A`. With σ = L = 1 this is the unit-scale spectrum Φ̂_i(Ω̂).
     """
     omega = np.asarray(omega, dtype=np.float64)
     s2 = np.asarray(sigma, dtype=np.float64) ** 2
@@ -284,27 +304,71 @@ def spectrum(form: Form, component: int, omega: ArrayLike, sigma: ArrayLike, L: 
     )
 
 
-def band(scale_length: tuple[float, float, float] | None, foot: float) -> tuple[float, float]:
-    """The spectral band [Ω_min, Ω_max] = [10⁻³/L_max, 10³/L_min] (rad per unit length).
+# The handbook's u and v scale length in the stretched coordinate: with τ = ln(h/10 ft),
+# dh/L_uv = (0.177 + 0.000823 h)^1.2 dτ = g(τ) dτ, g(τ) = (0.177 + 0.00823 e^τ)^1.2.
+_G_BASE, _G_SLOPE = 0.177, 0.000823 * LOW_ALTITUDE_RANGE_FT[0]
+#: Gauss–Legendre nodes and weights on [-1, 1] for ∫ g dτ. g is analytic except at the
+#: branch points 0.177 + 0.00823 e^τ = 0, at Im τ = ±π; over τ in [0, ln 100] (half-length
+#: 2.30) that is a Bernstein ellipse of ρ = 1.366 + √(1 + 1.366²) = 3.06, so 32 points
+#: err by ~ρ⁻⁶⁴ ≈ 1e-31: the quadrature is exact to rounding (a few ulps of s ≤ 1.37).
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
 
-    L_min and L_max are the smallest and largest scale lengths the field can use: the fixed
-    ones, or MIL-HDBK-1797's over the clamped altitudes, 10 ft and 1000 ft (L_w at 10 ft and
-    L_u = L_w at 1000 ft).
+
+def _g(tau: Array) -> Array:
+    return np.asarray((_G_BASE + _G_SLOPE * np.exp(tau)) ** 1.2, dtype=np.float64)
+
+
+def _s_uv_middle(tau: Array) -> Array:
+    """∫₀^τ g dτ' for τ in [0, ln 100] (Gauss–Legendre, 32 points, exact to rounding)."""
+    half = 0.5 * tau[..., None]
+    return np.asarray(np.sum(_GL_W * _g(half * (_GL_X + 1.0)), axis=-1) * half[..., 0])
+
+
+#: s_u = s_v at 1000 ft for MIL-HDBK-1797's scale lengths, ∫ dh/L_u from 10 ft (1.37109…).
+S_UV_1000 = float(_s_uv_middle(np.array(math.log(100.0))))
+#: s_w at 1000 ft, ln(1000 ft/10 ft).
+S_W_1000 = math.log(100.0)
+
+
+def stretched(
+    h: ArrayLike, *, foot: float, scale_length: tuple[float, float, float] | None
+) -> Array:
+    """The stretched coordinate s_i(h) = ∫_{h0}^{h} dh'/L_i(h') of each component, (…, 3),
+    in scale lengths (§5.1.6).
+
+    A fixed scale length gives s = h/L (h0 = 0). MIL-HDBK-1797's (h0 = 10 ft, h in feet,
+    L clamped with h to [10 ft, 1000 ft]): below 10 ft s = (h − 10)/L(10 ft); from 10 ft to
+    1000 ft s_w = ln(h/10) in closed form and s_u = s_v = ∫ g dτ by Gauss–Legendre (exact
+    to rounding, see ``_GL_X``); above 1000 ft s = s(1000 ft) + (h − 1000)/1000.
     """
+    h_arr = np.asarray(h, dtype=np.float64)
     if scale_length is not None:
-        lo, hi = min(scale_length), max(scale_length)
-    else:
-        lo, hi = LOW_ALTITUDE_RANGE_FT[0] * foot, LOW_ALTITUDE_RANGE_FT[1] * foot
-    return 1e-3 / hi, 1e3 / lo
+        return h_arr[..., None] / np.asarray(scale_length, dtype=np.float64)
+    lo, hi = LOW_ALTITUDE_RANGE_FT
+    h_ft = h_arr / foot
+    mid = np.clip(h_ft, lo, hi)
+    tau = np.log(mid / lo)
+    l10_uv = lo / (_G_BASE + 0.000823 * lo) ** 1.2
+    below, above = np.minimum(h_ft - lo, 0.0), np.maximum(h_ft - hi, 0.0)
+    s_uv = below / l10_uv + _s_uv_middle(tau) + above / hi
+    s_w = below / lo + tau + above / hi
+    return np.stack([s_uv, s_uv, s_w], axis=-1)
+
+
+def band() -> tuple[float, float]:
+    """The band of the lines, [Ω̂_min, Ω̂_max] = [1e-2, 1e2] (rad per scale length): two
+    decades either side of the spectra's knee at Ω̂ ≈ 1."""
+    return BAND
 
 
 class Lines:
-    """The M spectral lines of a seed: frequencies Ω_n, bin widths ΔΩ_n and phases φ_i,n.
+    """The M spectral lines of a seed: unit-scale frequencies Ω̂_n, bin widths ΔΩ̂_n and
+    phases φ_i,n.
 
     Draws 4M uniforms U_1…U_4M from SplitMix64(seed): U_1…U_M are the jitters ξ_n, then
-    M phases each for u, v and w, φ = 2π U. With λ = ln Ω_min, Δλ = (ln Ω_max − λ)/M, the
-    edges are e_k = exp(λ + k Δλ) (k = 0…M), the lines Ω_n = exp(λ + (n − 1 + ξ_n) Δλ) and
-    ΔΩ_n = e_n − e_(n−1) (n = 1…M).
+    M phases each for u, v and w, φ = 2π U. With λ = ln Ω̂_min, Δλ = (ln Ω̂_max − λ)/M, the
+    edges are e_k = exp(λ + k Δλ) (k = 0…M), the lines Ω̂_n = exp(λ + (n − 1 + ξ_n) Δλ) and
+    ΔΩ̂_n = e_n − e_(n−1) (n = 1…M).
     """
 
     __slots__ = ("domega", "omega", "phase")
@@ -322,10 +386,20 @@ class Lines:
             a.flags.writeable = False
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=256)
 def spectral_lines(seed: int, lines: int, omega_min: float, omega_max: float) -> Lines:
     """The :class:`Lines` of a seed over [omega_min, omega_max] (cached)."""
     return Lines(seed, lines, omega_min, omega_max)
+
+
+def unit_amplitudes(form: Form, ln: Lines) -> Array:
+    """â_i,n = √(2 Φ̂_i(Ω̂_n) ΔΩ̂_n / V_i), V_i = Σ_n Φ̂_i(Ω̂_n) ΔΩ̂_n, (3, M): normalised so
+    that Σ_n â_i,n²/2 = 1 exactly, the unit variance of ξ_i."""
+    out = np.empty((3, ln.omega.size))
+    for i in range(3):
+        power = spectrum(form, i, ln.omega, 1.0, 1.0) * ln.domega
+        out[i] = np.sqrt(2.0 * power / power.sum())
+    return out
 
 
 def turbulence_axes(direction: float | None) -> Array:
@@ -367,16 +441,12 @@ def line_variance(
     sigma: tuple[float, float, float] | None,
     scale_length: tuple[float, float, float] | None,
 ) -> Array:
-    """Σ_n a_i,n(h)²/2 = Σ_n Φ_i(Ω_n) ΔΩ_n, the variance the synthesis gives each component
-    at altitude h (…, 3), to compare with σ_i(h)²."""
+    """σ_i(h)² Σ_n â_i,n²/2, the variance the synthesis gives each component at altitude h
+    (…, 3), to compare with σ_i(h)² (equal to rounding: the amplitudes are normalised)."""
     h_arr = np.asarray(h, dtype=np.float64)
-    ln = spectral_lines(seed, lines, *band(scale_length, foot))
-    s, L = _parameters(h_arr, w20=w20, foot=foot, sigma=sigma, scale_length=scale_length)
-    out = np.empty((*h_arr.shape, 3))
-    for i in range(3):
-        phi = spectrum(form, i, ln.omega, s[..., i, None], L[..., i, None])
-        out[..., i] = np.sum(phi * ln.domega, axis=-1)
-    return out
+    a = unit_amplitudes(form, spectral_lines(seed, lines, *BAND))
+    s, _ = _parameters(h_arr, w20=w20, foot=foot, sigma=sigma, scale_length=scale_length)
+    return np.asarray(s**2 * (0.5 * np.sum(a**2, axis=-1)), dtype=np.float64)
 
 
 def turbulence(
@@ -393,30 +463,20 @@ def turbulence(
     direction: float | None,
 ) -> Array:
     """Frozen turbulence, a function of altitude h only (Taylor's hypothesis):
-    W_i(h) = Σ_n a_i,n(h) cos(Ω_n h + φ_i,n), a_i,n = √(2 Φ_i(Ω_n; σ_i(h), L_i(h)) ΔΩ_n),
-    for i = u, v, w along :func:`turbulence_axes`, summed over n = 1…M in order."""
+    W_i(h) = σ_i(h) Σ_n â_i,n cos(Ω̂_n s_i(h) + φ_i,n), for i = u, v, w along
+    :func:`turbulence_axes`, with s_i the :func:`stretched` coordinate and â the
+    :func:`unit_amplitudes`, summed over n = 1…M in order."""
     _, h, shape = _points(t, r)
-    ln = spectral_lines(seed, lines, *band(scale_length, foot))
+    ln = spectral_lines(seed, lines, *BAND)
+    amp = unit_amplitudes(form, ln)
     flat = np.ascontiguousarray(h).reshape(-1)
     local = np.empty((flat.size, 3))
-    fixed: list[Array] | None = None
-    if sigma is not None and scale_length is not None:
-        fixed = [
-            np.sqrt(2.0 * spectrum(form, i, ln.omega, sigma[i], scale_length[i]) * ln.domega)
-            for i in range(3)
-        ]
     for start in range(0, flat.size, _CHUNK):
         hc = flat[start : start + _CHUNK]
-        arg = hc[:, None] * ln.omega
-        if fixed is None:
-            s, L = _parameters(hc, w20=w20, foot=foot, sigma=sigma, scale_length=scale_length)
+        s = stretched(hc, foot=foot, scale_length=scale_length)
+        sig, _ = _parameters(hc, w20=w20, foot=foot, sigma=sigma, scale_length=scale_length)
         for i in range(3):
-            if fixed is not None:
-                a = fixed[i]
-            else:
-                a = np.sqrt(
-                    2.0 * spectrum(form, i, ln.omega, s[:, i, None], L[:, i, None]) * ln.domega
-                )
-            local[start : start + _CHUNK, i] = np.sum(a * np.cos(arg + ln.phase[i]), axis=-1)
+            arg = s[:, i, None] * ln.omega + ln.phase[i]
+            local[start : start + _CHUNK, i] = sig[:, i] * np.sum(amp[i] * np.cos(arg), axis=-1)
     axes = turbulence_axes(direction)
     return (local @ axes).reshape((*shape, 3))
