@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the core, from the smallest piece to a batch of trajectories:
 //! the right-hand side and its floor, one DOPRI5 step, a whole trajectory, the degree-7
-//! roots, λp (G's, polynomial, roots), and a batch of trajectories.
+//! roots, λp (G's, polynomial, roots), a batch of trajectories, and the turbulence table
+//! (its build for a run and one evaluation).
 //!
 //! Run with `cargo bench -p parastab-core` (one group: `cargo bench -p parastab-core -- roots`).
 //! The floor and the samples are behind the crate's `bench` and `testing` features, which
@@ -21,6 +22,7 @@ use parastab_core::floor::{
 };
 use parastab_core::integrate::{solve, Options, Output};
 use parastab_core::linear::{characteristic_polynomial, lambda_p_batch, Polynomial, SweepPoint};
+use parastab_core::model::turbulence::{TurbulenceField, TurbulenceForm, TurbulenceSpec, FOOT};
 use parastab_core::model::{pitched_state, Model, State};
 use parastab_core::roots::{lambda_p_of_polynomial, roots7};
 use parastab_core::samples::{fig9, paper_ratios};
@@ -310,6 +312,58 @@ fn bench_batch(c: &mut Criterion) {
     group.finish();
 }
 
+/// The turbulence table of a typical physical case: moderate MIL-HDBK-1797 turbulence
+/// (W20 = 50 ft/s) in SI, for a 1000 m release of a 3.9 m system (the range the bodies can
+/// reach, with a few metres' margin: −1 m to 1005 m). `build_*`: the whole table for one
+/// run, a new seed each time as in a Monte Carlo; `eval_*`: one body's velocity, per
+/// altitude, along a descent (1 m apart, the way a run meets them) and in a scattered order.
+fn bench_turbulence(c: &mut Criterion) {
+    let spec = |form, seed| TurbulenceSpec {
+        direction: Some(270.0),
+        ..TurbulenceSpec::handbook(form, seed, 50.0 * FOOT, FOOT, (-1.0, 1005.0))
+    };
+    let mut group = c.benchmark_group("turbulence");
+    for (name, form) in [
+        ("build_dryden_1000m", TurbulenceForm::Dryden),
+        ("build_von_karman_1000m", TurbulenceForm::VonKarman),
+    ] {
+        let mut seed = 0u64;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                seed += 1;
+                TurbulenceField::new(black_box(&spec(form, seed))).expect("valid")
+            })
+        });
+    }
+    let field = TurbulenceField::new(&spec(TurbulenceForm::Dryden, 1)).expect("valid");
+    let descent: Vec<f64> = (0..1000).map(|i| 1000.0 - f64::from(i)).collect();
+    let scattered: Vec<f64> = (0..1000)
+        .map(|i| 1000.0 * (0.5 + f64::from(i) * 0.618_033_988_749_895).fract())
+        .collect();
+    group.throughput(Throughput::Elements(descent.len() as u64));
+    for (name, hs) in [("eval_descent", &descent), ("eval_scattered", &scattered)] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                for &h in hs {
+                    black_box(field.velocity(black_box(h)));
+                }
+            })
+        });
+    }
+    group.bench_function("eval_descent_with_slope", |b| {
+        b.iter(|| {
+            for &h in &descent {
+                black_box(field.velocity_and_slope(black_box(h)));
+            }
+        })
+    });
+    group.throughput(Throughput::Elements(1));
+    group.bench_function("direct_sum", |b| {
+        b.iter(|| black_box(field.direct(black_box(123.4))))
+    });
+    group.finish();
+}
+
 criterion_group!(
     benches,
     bench_rhs,
@@ -318,6 +372,7 @@ criterion_group!(
     bench_trajectory,
     bench_roots,
     bench_lambda_p,
-    bench_batch
+    bench_batch,
+    bench_turbulence
 );
 criterion_main!(benches);

@@ -22,6 +22,7 @@ mod constants;
 pub mod layout;
 pub mod riser;
 mod scalar;
+pub mod turbulence;
 
 #[cfg(test)]
 use aerodynamics::aero_force;
