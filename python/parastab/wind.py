@@ -97,6 +97,8 @@ else:
 
 #: One foot in metres (exact).
 FOOT = 0.3048
+#: Spectral lines per turbulence component by default (docs/theory.md §5.1.6).
+LINES = 128
 #: MIL-HDBK-1797's wind speed at 20 ft for each turbulence intensity, in ft/s.
 INTENSITIES = {"light": 25.0, "moderate": 50.0, "severe": 75.0}
 
@@ -667,7 +669,7 @@ class _Turbulence(WindPart):
         direction: float | None = None,
         sigma: float | Sequence[float] | None = None,
         scale_length: float | Sequence[float] | None = None,
-        lines: int = _ref.LINES,
+        lines: int = LINES,
         foot: float = FOOT,
     ) -> None:
         _set(
