@@ -78,6 +78,13 @@ def _axes(ax: Axes | None) -> Axes:
     return current
 
 
+def _run_axes(result: object, ax: Axes | None) -> Axes:
+    """The axes to draw a nonlinear run on, once ``result`` is checked to be one."""
+    if not isinstance(result, SimulationResult):
+        raise ParameterError(f"result must be a SimulationResult, got {type(result).__name__}")
+    return _axes(ax)
+
+
 def _angle_label(name: str) -> str:
     for prefix, greek in _GREEK.items():
         if name.startswith(prefix) and name[len(prefix) :] in _BODY:
@@ -181,9 +188,7 @@ def trajectory(
     -------
     matplotlib Axes
     """
-    if not isinstance(result, SimulationResult):
-        raise ParameterError(f"result must be a SimulationResult, got {type(result).__name__}")
-    ax = _axes(ax)
+    ax = _run_axes(result, ax)
     x, z = result.y[STATE_NAMES.index("x")], result.y[STATE_NAMES.index("z")]
     ax.plot(x, z, label=label, **line_kwargs)
     if not ax.yaxis_inverted():
@@ -488,9 +493,7 @@ def ground_track(
     -------
     matplotlib Axes
     """
-    if not isinstance(result, SimulationResult):
-        raise ParameterError(f"result must be a SimulationResult, got {type(result).__name__}")
-    ax = _axes(ax)
+    ax = _run_axes(result, ax)
     north, east = result.y[STATE_NAMES.index("x")], result.y[STATE_NAMES.index("y")]
     (line,) = ax.plot(east, north, label=label, **line_kwargs)
     ax.plot(east[:1], north[:1], "o", color=line.get_color())
