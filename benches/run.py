@@ -36,6 +36,7 @@ import contextlib
 import importlib.metadata
 import itertools
 import json
+import math
 import os
 import platform
 import statistics
@@ -574,6 +575,50 @@ def case_wind(report: Report, sizes: Sizes) -> None:
         )
 
 
+def case_critical(report: Report, sizes: Sizes) -> None:
+    """The critical pitch of the Eq. 36 sample (issue 18's target: to 1e-3° over t* 0–800
+    in at most 0.5 s on 2 cores) against the reference's plain bisection on solve_ivp runs,
+    after checking that their intervals overlap. The reference's bisection is slow, so it
+    searches a shorter span from the bracket ps found, and to 1e-2°; both sides are timed
+    on that same problem for the ratio, and the full search is timed on its own."""
+    from parastab.reference import critical as ref_critical
+
+    print("\n== critical disturbance: the Eq. 36 sample's critical pitch")
+    system = ps.paper_sample(aero="cubic")
+    full_t, full = clock(lambda: ps.critical_disturbance(system))
+    span, tol = (0.0, 100.0), 1e-2
+    ours = ps.critical_disturbance(system, t_span=span, tol=tol, tighten=False)
+    bracket = (math.floor(ours.value * 2) / 2, math.floor(ours.value * 2) / 2 + 0.5)
+    theirs = ref_critical.critical_disturbance(
+        system, bracket=bracket, t_span=span, tol=tol, rtol=1e-6
+    )
+    if not (ours.interval[0] <= theirs[1] and theirs[0] <= ours.interval[1]):
+        raise DisagreementError(f"critical pitch: {ours.interval} against {theirs}")
+    times = paired(
+        {
+            "ours": lambda: ps.critical_disturbance(system, t_span=span, tol=tol, tighten=False),
+            "reference": lambda: ref_critical.critical_disturbance(
+                system, bracket=bracket, t_span=span, tol=tol, rtol=1e-6
+            ),
+        },
+        1 if sizes.repeat <= 3 else 3,
+    )
+    report.extra["critical_pitch_deg"] = {"value": full.value, "interval": full.interval}
+    report.add(
+        ratio_row(
+            "critical pitch, t* 0-100, 1e-2 deg",
+            "ps.critical_disturbance",
+            times["ours"],
+            "reference bisection (solve_ivp)",
+            times["reference"],
+            note=(
+                f"the full search, t* 0-800 to 1e-3 deg with rtol tightened: "
+                f"{full_t:.2f} s (target <= 0.5 s), {full.value:.4f} deg"
+            ),
+        )
+    )
+
+
 def case_monte_carlo(
     report: Report, sizes: Sizes, numba: ModuleType | None, jaxm: ModuleType | None
 ) -> None:
@@ -946,14 +991,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--only",
         nargs="+",
-        choices=("rhs", "trajectory", "wind", "monte_carlo", "lambda_p", "roots"),
+        choices=("rhs", "trajectory", "wind", "critical", "monte_carlo", "lambda_p", "roots"),
         help="run these cases only",
     )
     args = parser.parse_args(argv)
     sizes = QUICK if args.quick else FULL
     if args.repeat:
         sizes = Sizes(**{**asdict(sizes), "repeat": args.repeat})
-    chosen = set(args.only or ("rhs", "trajectory", "wind", "monte_carlo", "lambda_p", "roots"))
+    chosen = set(
+        args.only or ("rhs", "trajectory", "wind", "critical", "monte_carlo", "lambda_p", "roots")
+    )
     started = time.perf_counter()
     report = Report(quick=args.quick, sizes=sizes, machine=machine())
     m = report.machine
@@ -976,6 +1023,7 @@ def main(argv: list[str] | None = None) -> int:
             ("rhs", lambda: case_rhs(report, sizes, numba, jaxm)),
             ("trajectory", lambda: case_trajectory(report, sizes, numba)),
             ("wind", lambda: case_wind(report, sizes)),
+            ("critical", lambda: case_critical(report, sizes)),
             ("monte_carlo", lambda: case_monte_carlo(report, sizes, numba, jaxm)),
             ("lambda_p", lambda: case_lambda_p(report, sizes)),
             ("roots", lambda: case_roots(report, sizes)),
