@@ -50,11 +50,15 @@ def core_system(module: ModuleType, system: ps.System) -> Any:
 
 
 def paired(fns: dict[str, Callable[[], Any]], repeat: int) -> dict[str, list[float]]:
+    """Interleaved runs, the order reversed every other round: the second run of a round
+    finds the memory the first freed (about 4% of a trajectory here), so a fixed order
+    would favour one side."""
     times: dict[str, list[float]] = {k: [] for k in fns}
-    for _ in range(repeat):
-        for name, f in fns.items():
+    names = list(fns)
+    for round_ in range(repeat):
+        for name in names if round_ % 2 == 0 else names[::-1]:
             start = time.perf_counter()
-            f()
+            fns[name]()
             times[name].append(time.perf_counter() - start)
     return times
 

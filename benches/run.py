@@ -207,11 +207,14 @@ def clock(f: Callable[[], Any]) -> tuple[float, Any]:
 
 
 def paired(fns: dict[str, Callable[[], Any]], repeat: int) -> dict[str, list[float]]:
-    """Interleaved runs: round k times every function once, so ratios pair like with like."""
+    """Interleaved runs: round k times every function once, so ratios pair like with like,
+    in an order reversed every other round (the second run of a round finds the memory the
+    first freed, so a fixed order would favour one side)."""
     times: dict[str, list[float]] = {name: [] for name in fns}
-    for _ in range(repeat):
-        for name, f in fns.items():
-            times[name].append(clock(f)[0])
+    names = list(fns)
+    for round_ in range(repeat):
+        for name in names if round_ % 2 == 0 else names[::-1]:
+            times[name].append(clock(fns[name])[0])
     return times
 
 
