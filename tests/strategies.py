@@ -81,3 +81,27 @@ def states(draw: Any) -> np.ndarray:
     elif kind == "tumbling":
         y[[2, 5]] *= -1.0
     return y
+
+
+#: A physical system's inputs (SI), for the entry point and the unit conversions: C0 follows
+#: from its equilibrium, and its length unit is L = L1 + L2 + L3 = 3.9 m.
+PHYSICAL: dict[str, float] = {
+    "m1": 2.0,
+    "m3": 40.0,
+    "I1": 0.1,
+    "I3": 1.2,
+    "ma": 1.5,
+    "Ia": 0.05,
+    "D1": 1.2,
+    "D3": 0.4,
+    "L1": 0.6,
+    "L2": 3.0,
+    "L3": 0.3,
+    "L4": 0.1,
+    "rho": 1.225,
+    "g": 9.80665,
+    "CNa1": 0.8,
+    "CT1": 0.9,
+    "CNa3": 1.0,
+    "CT3": 0.5,
+}

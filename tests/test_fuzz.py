@@ -44,7 +44,7 @@ import parastab as ps
 from parastab import reference as ref
 from parastab.reference import linear as ref_linear
 
-from .strategies import aero_models, states, systems
+from .strategies import PHYSICAL, aero_models, states, systems
 
 FUZZ_EXAMPLES = int(os.environ.get("PARASTAB_FUZZ_EXAMPLES", "25"))
 FUZZ = settings(
@@ -245,26 +245,6 @@ RATIOS = dict(SAMPLE.inputs)
 RATIOS.pop("aero_parachute")
 RATIOS.pop("aero_payload")
 RATIOS.update(SAMPLE.symbols)
-PHYSICAL = {
-    "m1": 2.0,
-    "m3": 40.0,
-    "I1": 0.1,
-    "I3": 1.2,
-    "ma": 1.5,
-    "Ia": 0.05,
-    "D1": 1.2,
-    "D3": 0.4,
-    "L1": 0.6,
-    "L2": 3.0,
-    "L3": 0.3,
-    "L4": 0.1,
-    "rho": 1.225,
-    "g": 9.80665,
-    "CNa1": 0.8,
-    "CT1": 0.9,
-    "CNa3": 1.0,
-    "CT3": 0.5,
-}
 DIMENSIONLESS = {k: v for k, v in SAMPLE.dimensionless.items() if k not in ("r3g", "CT0")} | {
     "CNa1": 0.1,
     "CT1": SAMPLE.symbols["CT1"],

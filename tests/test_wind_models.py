@@ -18,29 +18,10 @@ from scipy.interpolate import PchipInterpolator
 import parastab as ps
 from parastab.reference import wind as ref
 
+from .strategies import PHYSICAL
+
 W = ps.wind
 FT = 0.3048
-
-# A physical system (SI) for the unit conversions: C0 from its equilibrium, L = 3.9 m.
-PHYSICAL: dict[str, Any] = {
-    "m1": 2.0,
-    "m3": 40.0,
-    "I1": 0.1,
-    "I3": 1.2,
-    "ma": 1.5,
-    "Ia": 0.05,
-    "D1": 1.2,
-    "D3": 0.4,
-    "L1": 0.6,
-    "L2": 3.0,
-    "L3": 0.3,
-    "L4": 0.1,
-    "rho": 1.225,
-    "CNa1": 0.8,
-    "CT1": 0.9,
-    "CNa3": 1.0,
-    "CT3": 0.5,
-}
 
 
 def at(*altitudes: float) -> np.ndarray:
