@@ -423,6 +423,19 @@ enum WindPart {
     CosineGust(CosineGust),
 }
 
+/// A profile's argument h/scale where h is above `floor` (1 elsewhere, so its power or
+/// logarithm stays finite), and that mask: the one place both profiles and both forms
+/// (one altitude, two at once) take it from.
+#[inline(always)]
+fn above<T>(h: T, floor: T, scale: f64) -> (T, T::SimdBool)
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
+    let mask = h.simd_gt(floor);
+    ((h / convert::<f64, T>(scale)).select(mask, T::one()), mask)
+}
+
 impl WindPart {
     /// The part's velocity at time `t` and two altitudes: the profiles' powers and
     /// logarithms two at once ([`ModelScalar::powf2`]), the same values as one by one.
@@ -443,12 +456,7 @@ impl WindPart {
                 exponent,
                 along,
             } => {
-                let (a1, a3) = (h1.simd_gt(zero), h3.simd_gt(zero));
-                let href: T = convert(*h_ref);
-                let (x1, x3) = (
-                    (h1 / href).select(a1, T::one()),
-                    (h3 / href).select(a3, T::one()),
-                );
+                let ((x1, a1), (x3, a3)) = (above(h1, zero, *h_ref), above(h3, zero, *h_ref));
                 let (p1, p3) = T::powf2(x1, x3, *exponent);
                 let s: T = convert(*speed_ref);
                 (
@@ -463,11 +471,7 @@ impl WindPart {
                 along,
             } => {
                 let z0: T = convert(*roughness);
-                let (a1, a3) = (h1.simd_gt(z0), h3.simd_gt(z0));
-                let (x1, x3) = (
-                    (h1 / z0).select(a1, T::one()),
-                    (h3 / z0).select(a3, T::one()),
-                );
+                let ((x1, a1), (x3, a3)) = (above(h1, z0, *roughness), above(h3, z0, *roughness));
                 let (l1, l3) = T::ln2(x1, x3);
                 let (w, d): (T, T) = (convert(*w20), convert(*log_height));
                 (
@@ -504,9 +508,8 @@ impl WindPart {
                 exponent,
                 along,
             } => {
-                let above = h.simd_gt(zero);
-                let ratio = (h / convert(*h_ref)).select(above, T::one());
-                let u = (convert::<f64, T>(*speed_ref) * ratio.powf(*exponent)).select(above, zero);
+                let (ratio, a) = above(h, zero, *h_ref);
+                let u = (convert::<f64, T>(*speed_ref) * ratio.powf(*exponent)).select(a, zero);
                 horizontal(u, *along)
             }
             Self::Logarithmic {
@@ -515,11 +518,9 @@ impl WindPart {
                 log_height,
                 along,
             } => {
-                let z0: T = convert(*roughness);
-                let above = h.simd_gt(z0);
-                let ratio = (h / z0).select(above, T::one());
-                let u = (convert::<f64, T>(*w20) * ratio.ln() / convert(*log_height))
-                    .select(above, zero);
+                let (ratio, a) = above(h, convert(*roughness), *roughness);
+                let u =
+                    (convert::<f64, T>(*w20) * ratio.ln() / convert(*log_height)).select(a, zero);
                 horizontal(u, *along)
             }
             Self::Sounding(s) => s.velocity(h),
