@@ -10,6 +10,8 @@ import pytest
 
 import parastab as ps
 
+from .test_wind_runs import in_wind
+
 FIG9 = ps.paper_sample("cubic")
 TH = [ps.STATE_NAMES.index(n) for n in ("th1", "th2", "th3")]
 
@@ -172,3 +174,76 @@ def test_trajectories_peak_near_one_copy() -> None:
         [sys.executable, "-c", PEAK_SCRIPT], capture_output=True, text=True, check=True
     )
     assert float(done.stdout) < 1.3
+
+
+def _released(system: ps.System, pitch_deg: float, altitude: float) -> np.ndarray:
+    """The pitched state moved up so that z = −altitude at the parachute CG."""
+    y = ps.pitched_state(system, pitch_deg)
+    y[ps.STATE_NAMES.index("z")] -= altitude
+    return y
+
+
+@pytest.mark.parametrize("simd", [True, False])
+def test_ground_lands_where_the_simulate_ground_event_does(simd: bool) -> None:
+    y0 = ps.pitched_state(FIG9, 5.0)
+    df = ps.simulate_batch(
+        FIG9,
+        (0.0, 200.0),
+        _released(FIG9, 5.0, 60.0),
+        rtol=1e-10,
+        atol=1e-12,
+        ground=True,
+        simd=simd,
+    )
+    one = ps.simulate(
+        FIG9, (0.0, 200.0), y0, rtol=1e-10, atol=1e-12, events=[ps.events.ground(60.0)]
+    )
+    row = df.iloc[0]
+    # Still air is the same at every height: landing from 60 L up is simulate's ground
+    # event 60 L below z = 0. Same steps, so the event times agree to its location (1e-9).
+    assert row.landed and row.status == 0 and not row.diverged
+    assert row.t_landing == pytest.approx(one.t_events[0][0], abs=1e-9)
+    assert row.final_altitude == pytest.approx(0.0, abs=1e-9)
+    names = ps.STATE_NAMES
+    # The rates and angles at the landing are the reference run's at its end.
+    for name in ("q1", "q3", "th3"):
+        assert row[f"final_{name}"] == pytest.approx(one.y[names.index(name), -1], abs=1e-8)
+    assert row.final_tilt3 == pytest.approx(abs(one.y[names.index("th3"), -1]), abs=1e-8)
+
+
+def test_a_run_that_does_not_reach_the_ground_has_not_landed() -> None:
+    df = ps.simulate_batch(FIG9, (0.0, 30.0), _released(FIG9, 5.0, 60.0), ground=True)
+    assert not df.landed[0] and math.isnan(df.t_landing[0]) and df.status[0] == 0
+    assert df.final_altitude[0] == pytest.approx(60.0 - 30.0 - 1.0, abs=0.5)
+
+
+def test_uniform_wind_drift_is_wind_times_flight_time() -> None:
+    wind = ps.wind.Uniform(0.05, direction=90.0)  # from the east: blows towards the west
+    y0 = _released(FIG9, 3.0, 40.0)
+    calm, windy = (
+        ps.simulate_batch(
+            FIG9,
+            (0.0, 200.0),
+            y0 if w is None else in_wind(y0, w),
+            ground=True,
+            wind=w,
+            rtol=1e-10,
+            atol=1e-12,
+        ).iloc[0]
+        for w in (None, wind)
+    )
+    # Galilean invariance: the same flight, carried by W·t.
+    assert windy.t_landing == pytest.approx(calm.t_landing, rel=1e-9)
+    assert windy.final_east == pytest.approx(calm.final_east - 0.05 * calm.t_landing, abs=1e-8)
+    assert windy.final_north == pytest.approx(calm.final_north, abs=1e-8)
+    assert windy.drift > calm.drift + 0.05 * calm.t_landing - 1e-8
+
+
+def test_ground_refuses_a_start_on_the_ground() -> None:
+    with pytest.raises(ps.ParameterError, match="starting altitude of run 1"):
+        ps.simulate_batch(
+            FIG9,
+            (0.0, 10.0),
+            [_released(FIG9, 0.0, 10.0), ps.pitched_state(FIG9, 0.0)],
+            ground=True,
+        )

@@ -160,6 +160,7 @@ def simulate_batch(
     n_threads: int | None,
     simd: bool = True,
     t_eval: NDArray[np.float64] | None = None,
+    ground: bool = False,
 ) -> dict[str, Any]: ...
 def polynomial_roots(
     coefficients: NDArray[np.float64], n_threads: int | None

@@ -39,3 +39,11 @@ POSITION: Final[tuple[int, ...]] = tuple(
 def index(name: str) -> int:
     """The index of the state called ``name``."""
     return NAMES.index(name)
+
+#: Names of the body-rate states (p, q of the parachute, the riser and the payload), in
+#: the order the core's batch summaries report them.
+RATE_NAMES: Final[tuple[str, ...]] = tuple(
+    NAMES[i]
+    for block in ("rates1", "rates2", "rates3")
+    for i in range(BLOCKS[block][0], BLOCKS[block][0] + BLOCKS[block][1])
+)

@@ -87,6 +87,7 @@ def simulate_batch(
     simd: bool = ...,
     t_eval: None = ...,
     wind: WindPart | Sequence[WindPart | None] | None = ...,
+    ground: bool = ...,
 ) -> pd.DataFrame: ...
 
 
@@ -105,6 +106,7 @@ def simulate_batch(
     simd: bool = ...,
     t_eval: ArrayLike,
     wind: WindPart | Sequence[WindPart | None] | None = ...,
+    ground: bool = ...,
 ) -> BatchResult: ...
 
 
@@ -123,6 +125,7 @@ def simulate_batch(
     simd: bool = ...,
     t_eval: ArrayLike | None = ...,
     wind: WindPart | Sequence[WindPart | None] | None = ...,
+    ground: bool = ...,
 ) -> pd.DataFrame | BatchResult: ...
 
 
@@ -140,6 +143,7 @@ def simulate_batch(
     simd: bool = True,
     t_eval: ArrayLike | None = None,
     wind: WindPart | Sequence[WindPart | None] | None = None,
+    ground: bool = False,
 ) -> pd.DataFrame | BatchResult:
     """Integrate many runs in parallel and keep one summary row per run.
 
@@ -174,6 +178,11 @@ def simulate_batch(
         :func:`parastab.simulate` takes it: SI parts for a ``System.from_physical``,
         dimensionless ones otherwise, each converted for its run's system. In SIMD lanes
         each run keeps its own wind; a run's result does not depend on its companions'.
+    ground : bool, default False
+        Stop each run where its payload CG reaches the ground, the altitude h = −z = 0 at
+        which the wind profiles have their ground: the run has then landed (``landed``,
+        status 0). Start a run released at altitude h0 at z = −h0 (units of L); a run whose
+        payload CG does not start above the ground is a ParameterError.
 
     Returns
     -------
@@ -182,7 +191,13 @@ def simulate_batch(
         1 stopped by divergence or the guard, −1 failed, −2 interrupted), ``diverged``,
         ``t_divergence`` (NaN if not), ``max_abs_th1`` and ``max_abs_th3`` (radians, over
         the accepted steps), ``final_th1..3``, ``t_final``, ``min_riser_force``,
-        ``slack`` (the riser force went negative) and ``nfev``.
+        ``slack`` (the riser force went negative), ``landed`` (reached the ground),
+        ``t_landing`` (its time, NaN if not), the payload CG at the end ``final_north``,
+        ``final_east``, ``final_altitude`` (units of L; its landing point when landed),
+        ``drift`` (its horizontal distance from where it started), ``final_tilt3`` (the
+        payload's angle from the vertical at the end, radians), the body rates at the end
+        ``final_p1``, ``final_q1``, ``final_p2``, ``final_q2``, ``final_p3``, ``final_q3``,
+        and ``nfev``.
         With ``t_eval``, a :class:`BatchResult` of that DataFrame, the times and the states.
 
     Notes
@@ -254,8 +269,11 @@ def simulate_batch(
         _threads(n_threads),
         bool(simd),
         times,
+        check_bool("ground", ground),
     )
     final = out.pop("final_theta")
+    payload = out.pop("final_payload")
+    rates = out.pop("final_rates")
     states = out.pop("y", None)
     frame: pd.DataFrame = pd.DataFrame(
         {
@@ -270,6 +288,14 @@ def simulate_batch(
             "t_final": out["t_final"],
             "min_riser_force": out["min_riser_force"],
             "slack": out["slack"],
+            "landed": out["landed"],
+            "t_landing": np.where(out["landed"], out["t_final"], np.nan),
+            "final_north": payload[:, 0],
+            "final_east": payload[:, 1],
+            "final_altitude": -payload[:, 2],
+            "drift": out["drift"],
+            "final_tilt3": out["final_tilt3"],
+            **{f"final_{name}": rates[:, k] for k, name in enumerate(layout.RATE_NAMES)},
             "nfev": out["nfev"],
         }
     )

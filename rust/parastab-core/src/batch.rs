@@ -14,9 +14,9 @@ use crate::integrate::{
 };
 use crate::interrupt::Interrupt;
 use crate::linear::{run_on_pool, thread_count, LinearError};
-use crate::model::{Model, State, EULER, N_STATES};
+use crate::model::{Model, State, EULER, LAYOUT, N_STATES};
 use crate::params::System;
-use crate::simulate::{Trajectory, DEFAULT_EULER_GUARD};
+use crate::simulate::{payload_position, Trajectory, DEFAULT_EULER_GUARD};
 
 /// Runs per parallel task: one, since a run costs milliseconds and runs differ widely.
 const RUNS_PER_TASK: usize = 1;
@@ -35,7 +35,7 @@ pub const INTERRUPTED: i32 = -2;
 /// How a run of a batch ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RunStatus {
-    /// It reached the end of the span.
+    /// It reached the end of the span, or the ground ([`BatchOptions::ground`]).
     Completed,
     /// Divergence or the Euler guard stopped it.
     Stopped,
@@ -78,6 +78,16 @@ pub struct RunSummary {
     pub min_riser_force: f64,
     /// Whether the riser force went negative (a real riser would go slack).
     pub slack: bool,
+    /// Whether the payload CG reached the ground ([`BatchOptions::ground`]).
+    pub landed: bool,
+    /// The payload CG at the end of the run (north, east, down), units of L.
+    pub final_payload: [f64; 3],
+    /// The payload CG's horizontal distance from where it started, units of L.
+    pub drift: f64,
+    /// The payload's angle from the vertical at the end, acos(cos θ3 cos φ3), radians.
+    pub final_tilt3: f64,
+    /// The body rates p1, q1, p2, q2, p3, q3 at the end of the run.
+    pub final_rates: [f64; 6],
     /// Right-hand-side evaluations.
     pub nfev: usize,
 }
@@ -96,6 +106,11 @@ impl RunSummary {
             t_final: f64::NAN,
             min_riser_force: f64::NAN,
             slack: false,
+            landed: false,
+            final_payload: [f64::NAN; 3],
+            drift: f64::NAN,
+            final_tilt3: f64::NAN,
+            final_rates: [f64::NAN; 6],
             nfev,
         }
     }
@@ -119,6 +134,10 @@ pub struct BatchOptions {
     /// Integrate four runs at a time in SIMD lanes ([`crate::ensemble`]); otherwise one
     /// at a time with the scalar integrator.
     pub simd: bool,
+    /// Stop a run where its payload CG reaches the ground, the altitude h = −z = 0 of
+    /// the wind profiles (a run starts at z = −h0 for a release at h0): it has then
+    /// landed, and completed.
+    pub ground: bool,
     /// Once set, runs in progress stop and no new run starts; they report [`RunStatus::Interrupted`].
     pub interrupt: Interrupt,
 }
@@ -196,6 +215,7 @@ impl Default for BatchOptions {
             divergence: 60f64.to_radians(),
             euler_guard: DEFAULT_EULER_GUARD,
             simd: true,
+            ground: false,
             interrupt: Interrupt::default(),
         }
     }
@@ -225,15 +245,16 @@ impl<'a> BatchModel<'a, f64> for Trajectory<'a> {
 pub type Sampled = (RunSummary, Vec<State<f64>>);
 
 /// What a run's summary collects as it goes.
-struct Tally {
+struct Tally<'a> {
     index: usize,
+    system: &'a System,
     max_theta1: f64,
     max_theta3: f64,
     min_force: f64,
     last: (f64, State<f64>),
 }
 
-impl Tally {
+impl Tally<'_> {
     fn observe(&mut self, t: f64, y: &State<f64>, force: f64) {
         self.max_theta1 = self.max_theta1.max(y[TH1].abs());
         self.max_theta3 = self.max_theta3.max(y[TH3].abs());
@@ -241,27 +262,34 @@ impl Tally {
         self.last = (t, *y);
     }
 
-    /// The summary of the run's `result`; `sampled` says whether its outputs are the
-    /// states at output times (else only the final state, not kept).
+    /// The summary of the run from `y0`, from its `result`; `sampled` says whether its
+    /// outputs are the states at output times (else only the final state, not kept).
     fn summary(
         self,
+        y0: &State<f64>,
         result: Result<Solution<N_STATES>, IntegrateError>,
         stats: Stats,
         sampled: bool,
     ) -> Sampled {
         let nfev = stats.nfev;
-        let (status, t_divergence) = match &result {
+        let (status, t_divergence, landed) = match &result {
             Err(IntegrateError::Interrupted { .. }) => {
                 return (RunSummary::interrupted(nfev), Vec::new())
             }
             Ok(sol) => match sol.status {
-                Status::Success => (RunStatus::Completed, f64::NAN),
-                Status::TerminalEvent { event: 0 } => (RunStatus::Stopped, sol.t_final),
-                Status::TerminalEvent { .. } => (RunStatus::Stopped, f64::NAN),
+                Status::Success => (RunStatus::Completed, f64::NAN, false),
+                Status::TerminalEvent { event: DIVERGENCE } => {
+                    (RunStatus::Stopped, sol.t_final, false)
+                }
+                Status::TerminalEvent { event: GROUND } => (RunStatus::Completed, f64::NAN, true),
+                Status::TerminalEvent { .. } => (RunStatus::Stopped, f64::NAN, false),
             },
-            Err(_) => (RunStatus::Failed, f64::NAN),
+            Err(_) => (RunStatus::Failed, f64::NAN, false),
         };
         let (t_final, y_final) = self.last;
+        let start = payload_position(self.system, y0);
+        let end = payload_position(self.system, &y_final);
+        let (theta3, phi3) = (y_final[TH3], y_final[EULER[2] + 2]);
         let summary = RunSummary {
             status,
             diverged: t_divergence.is_finite(),
@@ -272,6 +300,11 @@ impl Tally {
             t_final,
             min_riser_force: self.min_force,
             slack: self.min_force < 0.0,
+            landed,
+            final_payload: end.into(),
+            drift: (end.x - start.x).hypot(end.y - start.y),
+            final_tilt3: (theta3.cos() * phi3.cos()).clamp(-1.0, 1.0).acos(),
+            final_rates: std::array::from_fn(|k| y_final[LAYOUT.at.rates[k / 2] + k % 2]),
             nfev,
         };
         // A failed run keeps no output times.
@@ -283,8 +316,15 @@ impl Tally {
     }
 }
 
-/// The terminal events of a batch run: divergence of θ3, then the Euler guard on θ1..θ3.
-fn batch_events(options: &BatchOptions) -> Vec<Event<'static, N_STATES>> {
+/// The index of the divergence event among [`batch_events`].
+const DIVERGENCE: usize = 0;
+/// The index of the ground event among [`batch_events`], when there is one: after the
+/// divergence and the three Euler guards.
+const GROUND: usize = 4;
+
+/// The terminal events of a run of `system`: divergence of θ3, the Euler guard on θ1..θ3,
+/// then the ground if asked for.
+fn batch_events<'a>(options: &BatchOptions, system: &'a System) -> Vec<Event<'a, N_STATES>> {
     let (divergence, guard) = (options.divergence, options.euler_guard);
     let mut events = vec![
         Event::new(move |_t, y: &State<f64>| y[TH3].abs() - divergence)
@@ -294,6 +334,15 @@ fn batch_events(options: &BatchOptions) -> Vec<Event<'static, N_STATES>> {
     for k in EULER {
         events.push(
             Event::new(move |_t, y: &State<f64>| y[k + 1].abs() - guard)
+                .direction(Direction::Rising)
+                .terminal(),
+        );
+    }
+    debug_assert_eq!(events.len(), GROUND);
+    if options.ground {
+        // z = −h of the payload CG rises through 0.
+        events.push(
+            Event::new(move |_t, y: &State<f64>| payload_position(system, y).z)
                 .direction(Direction::Rising)
                 .terminal(),
         );
@@ -332,6 +381,7 @@ pub(crate) fn run_batch<'a, S: Lane, M: BatchModel<'a, S>>(
                 model.load(lane, system);
                 let tally = Tally {
                     index: queue,
+                    system,
                     max_theta1: 0.0,
                     max_theta3: 0.0,
                     min_force: f64::INFINITY,
@@ -342,7 +392,7 @@ pub(crate) fn run_batch<'a, S: Lane, M: BatchModel<'a, S>>(
                     tag: tally,
                     t_span: options.t_span,
                     y0: *y0,
-                    events: batch_events(options),
+                    events: batch_events(options, system),
                 })
             },
             |model, lane, tally, t, y, observed| {
@@ -354,7 +404,8 @@ pub(crate) fn run_batch<'a, S: Lane, M: BatchModel<'a, S>>(
             },
             |_, tally, result, stats| {
                 let index = tally.index;
-                out[index] = Some(tally.summary(result, stats, !t_eval.is_empty()));
+                let y0 = &runs[index].1;
+                out[index] = Some(tally.summary(y0, result, stats, !t_eval.is_empty()));
             },
         );
     }
@@ -412,6 +463,33 @@ pub fn validate(options: &BatchOptions, t_eval: &[f64]) -> Result<(), ParamError
     validate_times(t_eval, options.t_span.0, options.t_span.1)
 }
 
+/// Check that with [`BatchOptions::ground`] every run's payload CG starts above the ground.
+///
+/// # Errors
+///
+/// [`ParamError`] naming the first run that starts at or below it.
+pub fn validate_starts(
+    runs: &[(&System, State<f64>)],
+    options: &BatchOptions,
+) -> Result<(), ParamError> {
+    if !options.ground {
+        return Ok(());
+    }
+    match runs
+        .iter()
+        .map(|(system, y0)| -payload_position(system, y0).z)
+        .enumerate()
+        .find(|(_, h)| !(*h > 0.0))
+    {
+        Some((i, h)) => Err(ParamError::OutOfRange {
+            name: format!("the payload CG's starting altitude of run {i}"),
+            value: h,
+            range: "> 0 with the ground on (start at z = -h0 for a release at h0)".to_owned(),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// [`simulate_batch`], keeping each run's states at `t_eval` up to where it stops.
 ///
 /// # Errors
@@ -425,6 +503,7 @@ pub fn simulate_batch_sampled(
     n_threads: Option<usize>,
 ) -> Result<Vec<Sampled>, LinearError> {
     validate(options, t_eval)?;
+    validate_starts(runs, options)?;
     let threads = thread_count(n_threads)?;
     let threads = threads.min(runs.len().max(1));
     // One thread runs here, without rayon: parallel iterators outside a pool of our own
@@ -470,5 +549,53 @@ mod tests {
         let serial = simulate_batch(&runs, &BatchOptions::default(), Some(1)).unwrap();
         // Bit for bit (NaN included): the runs share nothing.
         crate::bits::assert_bits_eq!(out, serial, "independent of thread count");
+    }
+
+    #[test]
+    fn the_ground_stops_a_run_where_the_payload_lands() {
+        use crate::simulate::{simulate, EventKind, EventSpec, SimOptions};
+        let s = fig9();
+        let y0 = pitched_state(5f64.to_radians());
+        let mut released = y0;
+        released[crate::model::LAYOUT.at.position + 2] -= 60.0;
+        let options = BatchOptions {
+            t_span: (0.0, 200.0),
+            rtol: 1e-10,
+            atol: 1e-12,
+            ground: true,
+            ..BatchOptions::default()
+        };
+        let scalar = BatchOptions {
+            simd: false,
+            ..options.clone()
+        };
+        let runs = [(&s, released), (&s, released)];
+        let lanes = simulate_batch(&runs, &options, Some(1)).unwrap();
+        let one = simulate_batch(&runs[..1], &scalar, Some(1)).unwrap();
+        // Still air is the same at every height, so landing from 60 L up is the simulate
+        // ground event 60 L below a start at z = 0, to the event tolerance.
+        let spec = EventSpec {
+            kind: EventKind::Ground { altitude: 60.0 },
+            direction: Direction::Rising,
+            terminal: true,
+        };
+        let mut sim = SimOptions::default();
+        sim.integrator.rtol = 1e-10;
+        sim.integrator.atol = 1e-12;
+        let reference = simulate(&s, (0.0, 200.0), &y0, &sim, &[spec]).unwrap();
+        let t_ground = reference.events[0][0].0;
+        for out in [&lanes[0], &lanes[1], &one[0]] {
+            assert_eq!(out.status, RunStatus::Completed);
+            assert!(out.landed && !out.diverged);
+            assert!((out.t_final - t_ground).abs() < 1e-9, "{} {t_ground}", out.t_final);
+            assert!(out.final_payload[2].abs() < 1e-9);
+            let start = payload_position(&s, &released);
+            let drift = (out.final_payload[0] - start.x).hypot(out.final_payload[1] - start.y);
+            assert_eq!(out.drift, drift);
+        }
+        // A run that starts on the ground is refused, naming it.
+        let grounded = [(&s, y0)];
+        let err = simulate_batch(&grounded, &options, Some(1)).unwrap_err();
+        assert!(err.to_string().contains("run 0"), "{err}");
     }
 }

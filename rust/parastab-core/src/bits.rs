@@ -97,6 +97,11 @@ impl Bits for RunSummary {
             t_final,
             min_riser_force,
             slack,
+            landed,
+            final_payload,
+            drift,
+            final_tilt3,
+            final_rates,
             nfev,
         } = self;
         status.push_bits(out);
@@ -108,6 +113,11 @@ impl Bits for RunSummary {
         t_final.push_bits(out);
         min_riser_force.push_bits(out);
         slack.push_bits(out);
+        landed.push_bits(out);
+        final_payload.push_bits(out);
+        drift.push_bits(out);
+        final_tilt3.push_bits(out);
+        final_rates.push_bits(out);
         nfev.push_bits(out);
     }
 }

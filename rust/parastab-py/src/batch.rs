@@ -30,7 +30,7 @@ fn runs_per_chunk(n_times: usize, threads: usize) -> usize {
 /// Summaries of runs i = 0..n of `systems[i]` from `y0[i]` (shape (n, 24)), as a dict of
 /// arrays (see `parastab.simulate_batch`).
 #[pyfunction]
-#[pyo3(signature = (systems, y0, t0, tf, rtol, atol, max_steps, divergence, euler_guard, n_threads, simd = true, t_eval = None))]
+#[pyo3(signature = (systems, y0, t0, tf, rtol, atol, max_steps, divergence, euler_guard, n_threads, simd = true, t_eval = None, ground = false))]
 pub fn simulate_batch<'py>(
     py: Python<'py>,
     systems: Vec<PyRef<'py, CoreSystem>>,
@@ -45,6 +45,7 @@ pub fn simulate_batch<'py>(
     n_threads: Option<usize>,
     simd: bool,
     t_eval: Option<PyReadonlyArray1<'py, f64>>,
+    ground: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t_eval: Vec<f64> = match &t_eval {
         Some(times) => times.as_array().to_vec(),
@@ -72,10 +73,12 @@ pub fn simulate_batch<'py>(
         divergence,
         euler_guard,
         simd,
+        ground,
         interrupt: Default::default(),
     };
     batch::validate(&options, &t_eval).map_err(CoreError::from)?;
     let runs: Vec<(&System, State<f64>)> = owned.iter().zip(states).collect();
+    batch::validate_starts(&runs, &options).map_err(CoreError::from)?;
     let threads =
         n_threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let per_chunk = runs_per_chunk(t_eval.len(), threads).min(runs.len().max(1));
@@ -134,13 +137,26 @@ pub fn simulate_batch<'py>(
         "max_theta3",
         PyArray1::from_vec(py, column(&|s| s.max_theta3)),
     )?;
-    let finals: Vec<Vec<f64>> = summaries.iter().map(|s| s.final_theta.to_vec()).collect();
-    let finals = if finals.is_empty() {
-        PyArray2::zeros(py, [0, 3], false)
-    } else {
-        PyArray2::from_vec2(py, &finals)?
+    let rows = |f: &dyn Fn(&RunSummary) -> Vec<f64>, width: usize| {
+        let rows: Vec<Vec<f64>> = summaries.iter().map(f).collect();
+        if rows.is_empty() {
+            Ok(PyArray2::zeros(py, [0, width], false))
+        } else {
+            PyArray2::from_vec2(py, &rows)
+        }
     };
-    out.set_item("final_theta", finals)?;
+    out.set_item("final_theta", rows(&|s| s.final_theta.to_vec(), 3)?)?;
+    out.set_item("final_payload", rows(&|s| s.final_payload.to_vec(), 3)?)?;
+    out.set_item("final_rates", rows(&|s| s.final_rates.to_vec(), 6)?)?;
+    out.set_item(
+        "landed",
+        PyArray1::from_vec(py, summaries.iter().map(|s| s.landed).collect()),
+    )?;
+    out.set_item("drift", PyArray1::from_vec(py, column(&|s| s.drift)))?;
+    out.set_item(
+        "final_tilt3",
+        PyArray1::from_vec(py, column(&|s| s.final_tilt3)),
+    )?;
     out.set_item("t_final", PyArray1::from_vec(py, column(&|s| s.t_final)))?;
     out.set_item(
         "min_riser_force",
