@@ -236,7 +236,7 @@ def test_uniform_wind_drift_is_wind_times_flight_time() -> None:
     assert windy.t_landing == pytest.approx(calm.t_landing, rel=1e-9)
     assert windy.final_east == pytest.approx(calm.final_east - 0.05 * calm.t_landing, abs=1e-8)
     assert windy.final_north == pytest.approx(calm.final_north, abs=1e-8)
-    assert windy.drift > calm.drift + 0.05 * calm.t_landing - 1e-8
+    assert abs(windy.drift - 0.05 * calm.t_landing) <= calm.drift + 1e-8
 
 
 def test_ground_refuses_a_start_on_the_ground() -> None:
