@@ -34,6 +34,7 @@ from .linearization import Linearization, linearize
 from .model import (
     STATE_NAMES,
     constraint_residual,
+    payload_position,
     pitched_state,
     reference_state,
     rhs,
@@ -81,6 +82,7 @@ __all__ = [
     "load_case",
     "monte_carlo",
     "paper_sample",
+    "payload_position",
     "pitched_state",
     "plot",
     "polynomial_roots",

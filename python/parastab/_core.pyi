@@ -23,6 +23,7 @@ __all__ = [
     "__version__",
     "build_config",
     "constraint_residual",
+    "payload_position",
     "dimensionless_from_physical",
     "dimensionless_from_ratios",
     "jacobian",
@@ -63,6 +64,7 @@ def rhs(
     system: CoreSystem, y: NDArray[np.float64], t: float = 0.0
 ) -> tuple[NDArray[np.float64], float]: ...
 def constraint_residual(system: CoreSystem, y: NDArray[np.float64]) -> NDArray[np.float64]: ...
+def payload_position(system: CoreSystem, y: NDArray[np.float64]) -> NDArray[np.float64]: ...
 
 @final
 class DenseOutput:

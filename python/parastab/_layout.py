@@ -40,6 +40,7 @@ def index(name: str) -> int:
     """The index of the state called ``name``."""
     return NAMES.index(name)
 
+
 #: Names of the body-rate states (p, q of the parachute, the riser and the payload), in
 #: the order the core's batch summaries report them.
 RATE_NAMES: Final[tuple[str, ...]] = tuple(

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 __all__ = [
     "STATE_NAMES",
     "constraint_residual",
+    "payload_position",
     "pitched_state",
     "reference_state",
     "rhs",
@@ -155,6 +156,19 @@ def _finite_model(
             "double precision"
         )
     return dy, f
+
+
+def payload_position(system: System, y: ArrayLike) -> NDArray[np.float64]:
+    """The payload CG's position (north, east, down) at state ``y``, Earth axes, units
+    of L: the parachute CG's (the states x, y, z) plus r1, r2, r3 along the bodies' axes.
+
+    >>> import parastab as ps
+    >>> s = ps.paper_sample("cubic")
+    >>> r = ps.payload_position(s, ps.pitched_state(s, 0.0))
+    >>> [round(float(v), 6) for v in r]  # r1 + r2 + r3 straight below
+    [0.0, 0.0, 1.0]
+    """
+    return _core.payload_position(_system(system)._core, _state(y))
 
 
 def constraint_residual(system: System, y: ArrayLike) -> NDArray[np.float64]:

@@ -7,6 +7,7 @@ this machine's cores, or on the workers of a dask.distributed cluster.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from collections.abc import Callable, Mapping
@@ -25,6 +26,7 @@ from ._errors import (
     check_choice,
     check_finite,
     check_int,
+    check_positive,
     check_real_array,
 )
 from .batch import INTERRUPTED, BatchResult, _same_frame, _times, simulate_batch
@@ -39,6 +41,7 @@ if TYPE_CHECKING:
     from distributed import Client
     from tqdm import tqdm
 
+    from .landing import LandingScatter
     from .wind import WindPart
 
 __all__ = ["INITIAL_CONDITIONS", "MonteCarloResult", "monte_carlo", "wilson_interval"]
@@ -108,6 +111,9 @@ class MonteCarloResult:
     trajectories : ndarray or None
         Shape (len(summary), len(STATE_NAMES), len(t)): each finished sample's states at
         ``t``, NaN after it stopped; None unless ``t_eval`` was given.
+    landing_units : {"m", "L"} or None
+        The length unit of the landing columns of a study with a release altitude
+        (metres for a ``System.from_physical``, L otherwise); None without one.
 
     Results pickle and compare by value.
     """
@@ -118,6 +124,7 @@ class MonteCarloResult:
     interrupted: bool
     t: NDArray[np.float64] | None = None
     trajectories: NDArray[np.float64] | None = None
+    landing_units: str | None = None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, MonteCarloResult):
@@ -130,8 +137,8 @@ class MonteCarloResult:
 
         return (
             _same_frame(self.summary, other.summary)
-            and (self.seed, self.sampling, self.interrupted)
-            == (other.seed, other.sampling, other.interrupted)
+            and (self.seed, self.sampling, self.interrupted, self.landing_units)
+            == (other.seed, other.sampling, other.interrupted, other.landing_units)
             and same(self.t, other.t)
             and same(self.trajectories, other.trajectories)
         )
@@ -159,6 +166,56 @@ class MonteCarloResult:
             columns={"max_abs_th1": "max_abs_th1_deg", "max_abs_th3": "max_abs_th3_deg"}
         )
         return table
+
+    def landing_points(self) -> NDArray[np.float64]:
+        """The landing points (north, east) of the samples that landed, shape (k, 2), in
+        :attr:`landing_units`; a ParameterError for a study without a release altitude."""
+        if self.landing_units is None:
+            raise ParameterError(
+                "release_altitude = None: this study has no landing points; run "
+                "monte_carlo with release_altitude= to land its samples"
+            )
+        north, east, _, _ = _landing_columns(self.landing_units == "m")
+        if len(self.summary) == 0:
+            return np.empty((0, 2))
+        landed = self.summary["landed"].to_numpy(dtype=bool)
+        return np.asarray(self.summary.loc[landed, [north, east]], dtype=np.float64)
+
+    def landing_scatter(self) -> LandingScatter:
+        """The scatter of :meth:`landing_points` (:func:`parastab.landing_scatter`): mean,
+        covariance, the 1σ/2σ/3σ ellipses, R50 (the CEP), R90 and R95, in
+        :attr:`landing_units`. A ParameterError if fewer than two samples landed."""
+        from .landing import landing_scatter
+
+        points = self.landing_points()
+        if len(points) < 2:
+            raise ParameterError(
+                f"{len(points)} samples landed; a landing scatter needs at least 2 (give a "
+                "longer t_span, or more samples)"
+            )
+        return landing_scatter(points)
+
+    def report(self, confidence: float = 0.95) -> dict[str, Any]:
+        """The study in numbers: samples, P(divergence) with its Wilson interval at
+        ``confidence`` and, for a landing study, the landed count and the landing scatter
+        (:meth:`LandingScatter.to_dict`), as a JSON-ready dict."""
+        p, lo, hi = self.probability_of_divergence(confidence)
+        out: dict[str, Any] = {
+            "samples": len(self.summary),
+            "seed": self.seed,
+            "sampling": self.sampling,
+            "interrupted": self.interrupted,
+            "confidence": confidence,
+            "p_divergence": p,
+            "p_divergence_interval": [lo, hi],
+        }
+        if self.landing_units is not None:
+            points = self.landing_points()
+            out["landing_units"] = self.landing_units
+            out["landed"] = len(points)
+            if len(points) >= 2:
+                out["landing_scatter"] = self.landing_scatter().to_dict()
+        return out
 
     def to_parquet(self, path: str | Path) -> None:
         """Write the summary to Parquet (needs pyarrow or fastparquet)."""
@@ -195,7 +252,11 @@ def _unit_samples(
 
 
 def _sample_system(system: System, values: Mapping[str, float], index: int) -> System:
-    changes = {k: v for k, v in values.items() if k not in INITIAL_CONDITIONS}
+    changes = {
+        k: v
+        for k, v in values.items()
+        if k not in INITIAL_CONDITIONS and not k.startswith(WIND_PREFIX)
+    }
     if not changes:
         return system
     try:
@@ -217,6 +278,10 @@ class _Settings:
     simd: bool
     t_eval: NDArray[np.float64] | None
     wind: WindPart | None = None
+    #: The study's seed (each sample's turbulence is seeded from it).
+    seed: int = 0
+    #: The payload CG's release altitude, in the system's units (m or L); None: no ground.
+    release_altitude: float | None = None
 
 
 _Chunk = tuple["pd.DataFrame", NDArray[np.float64] | None]
@@ -237,11 +302,15 @@ def _run_chunk(
     """
 
     pitch = columns.get("initial_pitch_deg", np.full(count, settings.initial_pitch_deg))
-    systems = [
-        _sample_system(system, {k: float(v[i]) for k, v in columns.items()}, start + i)
-        for i in range(count)
-    ]
-    y0 = np.array([pitched_state(s, float(p)) for s, p in zip(systems, pitch, strict=True)])
+    values = [{k: float(v[i]) for k, v in columns.items()} for i in range(count)]
+    systems = [_sample_system(system, v, start + i) for i, v in enumerate(values)]
+    winds = [_sample_wind(settings, v, start + i) for i, v in enumerate(values)]
+    y0 = np.array(
+        [
+            _start(s, float(p), w, settings.release_altitude)
+            for s, p, w in zip(systems, pitch, winds, strict=True)
+        ]
+    )
     # A Ctrl-C inside the batch returns its finished runs; the study reports it, once.
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", "interrupted:", RuntimeWarning)
@@ -256,11 +325,131 @@ def _run_chunk(
             n_threads=settings.n_threads,
             simd=settings.simd,
             t_eval=settings.t_eval,
-            wind=settings.wind,
+            wind=winds,
+            ground=settings.release_altitude is not None,
         )
+    frame = result.summary if isinstance(result, BatchResult) else result
+    if settings.release_altitude is not None:
+        frame = _with_landing(frame, systems)
     if isinstance(result, BatchResult):
-        return _with_inputs(result.summary, start, columns), result.y
-    return _with_inputs(result, start, columns), None
+        return _with_inputs(frame, start, columns), result.y
+    return _with_inputs(frame, start, columns), None
+
+
+#: The prefix of a wind parameter's dispersion name: ``wind.<part>.<field>``.
+WIND_PREFIX = "wind."
+
+
+def _wind_parts(wind: WindPart) -> tuple[WindPart, ...]:
+    from .wind import Sum
+
+    return wind.parts if isinstance(wind, Sum) else (wind,)
+
+
+def _wind_parameters(wind: WindPart | None) -> set[str]:
+    """The dispersible numbers of ``wind``: ``wind.<i>.<field>`` for each real-valued field
+    of its i-th part (0 for a wind of one part)."""
+    if wind is None:
+        return set()
+    return {
+        f"{WIND_PREFIX}{i}.{f.name}"
+        for i, part in enumerate(_wind_parts(wind))
+        for f in dataclasses.fields(part)  # type: ignore[arg-type]
+        if isinstance(getattr(part, f.name), float)
+    }
+
+
+def _rebuilt(part: WindPart, changes: dict[str, Any]) -> WindPart:
+    """``part`` with ``changes``; turbulence is rebuilt from its constructor's inputs."""
+    if not part.turbulent:
+        return dataclasses.replace(part, **changes)  # type: ignore[type-var]
+    args: dict[str, Any] = {
+        f.name: getattr(part, f.name)
+        for f in dataclasses.fields(part)  # type: ignore[arg-type]
+    }
+    args.update(changes)
+    return type(part)(args.pop("w20"), **args)  # type: ignore[call-arg]
+
+
+def _sample_wind(settings: _Settings, values: Mapping[str, float], index: int) -> WindPart | None:
+    """Sample ``index``'s wind: the study's, with its dispersed numbers, and each
+    turbulence part seeded for the sample from the study's seed, the sample and the
+    part's own seed (so every sample meets its own, reproducible, turbulence)."""
+    from .wind import Sum
+
+    wind = settings.wind
+    if wind is None:
+        return None
+    parts = list(_wind_parts(wind))
+    for i, part in enumerate(parts):
+        changes: dict[str, Any] = {
+            name.rsplit(".", 1)[1]: value
+            for name, value in values.items()
+            if name.startswith(f"{WIND_PREFIX}{i}.")
+        }
+        if part.turbulent:
+            entropy = [settings.seed, index, int(part.seed)]  # type: ignore[attr-defined]
+            state = np.random.SeedSequence(entropy).generate_state(1, np.uint64)
+            changes["seed"] = int(state[0])
+        if changes:
+            try:
+                parts[i] = _rebuilt(part, changes)
+            except ParameterError as exc:
+                raise ParameterError(f"sample {index}: {exc}") from None
+    return parts[0] if not isinstance(wind, Sum) else Sum(tuple(parts))
+
+
+def _start(
+    system: System, pitch_deg: float, wind: WindPart | None, release: float | None
+) -> NDArray[np.float64]:
+    """A sample's initial state: pitched at the origin in calm-air motion, or, with a
+    release altitude, lifted there (its payload CG at it) and moving with the air there."""
+    y = pitched_state(system, pitch_deg)
+    if release is None:
+        return y
+    from .model import _core_for, payload_position
+    from .steady import _in_wind
+    from .wind import _scales
+
+    z = layout.POSITION[2]
+    y[z] -= release / _scales(system).length + payload_position(system, y)[2]
+    return y if wind is None else _in_wind(_core_for(system, wind), system, y)
+
+
+def _physical(system: System) -> bool:
+    """Whether ``system`` has physical scales (``System.from_physical``)."""
+    return getattr(system, "C0", None) is not None
+
+
+def _landing_columns(physical: bool) -> tuple[str, str, str, str]:
+    """The landing columns a study with a release altitude adds: where the payload CG
+    landed, its drift from the release point and the time of flight, named with their
+    units."""
+    length, time = ("m", "s") if physical else ("L", "tstar")
+    return (
+        f"landing_north_{length}",
+        f"landing_east_{length}",
+        f"drift_{length}",
+        f"time_of_flight_{time}",
+    )
+
+
+def _with_landing(frame: pd.DataFrame, systems: list[System]) -> pd.DataFrame:
+    """``frame`` with the landing columns in the systems' units (metres and seconds for a
+    ``System.from_physical``, L and t* otherwise), NaN for a sample that did not land."""
+    from .wind import _scales
+
+    scales = [_scales(s) for s in systems]
+    length = np.array([sc.length for sc in scales])
+    time = np.array([sc.time for sc in scales])
+    landed = frame["landed"].to_numpy(dtype=bool)
+    north, east, drift, flight = _landing_columns(_physical(systems[0]))
+    out: pd.DataFrame = frame.copy()
+    out[north] = np.where(landed, frame["final_north"] * length, np.nan)
+    out[east] = np.where(landed, frame["final_east"] * length, np.nan)
+    out[drift] = np.where(landed, frame["drift"] * length, np.nan)
+    out[flight] = np.where(landed, frame["t_landing"] * time, np.nan)
+    return out
 
 
 def _check_pitches(columns: Mapping[str, NDArray[np.float64]], start: int) -> None:
@@ -323,6 +512,7 @@ def monte_carlo(
     simd: bool = True,
     t_eval: ArrayLike | None = None,
     wind: WindPart | None = None,
+    release_altitude: float | None = None,
 ) -> MonteCarloResult:
     """Disperse inputs, run the nonlinear model for each sample, and summarise.
 
@@ -335,8 +525,10 @@ def monte_carlo(
     dispersions : mapping of name to distribution
         Any input of the system's entry point (paper symbols for ``paper_sample`` and
         ``from_ratios``), the aerodynamic symbols CNa1, CT1, CNa3, CT3, and
-        ``initial_pitch_deg`` (the whole system pitched, velocity vertical), each to a
-        ``parastab.dist`` distribution.
+        ``initial_pitch_deg`` (the whole system pitched, velocity vertical), and the numbers
+        of ``wind`` as ``"wind.<i>.<field>"`` (a real-valued field of its i-th part, 0 for
+        a wind of one part, e.g. ``"wind.0.speed"``), each to a ``parastab.dist``
+        distribution.
     seed : int
         The study's seed. Results are identical for any ``n_threads``, ``chunk_size`` or
         backend.
@@ -370,10 +562,25 @@ def monte_carlo(
         it, only the summary rows are kept.
     wind : parastab.wind part, optional
         The air of every sample, as :func:`parastab.simulate_batch` takes it (SI parts
-        for a ``System.from_physical``, converted with each sample's own C0 and L). The
-        samples start where ``initial_pitch_deg`` puts them, at the origin (altitude 0)
-        with their velocity over the ground as in calm air, so a profile is felt at its
-        ground value and the wind strikes at once.
+        for a ``System.from_physical``, converted with each sample's own C0 and L), with
+        its dispersed numbers. Each sample meets its own turbulence: a turbulence part's
+        seed is drawn per sample from ``seed``, the sample's index and the part's seed, so
+        a study is reproducible and its samples independent. Without
+        ``release_altitude`` the samples start where ``initial_pitch_deg`` puts them, at
+        the origin (altitude 0) with their velocity over the ground as in calm air, so a
+        profile is felt at its ground value and the wind strikes at once.
+    release_altitude : float, optional
+        A landing study: every sample starts with its payload CG at this altitude (metres
+        for a ``System.from_physical``, units of L otherwise), moving with the air there,
+        and runs until the payload CG reaches the ground (h = 0, where the wind profiles
+        have theirs), diverges, or ``t_span`` ends (give a span long enough: the descent
+        takes about release_altitude / L in t*). The summary then has the landing
+        columns ``landing_north_m``, ``landing_east_m`` (the payload CG's landing point
+        from the parachute CG's release point), ``drift_m`` (the payload CG's horizontal
+        distance from its release point) and ``time_of_flight_s`` (``_L`` and ``_tstar``
+        for a dimensionless system), NaN for a sample that did not land, beside the
+        batch's ``landed``, ``t_landing``, ``final_*`` landing attitude and rates; and
+        :meth:`MonteCarloResult.landing_scatter` summarises the landing points.
 
     Returns
     -------
@@ -423,7 +630,8 @@ def monte_carlo(
     allowed = {
         k for k, v in system.inputs.items() if isinstance(v, float) and not isinstance(v, bool)
     }
-    allowed |= {*_AERO_SYMBOLS, *INITIAL_CONDITIONS}
+    wind = _wind(wind, system)
+    allowed |= {*_AERO_SYMBOLS, *INITIAL_CONDITIONS, *_wind_parameters(wind)}
     names = list(dispersions)
     unknown = sorted(set(names) - allowed)
     if unknown:
@@ -444,7 +652,13 @@ def monte_carlo(
         n_threads=n_threads,
         simd=bool(simd),
         t_eval=None if t_eval is None else _times(t_eval, *span),
-        wind=_wind(wind, system),
+        wind=wind,
+        seed=seed,
+        release_altitude=(
+            None
+            if release_altitude is None
+            else check_positive("release_altitude", release_altitude)
+        ),
     )
     starts = list(range(0, n, chunk_size))
 
@@ -495,7 +709,12 @@ def monte_carlo(
             [y for _, y in ordered if y is not None]
             or [np.empty((0, layout.N_STATES, settings.t_eval.size))]
         )
-    return MonteCarloResult(summary, seed, sampling, interrupted, settings.t_eval, trajectories)
+    units = None
+    if settings.release_altitude is not None:
+        units = "m" if _physical(system) else "L"
+    return MonteCarloResult(
+        summary, seed, sampling, interrupted, settings.t_eval, trajectories, units
+    )
 
 
 def _run_on_dask(

@@ -479,7 +479,7 @@ pub fn validate_starts(
         .iter()
         .map(|(system, y0)| -payload_position(system, y0).z)
         .enumerate()
-        .find(|(_, h)| !(*h > 0.0))
+        .find(|(_, h)| h.is_nan() || *h <= 0.0)
     {
         Some((i, h)) => Err(ParamError::OutOfRange {
             name: format!("the payload CG's starting altitude of run {i}"),
@@ -587,11 +587,15 @@ mod tests {
         for out in [&lanes[0], &lanes[1], &one[0]] {
             assert_eq!(out.status, RunStatus::Completed);
             assert!(out.landed && !out.diverged);
-            assert!((out.t_final - t_ground).abs() < 1e-9, "{} {t_ground}", out.t_final);
+            assert!(
+                (out.t_final - t_ground).abs() < 1e-9,
+                "{} {t_ground}",
+                out.t_final
+            );
             assert!(out.final_payload[2].abs() < 1e-9);
             let start = payload_position(&s, &released);
             let drift = (out.final_payload[0] - start.x).hypot(out.final_payload[1] - start.y);
-            assert_eq!(out.drift, drift);
+            assert_eq!(out.drift.to_bits(), drift.to_bits());
         }
         // A run that starts on the ground is refused, naming it.
         let grounded = [(&s, y0)];

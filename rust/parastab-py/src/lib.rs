@@ -275,6 +275,18 @@ fn constraint_residual<'py>(
     Ok(PyArray1::from_slice(py, r.as_slice()))
 }
 
+/// The payload CG's position (x, y, z) at state `y`, Earth axes, units of L.
+#[pyfunction]
+fn payload_position<'py>(
+    py: Python<'py>,
+    system: &CoreSystem,
+    y: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let state = state_from(&y)?;
+    let r = sim::payload_position(&system.inner, &state);
+    Ok(PyArray1::from_slice(py, r.as_slice()))
+}
+
 /// The continuous solution of a simulation (`res.sol`): call it at times in its span.
 #[pyclass(frozen, module = "parastab._core")]
 struct DenseOutput {
@@ -539,6 +551,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::polynomial_roots, m)?)?;
     m.add("SWEEP_SYMBOLS", linear::sweep_symbols())?;
     m.add_function(wrap_pyfunction!(constraint_residual, m)?)?;
+    m.add_function(wrap_pyfunction!(payload_position, m)?)?;
     #[cfg(feature = "bench")]
     bench::register(m)?;
     #[cfg(feature = "testing")]
