@@ -499,3 +499,167 @@ def test_a_system_whose_model_is_not_finite_is_named(tmp_path: Path) -> None:
     # value that is not a normal number.
     error = load_error(tmp_path, edited("rD1 = 0.5", "rD1 = 5e-324"))
     assert error.key == "system.ratios" and "derived value i1*r1^2" in error.detail
+
+
+# --- winds, release altitudes and landing studies ---------------------------------------
+
+PHYSICAL_CASE = (ROOT / "examples" / "physical_units.toml").read_text()
+X, Y, Z = (ps.STATE_NAMES.index(n) for n in "xyz")
+
+WIND = """
+[[wind.sounding]]
+altitude = [0, 100, 300, 1000]
+speed = [3, 6, 8, 12]
+direction = [250, 260, 270, 280]
+
+[[wind.cosine_gust]]
+magnitude = 2.0
+direction = 300.0
+onset = 200.0
+rise = 5.0
+hold = 10.0
+fall = 5.0
+trigger = "altitude"
+
+[[wind.cosine_gust]]
+magnitude = 1.0
+direction = 0.0
+onset = 3.0
+rise = 1.0
+hold = 0.0
+fall = 1.0
+
+[wind.uniform]
+speed = 1.5
+direction = 90
+
+[wind.power_law]
+speed_ref = 2.0
+h_ref = 10.0
+exponent = 0.14
+
+[wind.logarithmic]
+w20 = 2.0
+"""
+
+
+def test_the_wind_table_sums_its_parts_in_file_order(tmp_path: Path) -> None:
+    case = ps.load_case(write(tmp_path, PHYSICAL_CASE + WIND))
+    w = ps.wind
+    expected = w.Sum(
+        (
+            w.Sounding([0, 100, 300, 1000], [3, 6, 8, 12], [250, 260, 270, 280]),
+            w.CosineGust(2.0, 300.0, 200.0, 5.0, 10.0, 5.0, trigger="altitude"),
+            w.CosineGust(1.0, 0.0, 3.0, 1.0, 0.0, 1.0),
+            w.Uniform(1.5, direction=90.0),
+            w.PowerLaw(2.0, 10.0, 0.14),
+            w.Logarithmic(2.0),
+        )
+    )
+    assert case.wind == expected
+    # simulate runs in it: the same as simulate given the wind itself.
+    ours = case.simulate()
+    i = case.integration
+    direct = ps.simulate(
+        case.system,
+        i.t_span,
+        case.initial_state,
+        rtol=i.rtol,
+        atol=i.atol,
+        t_eval=i.t_eval,
+        events=case.events,
+        wind=expected,
+    )
+    assert np.array_equal(ours.y, direct.y)
+
+
+def test_an_initial_altitude_releases_there_moving_with_the_air(tmp_path: Path) -> None:
+    text = edited("[initial]\n", "[initial]\naltitude = 250.0\n", PHYSICAL_CASE)
+    text = edited("[events]\n", "[events]\nground = true\n", text)
+    case = ps.load_case(write(tmp_path, text + WIND))
+    assert case.altitude == 250.0
+    scales = ps.wind.Scales.of(case.system)
+    y = case.initial_state
+    assert ps.payload_position(case.system, y)[2] == pytest.approx(-250.0 / scales.length)
+    # Carried by the wind at the parachute CG: a rigid translation, the riser still rigid.
+    assert np.max(np.abs(ps.constraint_residual(case.system, y))) < 1e-12
+    w = case.wind.nondimensional(scales).velocity(0.0, y[[X, Y, Z]])  # type: ignore[union-attr]
+    th1 = y[ps.STATE_NAMES.index("th1")]
+    calm_u1 = -math.sin(th1)
+    assert y[ps.STATE_NAMES.index("u1")] - calm_u1 == pytest.approx(
+        math.cos(th1) * w[0] - math.sin(th1) * w[2], abs=1e-12
+    )
+    res = case.simulate()
+    # The ground event stops it where the payload CG reaches h = 0.
+    assert res.status == 1 and len(res.t_events[-1]) == 1
+    landed = res.y_events[-1][0]
+    assert ps.payload_position(case.system, landed)[2] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_landing_study_from_a_case(tmp_path: Path) -> None:
+    text = edited("[initial]\n", "[initial]\naltitude = 150.0\n", PHYSICAL_CASE)
+    study = """
+[montecarlo]
+n = 8
+seed = 5
+[montecarlo.dispersions]
+"wind.1.magnitude" = { dist = "normal", mean = 2.0, std = 0.5 }
+initial_pitch_deg = { dist = "uniform", low = 0.0, high = 3.0 }
+"""
+    case = ps.load_case(write(tmp_path, text + WIND + study))
+    mc = case.run_monte_carlo(progress=False)
+    assert mc.landing_units == "m" and mc.summary["landed"].all()
+    direct = ps.monte_carlo(
+        case.system,
+        8,
+        case.montecarlo.dispersions,  # type: ignore[union-attr]
+        seed=5,
+        t_span=case.integration.t_span,
+        initial_pitch_deg=case.initial_pitch_deg,
+        rtol=case.integration.rtol,
+        atol=case.integration.atol,
+        progress=False,
+        wind=case.wind,
+        release_altitude=150.0,
+    )
+    assert mc == direct
+
+
+@pytest.mark.parametrize(
+    ("wind", "key", "phrase"),
+    [
+        ("[wind.uniforn]\nspeed = 1.0\n", "wind.uniforn", "did you mean 'uniform'"),
+        ("[wind.uniform]\nsped = 1.0\n", "wind.uniform.sped", "did you mean 'speed'"),
+        ("[wind.uniform]\ndirection = 1.0\n", "wind.uniform.speed", "required but missing"),
+        ("[wind.uniform]\nspeed = -1.0\n", "wind.uniform.speed", "speed = -1.0"),
+        ('[wind.uniform]\nspeed = "fast"\n', "wind.uniform.speed", "speed"),
+        ("[wind.uniform]\nspeed = true\n", "wind.uniform.speed", "must be a number"),
+        ("[[wind.cosine_gust]]\nmagnitude = 1.0\n", "wind.cosine_gust[0].direction", "missing"),
+        (
+            "[wind.sounding]\naltitude = [0, 10, 5]\nspeed = [1, 2, 3]\ndirection = [0, 0, 0]\n",
+            "wind.sounding",
+            "altitude",
+        ),
+        ("[wind]\n", "wind", "at least one part"),
+        ("wind = 3\n", "wind", "must be a table"),
+    ],
+)
+def test_wind_mistakes_name_their_key(tmp_path: Path, wind: str, key: str, phrase: str) -> None:
+    # A bare key at the top, where it is the file's own; tables at the end.
+    text = wind + "\n" + PHYSICAL_CASE if wind.startswith("wind =") else PHYSICAL_CASE + wind
+    error = load_error(tmp_path, text)
+    assert error.key is not None and error.key.startswith(key), error
+    assert phrase in str(error)
+
+
+def test_initial_altitude_and_ground_mistakes(tmp_path: Path) -> None:
+    bad = edited("[initial]\n", "[initial]\naltitude = -5.0\n", PHYSICAL_CASE)
+    assert load_error(tmp_path, bad).key == "initial.altitude"
+    both = edited("[events]\n", "[events]\nground = true\nground_altitude = 3.0\n", PHYSICAL_CASE)
+    assert load_error(tmp_path, both).key == "events.ground"
+    undispersible = edited("initial_pitch_deg = {", '"wind.0.speed" = {', SAMPLE_MC)
+    error = load_error(tmp_path, undispersible)
+    assert error.key == "montecarlo.dispersions.wind.0.speed"
+
+
+SAMPLE_MC = (ROOT / "examples" / "montecarlo.toml").read_text()

@@ -658,3 +658,38 @@ def test_version_prints_the_build_and_the_cpu() -> None:
     assert config["missing_features"] == []
     assert set(config["compiled_features"]) <= set(config["cpu_features"])
     assert "CPU has: " + ", ".join(config["cpu_features"]) in lines
+
+
+def test_montecarlo_landing_study_prints_and_draws_the_scatter(tmp_path: Path) -> None:
+    text = (EXAMPLES / "physical_units.toml").read_text()
+    text = text.replace("[initial]\n", "[initial]\naltitude = 120.0\n")
+    text = text.replace("t_end = 400.0", "t_end = 100.0")
+    text += """
+[wind.uniform]
+speed = 4.0
+direction = 270.0
+
+[montecarlo]
+n = 24
+seed = 3
+[montecarlo.dispersions]
+"wind.0.speed" = { dist = "uniform", low = 2.0, high = 6.0 }
+"""
+    case = tmp_path / "landing.toml"
+    case.write_text(text)
+    csv = tmp_path / "landing.csv"
+    out = run("montecarlo", str(case), "--out", str(csv), "--no-progress", "--plot")
+    assert out.returncode == 0, out.stderr
+    assert "24 of 24 samples landed" in out.stdout
+    for row in ("| 1σ | 39.35% |", "| 2σ | 86.47% |", "| 3σ | 98.89% |", "R50 (CEP)"):
+        assert row in out.stdout, out.stdout
+    summary = pd.read_csv(csv)
+    assert summary["landed"].all() and {"landing_east_m", "time_of_flight_s"} <= set(summary)
+    report = json.loads((tmp_path / "landing-report.json").read_text())
+    scatter = report["landing_scatter"]
+    # From the west at 2–6 m/s for the whole fall: carried east, spread along the wind.
+    assert scatter["mean_east"] == pytest.approx(summary["landing_east_m"].mean(), rel=1e-12)
+    assert scatter["mean_east"] > 0 and scatter["cov_ee"] > 100 * abs(scatter["cov_nn"])
+    match = re.search(r"R50 \(CEP\) ([0-9.]+) m", out.stdout)
+    assert match and float(match.group(1)) == pytest.approx(scatter["r50"], rel=1e-3)
+    assert (tmp_path / "landing.png").stat().st_size > 10_000

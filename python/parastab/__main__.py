@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import json
 import sys
 import time
 import warnings
@@ -23,8 +24,10 @@ from ._config import config_text
 from ._errors import ParameterError, SimulationError
 from ._text import linear_report, table
 from .case import Case, CaseFileError, _one_line, load_case
+from .landing import LandingScatter
 from .linear import MAX_THREADS, linear_analysis
 from .model import STATE_NAMES
+from .montecarlo import MonteCarloResult
 
 #: Output formats by file extension, and the modules each needs beyond pandas.
 TABLE_FORMATS = {".csv": (), ".parquet": ("pyarrow", "fastparquet"), ".json": ()}
@@ -174,6 +177,8 @@ def _montecarlo(args: argparse.Namespace) -> int:
         raise CaseFileError(case.path, "montecarlo", "the case file has no [montecarlo] table")
     default = f"{case.path.stem}-montecarlo.csv"
     out = _table_path(Path(args.out or default), tuple(TABLE_FORMATS))
+    if args.plot:
+        _need_matplotlib("--plot")
     _header(case)
     with warnings.catch_warnings():
         # Ctrl-C: monte_carlo warns and keeps the finished samples; reported below instead.
@@ -196,12 +201,80 @@ def _montecarlo(args: argparse.Namespace) -> int:
     rows = [[f"{q:g}", *(f"{v:.3f}" for v in quantiles.loc[q])] for q in quantiles.index]
     print("\n".join(table(["quantile", "largest θ1, deg", "largest θ3, deg"], rows)))
     print()
+    scatter = _landing_report(mc, case)
     _write_table(mc.summary, out)
     print(f"wrote {out} ({n} rows, one per sample)")
+    report = out.with_name(f"{out.stem}-report.json")
+    report.write_text(json.dumps(mc.report(), indent=1) + "\n")
+    print(f"wrote {report} (the study in numbers)")
+    if args.plot:
+        png = out.with_suffix(".png")
+        _montecarlo_figure(case, mc, scatter, png)
+        print(f"wrote {png}")
     if mc.interrupted:
         print(f"parastab: interrupted after {n} of {settings.n} samples", file=sys.stderr)
         return 130
     return 0
+
+
+def _landing_report(mc: MonteCarloResult, case: Case) -> LandingScatter | None:
+    """Print where a landing study's samples landed; its scatter, if it has one."""
+    if mc.landing_units is None:
+        return None
+    unit = mc.landing_units
+    points = mc.landing_points()
+    n = len(mc.summary)
+    print(
+        f"released at {case.altitude:g} {unit}: {len(points)} of {n} samples landed "
+        f"(the others diverged or were still falling at t* = {case.integration.t_span[1]:g})"
+    )
+    if len(points) < 2:
+        print()
+        return None
+    s = mc.landing_scatter()
+    flight = mc.summary.filter(like="time_of_flight").iloc[:, 0]
+    drift = mc.summary.filter(like="drift_").iloc[:, 0]
+    time_unit = "s" if unit == "m" else "t*"
+    print(
+        f"landing point: mean {s.mean[0]:.4g} {unit} north, {s.mean[1]:.4g} {unit} east; "
+        f"drift {drift.mean():.4g} {unit} on average; time of flight "
+        f"{flight.min():.4g} to {flight.max():.4g} {time_unit}"
+    )
+    rows = [
+        [
+            f"{e.k:g}σ",
+            f"{e.probability:.2%}",
+            f"{e.semi_major:.4g}",
+            f"{e.semi_minor:.4g}",
+            f"{e.orientation:.1f}",
+        ]
+        for e in s.ellipses
+    ]
+    header = ["ellipse", "normal content", f"semi-major, {unit}", f"semi-minor, {unit}"]
+    print("\n".join(table([*header, "major axis, deg from north"], rows)))
+    print(f"R50 (CEP) {s.r50:.4g} {unit}, R90 {s.r90:.4g} {unit}, R95 {s.r95:.4g} {unit}")
+    print()
+    return s
+
+
+def _montecarlo_figure(
+    case: Case, mc: MonteCarloResult, scatter: LandingScatter | None, png: Path
+) -> None:
+    from matplotlib.figure import Figure
+
+    from . import plot
+
+    fig = Figure(figsize=(10.0, 4.5) if scatter else (5.0, 4.5), layout="constrained")
+    axes = fig.subplots(1, 2 if scatter else 1, squeeze=False)[0]
+    angles = np.degrees(mc.summary["max_abs_th3"].to_numpy())
+    axes[0].hist(angles[np.isfinite(angles)], bins=30, color="tab:blue")
+    axes[0].axvline(case.montecarlo.divergence_deg if case.montecarlo else 60.0, color="k")
+    axes[0].set(xlabel="largest |θ3|, deg", ylabel="samples", title="payload pitch")
+    if scatter is not None:
+        plot.landing(scatter, mc.landing_points(), axes[1], unit=mc.landing_units or "m")
+        axes[1].set_title("landing points")
+    fig.suptitle(case.title)
+    fig.savefig(png, dpi=100)
 
 
 # --- the parser ------------------------------------------------------------------------
@@ -295,7 +368,9 @@ def _parser() -> argparse.ArgumentParser:
         help="a case's Monte Carlo dispersion study: P(divergence)",
         description="Run the case's [montecarlo] study with a progress bar, print the "
         "probability of divergence with its 95% Wilson interval and the quantiles of the "
-        "largest pitch angles, and write one summary row per sample.",
+        "largest pitch angles (and, for a case released at initial.altitude, where the "
+        "samples landed: the mean point, the 1-3 sigma ellipses, R50, R90 and R95), and "
+        "write one summary row per sample and the study's numbers as FILE-report.json.",
     )
     montecarlo.add_argument("case", metavar="CASE.toml", help="case file (docs/case-files.md)")
     montecarlo.add_argument(
@@ -307,6 +382,11 @@ def _parser() -> argparse.ArgumentParser:
         "--threads", type=_threads, metavar="N", help="threads to run on (default: all cores)"
     )
     montecarlo.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    montecarlo.add_argument(
+        "--plot",
+        action="store_true",
+        help="also draw the largest payload pitches and the landing points to FILE.png",
+    )
     montecarlo.set_defaults(run=_montecarlo)
     return parser
 

@@ -28,12 +28,21 @@ from numpy.typing import NDArray
 from . import _core, dist
 from . import _layout as layout
 from . import events as ev
+from . import wind as wind_parts
 from ._errors import ParameterError
 from .aero import AeroModel, Linear, Polynomial, Table
 from .model import STATE_NAMES, _state, constraint_residual, pitched_state
-from .montecarlo import INITIAL_CONDITIONS, MonteCarloResult, Sampling, monte_carlo
+from .montecarlo import (
+    INITIAL_CONDITIONS,
+    MonteCarloResult,
+    Sampling,
+    _released,
+    _wind_parameters,
+    monte_carlo,
+)
 from .simulate import SimulationResult, simulate
 from .system import System
+from .wind import WindPart, _core_spec
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -171,6 +180,13 @@ class Case:
         A readable name for each event, for reports.
     montecarlo : MonteCarloSettings or None
         The ``[montecarlo]`` table, if the file has one.
+    wind : parastab.wind part or None
+        The sum of the ``[wind]`` table's parts, in the file's order; None for still air.
+    altitude : float or None
+        ``initial.altitude``: the payload CG's altitude at the start (metres for
+        ``[system.physical]``, units of L otherwise), carried by the wind at the
+        parachute CG there; the
+        release altitude of a Monte Carlo study. None: the start of ``pitch_deg`` (z = 0).
     """
 
     path: Path
@@ -182,6 +198,8 @@ class Case:
     events: tuple[ev.Event, ...]
     event_labels: tuple[str, ...]
     montecarlo: MonteCarloSettings | None
+    wind: WindPart | None = None
+    altitude: float | None = None
 
     def simulate(self) -> SimulationResult:
         """Run :func:`parastab.simulate` from the initial state with the case's settings.
@@ -203,6 +221,7 @@ class Case:
             max_step=i.max_step,
             max_steps=i.max_steps,
             euler_guard_deg=i.euler_guard_deg,
+            wind=self.wind,
         )
 
     def run_monte_carlo(
@@ -210,8 +229,9 @@ class Case:
     ) -> MonteCarloResult:
         """Run :func:`parastab.monte_carlo` with the case's ``[montecarlo]`` settings.
 
-        The span and tolerances come from ``[integration]`` and the nominal pitch from
-        ``initial.pitch_deg``.
+        The span and tolerances come from ``[integration]``, the nominal pitch from
+        ``initial.pitch_deg``, the release altitude from ``initial.altitude`` and the air
+        from ``[wind]``.
 
         Parameters
         ----------
@@ -246,6 +266,8 @@ class Case:
             atol=i.atol,
             n_threads=n_threads,
             progress=progress,
+            wind=self.wind,
+            release_altitude=self.altitude,
         )
 
 
@@ -541,11 +563,70 @@ def _aero_model(table: _Reader) -> AeroModel:
     return model
 
 
-def _initial(root: _Reader, system: System) -> tuple[float, NDArray[np.float64]]:
+#: The kinds of part a ``[wind]`` table takes, by their keys.
+_WIND_PARTS: dict[str, type[WindPart]] = {
+    "uniform": wind_parts.Uniform,
+    "power_law": wind_parts.PowerLaw,
+    "logarithmic": wind_parts.Logarithmic,
+    "sounding": wind_parts.Sounding,
+    "cosine_gust": wind_parts.CosineGust,
+    "dryden": wind_parts.Dryden,
+    "von_karman": wind_parts.VonKarman,
+}
+
+
+def _wind(root: _Reader, system: System) -> WindPart | None:
+    """The ``[wind]`` table: each key a kind of part, a table or an array of tables of
+    its constructor's arguments; the parts summed in the file's order."""
+    table = root.sub("wind")
+    if table is None:
+        return None
+    table.only(_WIND_PARTS)
+    parts: list[WindPart] = []
+    for kind, value in table.table.items():
+        entries = value if isinstance(value, list) else [value]
+        for i, entry in enumerate(entries):
+            key = kind if not isinstance(value, list) else f"{kind}[{i}]"
+            if not isinstance(entry, dict):
+                raise table.error(key, f"must be a table, got {_shown(entry)}")
+            parts.append(_wind_part(_Reader(root.path, f"wind.{key}", entry), kind))
+    if not parts:
+        raise table.error(None, f"needs at least one part ({', '.join(_WIND_PARTS)})")
+    wind = parts[0] if len(parts) == 1 else wind_parts.Sum(tuple(parts))
+    # The runs' own check (units, turbulence), named at the table.
+    table.build(lambda: _core_spec(wind, system))
+    return wind
+
+
+def _wind_part(table: _Reader, kind: str) -> WindPart:
+    make = _WIND_PARTS[kind]
+    parameters = inspect.signature(make).parameters
+    table.only(parameters)
+    for name, p in parameters.items():
+        if p.default is inspect.Parameter.empty and name not in table.table:
+            raise table.error(name, "is required but missing")
+    arguments: dict[str, Any] = {}
+    for name, value in table.table.items():
+        if isinstance(value, list):
+            arguments[name] = table.numbers(name)
+        elif isinstance(value, (str, int, float)) and not isinstance(value, bool):
+            arguments[name] = value
+        else:
+            raise table.error(name, f"must be a number, a string or an array, got {_shown(value)}")
+    return table.build(lambda: make(**arguments))  # type: ignore[no-any-return]
+
+
+def _initial(
+    root: _Reader, system: System, wind: WindPart | None
+) -> tuple[float, NDArray[np.float64], float | None]:
     table = root.sub("initial") or _Reader(root.path, "initial", {})
-    table.only(("pitch_deg", "state"))
+    table.only(("pitch_deg", "altitude", "state"))
     pitch = table.number("pitch_deg", 0.0)
     y = table.build(lambda: pitched_state(system, pitch), "pitch_deg")
+    altitude = table.number("altitude")
+    if altitude is not None:
+        _in_range(table, "altitude", altitude, math.isfinite(altitude) and altitude > 0, "> 0")
+        y = table.build(lambda: _released(system, y, altitude, wind), "altitude")
     state = table.sub("state")
     if state is not None:
         state.only(STATE_NAMES)
@@ -559,7 +640,7 @@ def _initial(root: _Reader, system: System) -> tuple[float, NDArray[np.float64]]
                 f"more than {CONSTRAINT_TOLERANCE:g}; the velocities must match the angles "
                 "(initial.pitch_deg alone always does)",
             )
-    return pitch, y
+    return pitch, y, altitude
 
 
 def _in_range(table: _Reader, name: str, value: float, ok: bool, allowed: str) -> None:
@@ -628,7 +709,7 @@ def _check_finite_motion(root: _Reader, system: System, y: NDArray[np.float64]) 
 
 def _events(root: _Reader) -> tuple[tuple[ev.Event, ...], tuple[str, ...]]:
     table = root.sub("events") or _Reader(root.path, "events", {})
-    table.only(("divergence_deg", "riser_slack", "ground_altitude", "angle_deg"))
+    table.only(("divergence_deg", "riser_slack", "ground", "ground_altitude", "angle_deg"))
     found: list[tuple[ev.Event, str]] = []
     divergence = table.number("divergence_deg")
     if divergence is not None:
@@ -636,6 +717,10 @@ def _events(root: _Reader) -> tuple[tuple[ev.Event, ...], tuple[str, ...]]:
         found.append((event, f"divergence: a pitch reaches {divergence:g} deg (stops the run)"))
     if table.boolean("riser_slack", True):
         found.append((ev.riser_slack(), "riser slack: the riser force falls through zero"))
+    if table.boolean("ground", False):
+        if "ground_altitude" in table.table:
+            raise table.error("ground", "give ground or ground_altitude, not both")
+        found.append((ev.ground(), "ground: the payload reaches h = 0 (stops the run)"))
     ground = table.number("ground_altitude")
     if ground is not None:
         event = table.build(lambda: ev.ground(ground), "ground_altitude")
@@ -650,7 +735,7 @@ def _events(root: _Reader) -> tuple[tuple[ev.Event, ...], tuple[str, ...]]:
     return tuple(e for e, _ in found), tuple(label for _, label in found)
 
 
-def _montecarlo(root: _Reader, system: System) -> MonteCarloSettings | None:
+def _montecarlo(root: _Reader, system: System, wind: WindPart | None) -> MonteCarloSettings | None:
     table = root.sub("montecarlo")
     if table is None:
         return None
@@ -672,7 +757,7 @@ def _montecarlo(root: _Reader, system: System) -> MonteCarloSettings | None:
     # What monte_carlo can disperse: the system's numeric inputs, the aerodynamic symbols
     # and the initial pitch. Checked here so that a typo is named as a key of this file.
     dispersible = [k for k, v in system.inputs.items() if isinstance(v, float)]
-    dispersible += [*system.symbols, *INITIAL_CONDITIONS]
+    dispersible += [*system.symbols, *INITIAL_CONDITIONS, *sorted(_wind_parameters(wind))]
     tables.only(dict.fromkeys(dispersible))
     dispersions: dict[str, dist.Distribution] = {}
     for name in tables.table:
@@ -782,12 +867,13 @@ def load_case(path: str | Path) -> Case:
     file = Path(path)
     data = _parse(file, _read(file))
     root = _Reader(file, "", data)
-    root.only(("title", "system", "aero", "initial", "integration", "events", "montecarlo"))
+    root.only(("title", "system", "aero", "wind", "initial", "integration", "events", "montecarlo"))
     title = data.get("title", file.stem)
     if not isinstance(title, str):
         raise root.error("title", f"must be a string, got {_shown(title)}")
     system = _system(root)
-    pitch, y0 = _initial(root, system)
+    wind = _wind(root, system)
+    pitch, y0, altitude = _initial(root, system, wind)
     integration = _integration(root)
     _check_guard(root, pitch, y0, integration.euler_guard_deg)
     _check_finite_motion(root, system, y0)
@@ -801,5 +887,7 @@ def load_case(path: str | Path) -> Case:
         integration=integration,
         events=events,
         event_labels=labels,
-        montecarlo=_montecarlo(root, system),
+        montecarlo=_montecarlo(root, system, wind),
+        wind=wind,
+        altitude=altitude,
     )

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from . import _layout as layout
-from ._errors import ParameterError, check_bool, check_positive
+from ._errors import ParameterError, check_bool, check_finite, check_positive
 from .model import STATE_NAMES
 
 __all__ = ["Event", "angle", "divergence", "ground", "riser_slack"]
@@ -84,7 +84,12 @@ def riser_slack(*, terminal: bool = False) -> Event:
     return Event("riser_slack", 0.0, -1, check_bool("terminal", terminal), -1)
 
 
-def ground(altitude: float, *, terminal: bool = True) -> Event:
-    """The payload CG reaches the ground, ``altitude`` (units of L) below the start."""
-    altitude = check_positive("altitude", altitude)
+def ground(altitude: float = 0.0, *, terminal: bool = True) -> Event:
+    """The payload CG reaches the ground, the plane z = ``altitude`` (units of L, ≥ 0):
+    ``altitude`` below the origin, where :func:`parastab.pitched_state` starts a run; the
+    default 0 is the ground h = −z = 0 of the wind profiles, for a run started at z = −h0
+    (as a release at altitude h0)."""
+    altitude = check_finite("altitude", altitude)
+    if not altitude >= 0.0:
+        raise ParameterError(f"altitude = {altitude!r} is out of range; it must be >= 0")
     return Event("ground", altitude, -1, check_bool("terminal", terminal), 1)

@@ -403,17 +403,33 @@ def _start(
     system: System, pitch_deg: float, wind: WindPart | None, release: float | None
 ) -> NDArray[np.float64]:
     """A sample's initial state: pitched at the origin in calm-air motion, or, with a
-    release altitude, lifted there (its payload CG at it) and moving with the air there."""
+    release altitude, :func:`_released` there."""
     y = pitched_state(system, pitch_deg)
-    if release is None:
-        return y
-    from .model import _core_for, payload_position
-    from .steady import _in_wind
+    return y if release is None else _released(system, y, release, wind)
+
+
+def _released(
+    system: System, y: NDArray[np.float64], altitude: float, wind: WindPart | None
+) -> NDArray[np.float64]:
+    """``y`` lifted so that its payload CG is at ``altitude`` (metres for a physical
+    system, L otherwise), and carried by the wind at the parachute CG there: both bodies'
+    velocities over the ground move by it, a rigid translation that keeps the riser
+    constraint (in a shear the payload then starts with a small velocity relative to its
+    own air)."""
+    from .linearization import _body_axes
+    from .model import payload_position
     from .wind import _scales
 
-    z = layout.POSITION[2]
-    y[z] -= release / _scales(system).length + payload_position(system, y)[2]
-    return y if wind is None else _in_wind(_core_for(system, wind), system, y)
+    out = y.copy()
+    scales = _scales(system)
+    out[layout.POSITION[2]] -= altitude / scales.length + payload_position(system, y)[2]
+    if wind is None:
+        return out
+    w = wind.nondimensional(scales).velocity(0.0, out[list(layout.POSITION)])
+    for body in ("1", "3"):
+        k = [layout.index(a + body) for a in "uvw"]
+        out[k] += _body_axes(out, body).T @ w
+    return out
 
 
 def _physical(system: System) -> bool:
@@ -570,16 +586,18 @@ def monte_carlo(
         the origin (altitude 0) with their velocity over the ground as in calm air, so a
         profile is felt at its ground value and the wind strikes at once.
     release_altitude : float, optional
-        A landing study: every sample starts with its payload CG at this altitude (metres
-        for a ``System.from_physical``, units of L otherwise), moving with the air there,
-        and runs until the payload CG reaches the ground (h = 0, where the wind profiles
-        have theirs), diverges, or ``t_span`` ends (give a span long enough: the descent
-        takes about release_altitude / L in t*). The summary then has the landing
-        columns ``landing_north_m``, ``landing_east_m`` (the payload CG's landing point
-        from the parachute CG's release point), ``drift_m`` (the payload CG's horizontal
-        distance from its release point) and ``time_of_flight_s`` (``_L`` and ``_tstar``
-        for a dimensionless system), NaN for a sample that did not land, beside the
-        batch's ``landed``, ``t_landing``, ``final_*`` landing attitude and rates; and
+        A landing study: every sample starts with its payload CG at this altitude
+        (metres for a ``System.from_physical``, units of L otherwise), carried by the
+        wind at its parachute CG there (both bodies' velocities over the ground moved by
+        it, which keeps the riser straight), and runs until the payload CG reaches the
+        ground (h = 0, where the wind profiles have theirs), diverges, or ``t_span``
+        ends (give a span long enough: the descent takes about release_altitude / L in
+        t*). The summary then has the landing columns ``landing_north_m`` and
+        ``landing_east_m`` (the payload CG's landing point, from the parachute CG's
+        release point), ``drift_m`` (the payload CG's horizontal distance from its
+        release point) and ``time_of_flight_s`` (``_L`` and ``_tstar`` for a
+        dimensionless system), NaN for a sample that did not land, beside the batch's
+        ``landed``, ``t_landing`` and the ``final_*`` landing attitude and rates; and
         :meth:`MonteCarloResult.landing_scatter` summarises the landing points.
 
     Returns

@@ -2,7 +2,7 @@
 
 use nalgebra::{SVector, Vector3};
 
-use crate::error::{finite, positive, range_error, ParamError};
+use crate::error::{finite, non_negative, positive, range_error, ParamError};
 use crate::integrate::{
     solve_with_stats, DenseSolution, Direction, Event, IntegrateError, LaneProblem, OdeProblem,
     Options, Output, Stats, Status,
@@ -60,9 +60,11 @@ pub enum EventKind {
     },
     /// The riser force f falls through zero: a real riser would go slack.
     RiserSlack,
-    /// The payload CG descends `altitude` (units of L) below the parachute's start.
+    /// The payload CG descends to z = `altitude` (units of L): `altitude` below the
+    /// origin, where a run from [`crate::model::pitched_state`] starts; 0 is the ground
+    /// h = −z = 0 of the wind profiles, for a run started at z = −h0.
     Ground {
-        /// Height of the release point above the ground, in units of L.
+        /// The ground's z, ≥ 0, in units of L.
         altitude: f64,
     },
 }
@@ -249,7 +251,7 @@ fn check_event(spec: &EventSpec) -> Result<(), ParamError> {
         }
         EventKind::RiserSlack => {}
         EventKind::Ground { altitude } => {
-            positive("altitude", altitude)?;
+            non_negative("altitude", altitude)?;
         }
     }
     Ok(())
