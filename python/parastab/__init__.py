@@ -39,6 +39,7 @@ from .model import (
     reference_state,
     rhs,
     riser_force,
+    winds_seen,
 )
 from .montecarlo import MonteCarloResult, monte_carlo
 from .simulate import SimulationResult, simulate
@@ -97,4 +98,5 @@ __all__ = [
     "trim",
     "trims",
     "wind",
+    "winds_seen",
 ]

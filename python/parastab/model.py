@@ -28,6 +28,7 @@ __all__ = [
     "reference_state",
     "rhs",
     "riser_force",
+    "winds_seen",
 ]
 
 #: The states, in order, as the core's layout lists them (docs/theory.md §1.5): body
@@ -169,6 +170,63 @@ def payload_position(system: System, y: ArrayLike) -> NDArray[np.float64]:
     [0.0, 0.0, 1.0]
     """
     return _core.payload_position(_system(system)._core, _state(y))
+
+
+def winds_seen(
+    system: System, t: ArrayLike, y: ArrayLike, wind: WindPart | None
+) -> dict[str, NDArray[np.float64]]:
+    """The wind each body met along a run: W(t, r) (Earth axes: north, east, down) where
+    the core takes it, the parachute at its CG and the payload at its centre of
+    pressure (docs/theory.md §5.1).
+
+    Parameters
+    ----------
+    system : System
+    t : array_like, shape (m,)
+        The times, t*.
+    y : array_like, shape (len(STATE_NAMES), m)
+        The states at ``t``, as :func:`parastab.simulate` returns them.
+    wind : parastab.wind part or None
+        The run's wind, as :func:`parastab.simulate` took it.
+
+    Returns
+    -------
+    dict
+        ``"parachute"`` and ``"payload"``, each of shape (m, 3): m/s for a
+        ``System.from_physical``, fractions of C0 otherwise. Zero in still air.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import parastab as ps
+    >>> s = ps.paper_sample("cubic")
+    >>> gust = ps.wind.CosineGust(0.1, 0.0, onset=1.0, rise=2.0, hold=0.0, fall=2.0)
+    >>> res = ps.simulate(s, (0.0, 6.0), ps.pitched_state(s, 0.0), wind=gust)
+    >>> seen = ps.winds_seen(s, res.t, res.y, gust)
+    >>> round(float(np.abs(seen["payload"][:, 0]).max()), 3)  # the gust's peak, from north
+    0.1
+    """
+    from .linearization import _winds_at
+    from .wind import _scales
+
+    system = _system(system)
+    times = check_real_array("t", t)
+    states = check_real_array("y", y)
+    if times.ndim != 1 or states.shape != (len(STATE_NAMES), times.size):
+        raise ParameterError(
+            f"t has shape {times.shape} and y {states.shape}; they must be (m,) and "
+            f"({len(STATE_NAMES)}, m)"
+        )
+    core = _core_for(system, wind)
+    out = {"parachute": np.zeros((times.size, 3)), "payload": np.zeros((times.size, 3))}
+    speed = _scales(system).speed if wind is not None else 1.0
+    for i, ti in enumerate(times.tolist()):
+        winds = _winds_at(core, system, states[:, i], ti)
+        if winds is None:
+            break
+        out["parachute"][i] = winds["1"] * speed
+        out["payload"][i] = winds["3"] * speed
+    return out
 
 
 def constraint_residual(system: System, y: ArrayLike) -> NDArray[np.float64]:

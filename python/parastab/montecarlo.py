@@ -420,7 +420,7 @@ def _released(
     from .model import payload_position
     from .wind import _scales
 
-    out = y.copy()
+    out: NDArray[np.float64] = y.copy()
     scales = _scales(system)
     out[layout.POSITION[2]] -= altitude / scales.length + payload_position(system, y)[2]
     if wind is None:

@@ -11,6 +11,7 @@ none calls ``plt.show()``. matplotlib is imported when a function is first calle
 - :func:`landing`: landing points with their 1σ/2σ/3σ ellipses and the CEP circle.
 - :func:`wind_profile`: a wind's mean speed and direction against altitude.
 - :func:`ground_track`: the parachute's path over the ground, north against east.
+- :func:`wind_history`: the wind each body met along a run (gusts, turbulence).
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ from .simulate import SimulationResult
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
+    from .system import System
+
 __all__ = [
     "ground_track",
     "lambda_p_sweep",
@@ -38,6 +41,7 @@ __all__ = [
     "root_locus",
     "time_history",
     "trajectory",
+    "wind_history",
     "wind_profile",
 ]
 
@@ -501,4 +505,74 @@ def ground_track(
     ax.set_xlabel("east y / L")
     ax.set_ylabel("north x / L")
     ax.grid(True, alpha=0.3)
+    return ax
+
+
+def wind_history(
+    result: SimulationResult,
+    system: System,
+    wind: Any,
+    ax: Axes | None = None,
+    *,
+    speed_unit: str | None = None,
+) -> Axes:
+    """Plot the wind each body met along a run (:func:`parastab.winds_seen`): its north,
+    east and up components against t*, the parachute's solid and the payload's dashed,
+    so that a gust or turbulence shows where the two bodies felt it differently.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of :func:`parastab.simulate` in ``wind``.
+    system : System
+        The run's system.
+    wind : parastab.wind part
+        The run's wind.
+    ax : matplotlib Axes, optional
+        Where to draw; default the current axes.
+    speed_unit : str, optional
+        The speed axis's unit: default "m/s" for a ``System.from_physical``, "C0"
+        otherwise.
+
+    Returns
+    -------
+    matplotlib Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import parastab as ps
+    >>> s = ps.paper_sample("cubic")
+    >>> gust = ps.wind.CosineGust(0.1, 90.0, onset=1.0, rise=2.0, hold=1.0, fall=2.0)
+    >>> res = ps.simulate(s, (0.0, 8.0), ps.pitched_state(s, 0.0), wind=gust)
+    >>> ax = ps.plot.wind_history(res, s, gust)
+    >>> ax.get_ylabel()
+    'wind / C0'
+    """
+    from .model import winds_seen
+
+    if not isinstance(result, SimulationResult):
+        raise ParameterError(
+            f"result must be a parastab.SimulationResult, got {type(result).__name__}"
+        )
+    seen = winds_seen(system, result.t, result.y, wind)
+    if speed_unit is None:
+        speed_unit = "m/s" if getattr(system, "C0", None) is not None else "C0"
+    ax = _axes(ax)
+    # Earth axes are north, east, down: up is −down.
+    components = (("north", 0, 1.0), ("east", 1, 1.0), ("up", 2, -1.0))
+    for body, style in (("parachute", "-"), ("payload", "--")):
+        for k, (name, i, sign) in enumerate(components):
+            ax.plot(
+                result.t,
+                sign * seen[body][:, i],
+                style,
+                color=f"C{k}",
+                label=f"{body}: {name}",
+            )
+    ax.set_xlabel(TIME_LABEL)
+    ax.set_ylabel(f"wind / {speed_unit}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small", ncols=2)
     return ax
