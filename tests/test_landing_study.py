@@ -164,3 +164,38 @@ def test_a_study_without_release_has_no_landing() -> None:
     assert mc.landing_units is None
     with pytest.raises(ps.ParameterError, match="release_altitude"):
         mc.landing_points()
+
+
+@pytest.mark.parametrize(
+    "wind",
+    [None, ps.wind.PowerLaw(0.08, 10.0, 0.2, direction=300.0)],
+    ids=["calm", "shear"],
+)
+def test_the_landing_matches_the_reference(wind: ps.wind.WindPart | None) -> None:
+    # The reference's own ground event on solve_ivp, from the same release: the landing
+    # time and point within what the two integrators' tolerances allow.
+    y0 = released(FIG9, 4.0, 40.0)
+    if wind is not None:
+        y0 = in_wind(y0, wind)
+    ours = ps.simulate_batch(
+        FIG9, (0.0, 100.0), y0, ground=True, wind=wind, rtol=1e-10, atol=1e-12
+    ).iloc[0]
+    event = ps.reference.GroundEvent(FIG9)
+    ref = ps.reference.simulate(
+        FIG9,
+        (0.0, 100.0),
+        y0,
+        rtol=1e-11,
+        atol=1e-13,
+        events=[event],
+        wind=wind,
+        method="DOP853",
+    )
+    assert ours.landed and ref.t_events is not None and ref.y_events is not None
+    (t_ref,), (y_ref,) = ref.t_events[0], ref.y_events[0]
+    assert ours.t_landing == pytest.approx(t_ref, abs=1e-7)
+    assert abs(event.payload_z(y_ref)) < 1e-9
+    landing = event.payload_position(y_ref)
+    assert ours.final_north == pytest.approx(landing[0], abs=1e-7)
+    assert ours.final_east == pytest.approx(landing[1], abs=1e-7)
+    assert ours.final_q3 == pytest.approx(y_ref[ps.STATE_NAMES.index("q3")], abs=1e-7)

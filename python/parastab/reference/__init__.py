@@ -13,7 +13,7 @@ Correctness beats speed here; the benchmarks use it as their baseline.
 from __future__ import annotations
 
 from . import critical, wind
-from .integrate import SimulationResult, angle_event, simulate
+from .integrate import GroundEvent, SimulationResult, angle_event, simulate
 from .linear import LINEAR_STATE_NAMES, LinearAnalysis, linear_analysis
 from .model import (
     STATE_NAMES,
@@ -30,6 +30,7 @@ from .steady import ReferenceLinearization, ReferenceTrim, linearize, trim
 __all__ = [
     "LINEAR_STATE_NAMES",
     "STATE_NAMES",
+    "GroundEvent",
     "LinearAnalysis",
     "ReferenceLinearization",
     "ReferenceSystem",

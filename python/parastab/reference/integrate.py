@@ -26,6 +26,7 @@ from .model import (
     _prepare,
     _rhs,
     _solve,
+    direction_cosines,
     wind_field,
 )
 
@@ -33,6 +34,7 @@ __all__ = [
     "EULER_GUARD_DEG",
     "METHODS",
     "AngleEvent",
+    "GroundEvent",
     "SimulationResult",
     "angle_event",
     "simulate",
@@ -150,6 +152,35 @@ class AngleEvent:
             f"AngleEvent({STATE_NAMES[self.index]!r}, {math.degrees(self.limit)!r} deg, "
             f"terminal={self.terminal!r}, direction={self.direction!r})"
         )
+
+
+class GroundEvent:
+    """The payload CG reaches the plane z = ``ground_z`` (units of L; 0 is the ground
+    h = 0 of the wind profiles): z of the parachute CG + r1 ẑ1 + r2 ẑ2 + r3 ẑ3 − ground_z,
+    rising through 0, terminal (solve_ivp's protocol)."""
+
+    terminal = True
+    direction = 1.0
+
+    def __init__(self, system: Any, ground_z: float = 0.0) -> None:
+        d = system.dimensionless
+        self.lengths = (float(d["r1"]), float(d["r2"]), float(d["r3"]))
+        self.ground_z = check_finite("ground_z", ground_z)
+
+    def payload_position(self, y: FloatArray) -> FloatArray:
+        """The payload CG's (x, y, z) at state ``y``."""
+        r: FloatArray = np.array([float(y[STATE_NAMES.index(n)]) for n in "xyz"])
+        for body, length in zip("123", self.lengths, strict=True):
+            angles = (float(y[STATE_NAMES.index(a + body)]) for a in ("psi", "th", "phi"))
+            r = r + length * direction_cosines(*angles)[:, 2]
+        return r
+
+    def payload_z(self, y: FloatArray) -> float:
+        """The payload CG's z at state ``y``."""
+        return float(self.payload_position(y)[2])
+
+    def __call__(self, t: float, y: FloatArray) -> float:
+        return self.payload_z(y) - self.ground_z
 
 
 def angle_event(
