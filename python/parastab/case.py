@@ -31,12 +31,11 @@ from . import events as ev
 from . import wind as wind_parts
 from ._errors import ParameterError
 from .aero import AeroModel, Linear, Polynomial, Table
-from .model import STATE_NAMES, _state, constraint_residual, pitched_state
+from .model import STATE_NAMES, _state, constraint_residual, pitched_state, released_state
 from .montecarlo import (
     INITIAL_CONDITIONS,
     MonteCarloResult,
     Sampling,
-    _released,
     _wind_parameters,
     monte_carlo,
 )
@@ -626,7 +625,9 @@ def _initial(
     altitude = table.number("altitude")
     if altitude is not None:
         _in_range(table, "altitude", altitude, math.isfinite(altitude) and altitude > 0, "> 0")
-        y = table.build(lambda: _released(system, y, altitude, wind), "altitude")
+        y = table.build(
+            lambda: released_state(system, altitude, pitch_deg=pitch, wind=wind), "altitude"
+        )
     state = table.sub("state")
     if state is not None:
         state.only(STATE_NAMES)

@@ -26,6 +26,7 @@ __all__ = [
     "payload_position",
     "pitched_state",
     "reference_state",
+    "released_state",
     "rhs",
     "riser_force",
     "winds_seen",
@@ -98,6 +99,52 @@ def pitched_state(system: System, degrees: float) -> NDArray[np.float64]:
         y[STATE_NAMES.index("w" + body)] = math.cos(theta)
     for body in ("1", "2", "3"):
         y[STATE_NAMES.index("th" + body)] = theta
+    return y
+
+
+def released_state(
+    system: System,
+    altitude: float,
+    *,
+    pitch_deg: float = 0.0,
+    wind: WindPart | None = None,
+) -> NDArray[np.float64]:
+    """:func:`pitched_state` released at ``altitude``: its payload CG there (metres for a
+    ``System.from_physical``, units of L otherwise; altitude h = −z, the ground at 0), and
+    carried by the wind at its parachute CG there.
+
+    The wind's velocity W(0, r1) is added to both bodies' velocities over the ground
+    (through each body's axes): a rigid translation, so the riser constraint still holds
+    exactly, and in a uniform wind the motion relative to the air is the calm one. Land it
+    with ``events=[parastab.events.ground()]`` (docs/theory.md §5.1.9).
+
+    Examples
+    --------
+    >>> import parastab as ps
+    >>> s = ps.paper_sample("cubic")
+    >>> y0 = ps.released_state(s, 40.0, pitch_deg=5.0)
+    >>> round(float(-ps.payload_position(s, y0)[2]), 12)
+    40.0
+    >>> res = ps.simulate(s, (0.0, 100.0), y0, events=[ps.events.ground()])
+    >>> round(float(res.t_events[0][0]))  # 40 L at the descent speed C0
+    40
+    """
+    from .linearization import _body_axes
+    from .wind import _scales
+
+    system = _system(system)
+    height = check_finite("altitude", altitude)
+    if not height > 0.0:
+        raise ParameterError(f"altitude = {altitude!r} is out of range; it must be > 0")
+    y = pitched_state(system, pitch_deg)
+    scales = _scales(system)
+    y[layout.POSITION[2]] -= height / scales.length + payload_position(system, y)[2]
+    if wind is None:
+        return y
+    w = wind.nondimensional(scales).velocity(0.0, y[list(layout.POSITION)])
+    for body in ("1", "3"):
+        k = [layout.index(a + body) for a in "uvw"]
+        y[k] += _body_axes(y, body).T @ w
     return y
 
 

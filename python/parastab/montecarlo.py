@@ -32,7 +32,7 @@ from ._errors import (
 from .batch import INTERRUPTED, BatchResult, _same_frame, _times, simulate_batch
 from .dist import Distribution
 from .linear import _threads
-from .model import pitched_state
+from .model import pitched_state, released_state
 from .simulate import _span, _tolerances
 from .system import System
 
@@ -403,33 +403,10 @@ def _start(
     system: System, pitch_deg: float, wind: WindPart | None, release: float | None
 ) -> NDArray[np.float64]:
     """A sample's initial state: pitched at the origin in calm-air motion, or, with a
-    release altitude, :func:`_released` there."""
-    y = pitched_state(system, pitch_deg)
-    return y if release is None else _released(system, y, release, wind)
-
-
-def _released(
-    system: System, y: NDArray[np.float64], altitude: float, wind: WindPart | None
-) -> NDArray[np.float64]:
-    """``y`` lifted so that its payload CG is at ``altitude`` (metres for a physical
-    system, L otherwise), and carried by the wind at the parachute CG there: both bodies'
-    velocities over the ground move by it, a rigid translation that keeps the riser
-    constraint (in a shear the payload then starts with a small velocity relative to its
-    own air)."""
-    from .linearization import _body_axes
-    from .model import payload_position
-    from .wind import _scales
-
-    out: NDArray[np.float64] = y.copy()
-    scales = _scales(system)
-    out[layout.POSITION[2]] -= altitude / scales.length + payload_position(system, y)[2]
-    if wind is None:
-        return out
-    w = wind.nondimensional(scales).velocity(0.0, out[list(layout.POSITION)])
-    for body in ("1", "3"):
-        k = [layout.index(a + body) for a in "uvw"]
-        out[k] += _body_axes(out, body).T @ w
-    return out
+    release altitude, :func:`parastab.released_state` there."""
+    if release is None:
+        return pitched_state(system, pitch_deg)
+    return released_state(system, release, pitch_deg=pitch_deg, wind=wind)
 
 
 def _physical(system: System) -> bool:
