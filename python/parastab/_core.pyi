@@ -34,6 +34,7 @@ __all__ = [
     "roots_batch",
     "simulate",
     "simulate_batch",
+    "wind_jacobian",
 ]
 __version__: str
 LAYOUT: dict[str, Any]
@@ -63,6 +64,9 @@ def rhs(
     system: CoreSystem, y: NDArray[np.float64], t: float = 0.0
 ) -> tuple[NDArray[np.float64], float]: ...
 def constraint_residual(system: CoreSystem, y: NDArray[np.float64]) -> NDArray[np.float64]: ...
+def wind_jacobian(
+    system: CoreSystem, y: NDArray[np.float64], t: float = 0.0
+) -> NDArray[np.float64]: ...
 
 @final
 class DenseOutput:

@@ -263,6 +263,27 @@ fn rhs<'py>(
     Ok((PyArray1::from_slice(py, d.dy.as_slice()), d.riser_force))
 }
 
+/// The exact derivative of the right-hand side with respect to the wind at each body, at
+/// time `t` and state `y`: shape (24, 6), columns (x, y, z) of the wind at the parachute's
+/// CG, then at the payload's centre of pressure (`model::wind_jacobian`).
+#[pyfunction]
+#[pyo3(signature = (system, y, t = 0.0))]
+fn wind_jacobian<'py>(
+    py: Python<'py>,
+    system: &CoreSystem,
+    y: PyReadonlyArray1<'py, f64>,
+    t: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let state = state_from(&y)?;
+    if !t.is_finite() {
+        return Err(error::parameter_error(format!(
+            "t = {t:?} is not finite; it must be a finite real number"
+        )));
+    }
+    let j = py.detach(|| model::wind_jacobian(&system.inner, t, &state));
+    Ok(numpy::ndarray::Array2::from_shape_fn((N_STATES, 6), |(r, c)| j[(r, c)]).into_pyarray(py))
+}
+
 /// The velocity-form riser constraint's residual (Eq. 8) at state `y`, in Earth axes.
 #[pyfunction]
 fn constraint_residual<'py>(
@@ -539,6 +560,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::polynomial_roots, m)?)?;
     m.add("SWEEP_SYMBOLS", linear::sweep_symbols())?;
     m.add_function(wrap_pyfunction!(constraint_residual, m)?)?;
+    m.add_function(wrap_pyfunction!(wind_jacobian, m)?)?;
     #[cfg(feature = "bench")]
     bench::register(m)?;
     #[cfg(feature = "testing")]

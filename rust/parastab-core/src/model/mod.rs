@@ -395,6 +395,79 @@ fn dual_jacobian<const N: usize>(system: &System, t: f64, y: &State<f64>) -> SMa
     jac
 }
 
+/// The exact derivative of all 24 derivatives with respect to the wind each body meets, at
+/// time `t` and state `y`, shape (24, 6): columns 0–2 are the wind at the parachute's CG,
+/// 3–5 the wind at the payload's centre of pressure, each (x, y, z) in Earth axes (north,
+/// east, down), in units of C0 (docs/theory.md §5.1.10).
+///
+/// The wind enters the model only through each body's velocity relative to the air,
+/// V_rel,j = V_j − B_jᵀ W_j (§5.1), so one dual-number pass per column, with the column's
+/// component seeded as an offset added to the air's own velocity at that body, gives
+/// ∂f/∂W_j exactly, about any state and in any air. The position rows are zero: the states
+/// are velocities over the ground.
+pub fn wind_jacobian(system: &System, t: f64, y: &State<f64>) -> SMatrix<f64, N_STATES, 6> {
+    let model = Model::new(system);
+    let k = model.constants.map(&|x| -> Dual64 { convert(x) });
+    let (parachute, payload) = (&system.parachute, &system.payload);
+    let at = &LAYOUT.at;
+    let (t, y) = (Dual64::from(t), y.map(Dual64::from));
+    let mut out = SMatrix::<f64, N_STATES, 6>::zeros();
+    for c in 0..6 {
+        let mut offset = [Vector3::<Dual64>::zeros(); 2];
+        offset[c / 3][c % 3] = Dual64::from(0.0).derivative();
+        let d = match &system.air {
+            AirModel::Still => {
+                let air = OffsetAir(&StillAir, offset);
+                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &air, t, &y)
+            }
+            AirModel::Uniform(_) => {
+                let air = OffsetAir(&k.wind.uniform(), offset);
+                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &air, t, &y)
+            }
+            AirModel::Field(field) => {
+                let air = OffsetAir(&FieldAir(field), offset);
+                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &air, t, &y)
+            }
+        };
+        for i in 0..N_STATES {
+            out[(i, c)] = d.dy[i].eps;
+        }
+    }
+    out
+}
+
+/// The air of `.0` with `.1[0]` added to the parachute's wind and `.1[1]` to the payload's:
+/// the seed of [`wind_jacobian`].
+struct OffsetAir<'a, W, T: Copy>(&'a W, [Vector3<T>; 2]);
+
+impl<T, W> Air<T> for OffsetAir<'_, W, T>
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+    W: Air<T>,
+{
+    const STILL: bool = false;
+
+    /// Each body has its own offset, so the model must ask for each body's wind.
+    fn varies_in_space(&self) -> bool {
+        true
+    }
+
+    fn velocity(&self, t: T, r: &Vector3<T>) -> Vector3<T> {
+        self.0.velocity(t, r) + self.1[0]
+    }
+
+    fn velocities(&self, t: T, a: &Vector3<T>, b: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
+        let (wa, wb) = if self.0.varies_in_space() {
+            self.0.velocities(t, a, b)
+        } else {
+            let w = self.0.velocity(t, a);
+            (w, w)
+        };
+        (wa + self.1[0], wb + self.1[1])
+    }
+}
+
 /// The riser force f alone.
 pub fn riser_force(system: &System, y: &State<f64>) -> f64 {
     rhs(system, y).riser_force
@@ -464,6 +537,32 @@ mod tests {
         assert!(jacobian(&s, &reference_state())
             .iter()
             .all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn wind_jacobian_matches_central_differences_in_a_uniform_wind() {
+        // A uniform wind moves both bodies' winds: the sum of a component's two columns.
+        let mut y = pitched_state(0.2);
+        (y[1], y[7], y[10]) = (0.05, 0.03, -0.02);
+        let base = [0.02, -0.01, 0.005];
+        let s = cubic().with_air(AirModel::uniform(base).unwrap());
+        let jac = wind_jacobian(&s, 0.0, &y);
+        for k in 0..3 {
+            let h = 1e-6;
+            let at = |d: f64| {
+                let mut w = base;
+                w[k] += d;
+                rhs(&cubic().with_air(AirModel::uniform(w).unwrap()), &y).dy
+            };
+            let fd = (at(h) - at(-h)) / (2.0 * h);
+            for i in 0..N_STATES {
+                // As in the Jacobian's test: truncation ~1e-12, rounding ~1e-10.
+                let exact = jac[(i, k)] + jac[(i, k + 3)];
+                assert!((exact - fd[i]).abs() < 1e-8, "({i}, {k})");
+            }
+        }
+        // The position rows are velocities over the ground: no wind in them.
+        assert!((N_DYNAMIC..N_STATES).all(|i| (0..6).all(|c| jac[(i, c)] == 0.0)));
     }
 
     #[test]
