@@ -30,6 +30,13 @@ from .linear import (
     polynomial_roots,
     roots_batch,
 )
+from .linear_wind import (
+    PITCH_INPUT_NAMES,
+    WIND_INPUT_NAMES,
+    linear_response,
+    pitch_input_matrix,
+    wind_jacobian,
+)
 from .linearization import Linearization, linearize
 from .model import (
     STATE_NAMES,
@@ -47,7 +54,9 @@ from .system import I1Convention, System, paper_sample
 __all__ = [
     "INTERRUPTED",
     "LINEAR_STATE_NAMES",
+    "PITCH_INPUT_NAMES",
     "STATE_NAMES",
+    "WIND_INPUT_NAMES",
     "BatchResult",
     "Case",
     "CaseFileError",
@@ -77,10 +86,12 @@ __all__ = [
     "lambda_p_map",
     "landing_scatter",
     "linear_analysis",
+    "linear_response",
     "linearize",
     "load_case",
     "monte_carlo",
     "paper_sample",
+    "pitch_input_matrix",
     "pitched_state",
     "plot",
     "polynomial_roots",
@@ -95,4 +106,5 @@ __all__ = [
     "trim",
     "trims",
     "wind",
+    "wind_jacobian",
 ]

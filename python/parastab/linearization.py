@@ -81,7 +81,7 @@ if TYPE_CHECKING:
     from ._core import CoreSystem
     from .wind import WindPart
 
-__all__ = ["Linearization", "linearize"]
+__all__ = ["WIND_INPUT_NAMES", "Linearization", "linearize"]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -94,6 +94,11 @@ DYNAMIC_NAMES: tuple[str, ...] = tuple(n for n in STATE_NAMES if n not in POSITI
 
 _INDEX = {name: k for k, name in enumerate(DYNAMIC_NAMES)}
 _FULL = np.array([STATE_NAMES.index(n) for n in DYNAMIC_NAMES], dtype=np.intp)
+
+#: The inputs of :attr:`Linearization.input_matrix`, its columns: the wind (x north, y east,
+#: z down, Earth axes, in units of C0) at the parachute's CG (1) and at the payload's centre
+#: of pressure (3), where each body meets it (docs/theory.md §5.1, §5.1.10).
+WIND_INPUT_NAMES: tuple[str, ...] = ("Wx1", "Wy1", "Wz1", "Wx3", "Wy3", "Wz3")
 
 #: Bodies with Euler angles, named by their digit (parachute 1, riser 2, payload 3).
 _BODIES: tuple[str, ...] = tuple(n[3:] for n in DYNAMIC_NAMES if n.startswith("psi"))
@@ -366,6 +371,13 @@ class Linearization:
         S: a perturbation x of the kept states is δz = S x of the integrated states
         (DYNAMIC_NAMES order; STATE_NAMES order, every state, in a wind that varies in
         space), satisfying the linearised riser constraint.
+    input_matrix : ndarray, shape (m, 6)
+        E of x' = A x + E w (docs/theory.md §5.1.10): w is a small change of the wind each
+        body meets, ordered as :data:`WIND_INPUT_NAMES` (north, east, down at the
+        parachute's CG, then at the payload's centre of pressure, in units of C0; t* is
+        the time). It is P ∂f/∂W, the exact derivative of the right-hand side with respect
+        to those winds (:func:`parastab.wind_jacobian`) read on the kept states as
+        ``state_matrix`` is. :func:`parastab.linear_response` integrates the response.
     gauge_states : tuple of str
         The states held fixed against the symmetries (the joint heading, the body spins).
     constraint_states : tuple of str
@@ -386,6 +398,7 @@ class Linearization:
     roots: ComplexArray
     eigenvectors: ComplexArray
     basis: FloatArray
+    input_matrix: FloatArray
     gauge_states: tuple[str, ...]
     constraint_states: tuple[str, ...]
     residual: float
@@ -397,6 +410,11 @@ class Linearization:
     def lambda_p(self) -> float:
         """The largest real part among the roots: > 0 means unstable."""
         return float(np.max(self.roots.real)) if self.roots.size else -math.inf
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """The columns of ``input_matrix``: :data:`WIND_INPUT_NAMES`."""
+        return WIND_INPUT_NAMES
 
     def damp(self) -> tuple[FloatArray, FloatArray, ComplexArray]:
         """(wn, zeta, poles) as python-control's ``damp``: wn = |λ|, ζ = −Re λ / |λ|."""
@@ -492,6 +510,13 @@ def linearize(
     >>> pitch = [lin.state_names.index(n) for n in ps.LINEAR_STATE_NAMES]
     >>> bool(np.allclose(lin.state_matrix[np.ix_(pitch, pitch)], eq29.state_matrix))
     True
+
+    A north wind at the payload's centre of pressure drives Eq. 29's u3' and q3' with G5
+    and G9 (``input_matrix``, docs/theory.md §5.1.10):
+
+    >>> E = lin.input_matrix[pitch, lin.input_names.index("Wx3")]
+    >>> bool(np.allclose(E, [0, 0, 0, eq29.G[4], 0, eq29.G[8], 0]))
+    True
     """
     system = _system(system)
     state = _state(y)
@@ -511,6 +536,13 @@ def linearize(
     dy, _ = _core.rhs(core, state, t)
     red = _reduction(system, state, names, _winds_at(core, system, state, t))
     a = red.reader @ jac @ red.basis
+    # The wind moves only the loads (docs/theory.md §5.1.10); its derivative's rows are read
+    # on the kept states by the same P as the Jacobian's.
+    dwind = np.asarray(_core.wind_jacobian(core, state, t))[[STATE_NAMES.index(n) for n in names]]
+    if not np.all(np.isfinite(dwind)):
+        raise ParameterError(
+            f"y = {_short(state.tolist())} is out of range: the model is not finite there"
+        )
     values, vectors = np.linalg.eig(a)
     # A root within rounding of the real axis is real, as the core's roots are (the
     # double real root of the two planes comes out of eig as a pair ± 1e-17i).
@@ -526,6 +558,7 @@ def linearize(
         roots=_readonly(roots),
         eigenvectors=_readonly(np.asarray(vectors, dtype=np.complex128)[:, order]),
         basis=_readonly(red.basis),
+        input_matrix=_readonly(red.reader @ dwind),
         gauge_states=tuple(names[i] for i in red.gauge),
         constraint_states=tuple(names[i] for i in red.solved),
         residual=float(np.max(np.abs(_dynamic(np.asarray(dy))))),
