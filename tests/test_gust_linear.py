@@ -239,6 +239,34 @@ def test_small_gust_matches_the_linear_model() -> None:
         assert np.all(linear[t * t_star <= 1.0] == 0.0) and float(linear.min()) < -1e-3
 
 
+def test_a_gust_in_a_uniform_wind_is_the_calm_gust_response() -> None:
+    # Galilean invariance of the forced model: in a uniform 3 m/s wind, linearised at the
+    # relative trim (ps.trim in that wind: the calm descent, drifting), the same gust gives
+    # the calm linear response in every angle and rate (the body-axis velocities over the
+    # ground differ by the drift turned with the bodies, θ·W, and are not compared), and the
+    # nonlinear run in wind + gust agrees with it as in calm air. The two linear responses
+    # are two integrations (rtol 1e-10 a step) of the same motion in other coordinates:
+    # measured 1.1e-8 of the peak apart, held to 1e-7.
+    s = physical()
+    drift = ps.wind.Uniform(3.0, 240.0)
+    calm = ps.linearize(s, ps.reference_state(s))
+    windy = ps.linearize(s, ps.trim(s, wind=drift).state, wind=drift)
+    assert windy.state_names == calm.state_names
+    np.testing.assert_allclose(windy.input_matrix, calm.input_matrix, rtol=0, atol=1e-14)
+    gust = ps.wind.CosineGust(0.1, 180.0, onset=1.0, rise=1.0, hold=1.0, fall=1.0)
+    t = np.linspace(0.0, 12.0 * s.C0 / length(s), 801)
+    x_calm, x_windy = (ps.linear_response(lin, gust, t) for lin in (calm, windy))
+    run = ps.simulate(s, (t[0], t[-1]), windy.state, wind=drift + gust, t_eval=t, **RUN)
+    assert run.status == 0
+    for k, name in enumerate(calm.state_names):
+        if name[0] in "uvw":
+            continue
+        peak = float(np.abs(x_calm).max())
+        np.testing.assert_allclose(x_windy[k], x_calm[k], rtol=0, atol=1e-7 * peak)
+        if name.startswith("th"):
+            _pitch_peak_check(run.y[NAMES.index(name)], x_windy[k])
+
+
 def test_gust_by_altitude_drives_the_yaw_plane_body_by_body() -> None:
     # A 0.1 m/s gust blowing east, met by altitude: the payload's centre of pressure, L below
     # the parachute, meets it 0.16 s first, so the two bodies' columns of E act apart. The
