@@ -26,7 +26,7 @@ from ._errors import (
     check_real_array,
 )
 from .model import _core_for, _finite_model, _state, _system
-from .system import I1Convention, System
+from .system import I1Convention, LagForm, System
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -61,11 +61,13 @@ def _readonly(a: Any) -> Any:
     return arr
 
 
-def _x0(x0: ArrayLike) -> list[float]:
+def _x0(x0: ArrayLike, names: tuple[str, ...] = LINEAR_STATE_NAMES) -> list[float]:
     arr = check_real_array("x0", x0)
-    if arr.shape != (len(LINEAR_STATE_NAMES),):
+    shapes = {(len(LINEAR_STATE_NAMES),), (len(names),)}
+    if arr.shape not in shapes:
+        allowed = " or ".join(str(s) for s in sorted(shapes))
         raise ParameterError(
-            f"x0 has shape {arr.shape}; it must have shape (7,), ordered as LINEAR_STATE_NAMES"
+            f"x0 has shape {arr.shape}; it must have shape {allowed}, ordered as {names}"
         )
     return [float(v) for v in arr]
 
@@ -77,15 +79,17 @@ def _times(t: ArrayLike) -> list[float]:
     return [float(v) for v in arr]
 
 
-def _finite_response(x: Any, t: list[float], x0: list[float]) -> FloatArray:
-    """``x`` (7, len(t)), or a ParameterError if it overflowed double precision."""
+def _finite_response(
+    x: Any, t: list[float], x0: list[float], names: tuple[str, ...] = LINEAR_STATE_NAMES
+) -> FloatArray:
+    """``x`` (n, len(t)), or a ParameterError if it overflowed double precision."""
     out: FloatArray = np.asarray(x)
     bad = np.argwhere(~np.isfinite(out))
     if bad.size:
         i, j = (int(v) for v in bad[0])
         raise ParameterError(
             f"the linear response at t[{j}] = {t[j]!r} from x0 = {x0!r} is "
-            f"{float(out[i, j])!r} in {LINEAR_STATE_NAMES[i]}, past double precision; "
+            f"{float(out[i, j])!r} in {names[i]}, past double precision; "
             "t or x0 is out of range: use a shorter time or a smaller initial state"
         )
     return out
@@ -175,12 +179,13 @@ class GeneralSolution:
 
     Attributes
     ----------
-    roots : ndarray, shape (7,)
-        The roots λ_k, ordered as ``LinearAnalysis.roots``.
-    amplitudes : ndarray, shape (7, 7), complex
+    roots : ndarray, shape (n,)
+        The roots λ_k, ordered as ``LinearAnalysis.roots`` (n = 7, or 7 + the number of
+        lagged bodies).
+    amplitudes : ndarray, shape (n, n), complex
         ``amplitudes[i, k]`` = c_k v_k[i], the part of state i carried by root k.
-    x0 : ndarray, shape (7,)
-        The initial state.
+    x0 : ndarray, shape (n,)
+        The initial state, lag states included (``LinearAnalysis.state_names``).
     """
 
     roots: ComplexArray
@@ -207,27 +212,30 @@ class GeneralSolution:
     __hash__ = None  # type: ignore[assignment]
 
     def terms(self, state: str | int) -> list[ModeTerm]:
-        """The Eq. 35 terms of ``state`` (a name of LINEAR_STATE_NAMES or an index): one
-        per complex pair (its +Im root) and one per real root, in the order of ``roots``."""
-        if isinstance(state, str) and state in LINEAR_STATE_NAMES:
-            index = LINEAR_STATE_NAMES.index(state)
+        """The Eq. 35 terms of ``state`` (a name of ``LinearAnalysis.state_names`` or an
+        index): one per complex pair (its +Im root) and one per real root, in the order of
+        ``roots``."""
+        names = self._analysis.state_names
+        if isinstance(state, str) and state in names:
+            index = names.index(state)
         elif (
             isinstance(state, numbers.Integral)
             and not isinstance(state, (bool, np.bool_))
-            and 0 <= int(state) < 7
+            and 0 <= int(state) < len(names)
         ):
             index = int(state)
         else:
             raise ParameterError(
-                f"state = {state!r} is out of range; it must be one of {LINEAR_STATE_NAMES} "
-                "or an index in [0, 7)"
+                f"state = {state!r} is out of range; it must be one of {names} "
+                f"or an index in [0, {len(names)})"
             )
         return list(self._terms[index])
 
     def evaluate(self, t: ArrayLike) -> FloatArray:
-        """The modal response at times ``t``, shape (7, len(t))."""
+        """The modal response at times ``t``, shape (n, len(t))."""
         times, x0 = _times(t), self.x0.tolist()
-        return _finite_response(self._analysis._core.evaluate(x0, times), times, x0)
+        names = self._analysis.state_names
+        return _finite_response(self._analysis._core.evaluate(x0, times), times, x0, names)
 
     __call__ = evaluate
 
@@ -239,6 +247,18 @@ class LinearAnalysis:
     ``polynomial`` (8 coefficients, highest power first, monic), ``roots`` (7, conjugate
     pairs adjacent, pairs by decreasing |Im| with +Im first, real roots last by decreasing
     real part), ``lambda_p``, ``state_matrix`` (7×7), ``axial_root`` (−G15, Eq. 30).
+
+    With first-order lags (``system.tau1`` or ``tau3`` > 0, docs/theory.md §5.6) each
+    lagged body adds a state, its lagged crossflow ``a1`` (of u1) or ``a3`` (of
+    u3 + r4 q3), after the seven of ``LINEAR_STATE_NAMES``: ``state_names`` lists them,
+    the polynomial has 8 + n coefficients, and there are 7 + n roots. G is unchanged.
+
+    >>> import parastab as ps
+    >>> lin = ps.linear_analysis(ps.paper_sample(CNa1=1.0, tau1=0.6))
+    >>> lin.state_names
+    ('u1', 'th1', 'q1', 'u3', 'th3', 'q3', 'th2', 'a1')
+    >>> len(lin.polynomial), len(lin.roots)
+    (9, 8)
     """
 
     __slots__ = (
@@ -250,6 +270,7 @@ class LinearAnalysis:
         "polynomial",
         "roots",
         "state_matrix",
+        "state_names",
     )
 
     G: FloatArray
@@ -258,6 +279,7 @@ class LinearAnalysis:
     lambda_p: float
     state_matrix: FloatArray
     axial_root: float
+    state_names: tuple[str, ...]
 
     def __init__(self, core: Any, system: System) -> None:
         self._core = core
@@ -268,6 +290,7 @@ class LinearAnalysis:
         self.lambda_p = float(core.lambda_p)
         self.state_matrix = _readonly(core.state_matrix)
         self.axial_root = float(core.axial_root)
+        self.state_names = tuple(core.state_names)
 
     def damp(self) -> tuple[FloatArray, FloatArray, ComplexArray]:
         """(wn, zeta, poles) as python-control's ``damp``: wn = |λ|, ζ = −Re λ / |λ|.
@@ -285,9 +308,13 @@ class LinearAnalysis:
         return _modes_frame(self._core.modes())
 
     def general_solution(self, x0: ArrayLike) -> GeneralSolution:
-        """The coefficients of Eq. 35 for the initial state ``x0`` (LINEAR_STATE_NAMES)."""
-        x = _x0(x0)
-        amplitudes, terms = self._core.general_solution(x)
+        """The coefficients of Eq. 35 for the initial state ``x0`` (LINEAR_STATE_NAMES).
+
+        With lags ``x0`` may also give the lag states (``state_names``); with the seven
+        alone each lag state starts at its input (a1 = u1, a3 = u3 + r4 q3), the lag's
+        past being the present."""
+        x = _x0(x0, self.state_names)
+        amplitudes, terms, full = self._core.general_solution(x)
         if not np.all(np.isfinite(amplitudes)):
             raise ParameterError(
                 f"x0 = {x!r} is out of range: its modal amplitudes overflow double "
@@ -296,16 +323,17 @@ class LinearAnalysis:
         return GeneralSolution(
             roots=self.roots,
             amplitudes=_readonly(amplitudes),
-            x0=_readonly(np.array(x)),
+            x0=_readonly(np.array(full)),
             _terms=tuple(tuple(ModeTerm(*term) for term in state) for state in terms),
             _analysis=self,
         )
 
     def response(self, t: ArrayLike, x0: ArrayLike) -> FloatArray:
-        """The linear response from ``x0`` at times ``t``, shape (7, len(t)), by the matrix
-        exponential (so it holds for defective matrices too)."""
-        times, x = _times(t), _x0(x0)
-        return _finite_response(self._core.response(times, x), times, x)
+        """The linear response from ``x0`` at times ``t``, shape (n, len(t)), by the matrix
+        exponential (so it holds for defective matrices too); n and ``x0`` as in
+        :meth:`general_solution`."""
+        times, x = _times(t), _x0(x0, self.state_names)
+        return _finite_response(self._core.response(times, x), times, x, self.state_names)
 
     @property
     def system(self) -> System:
@@ -337,7 +365,9 @@ def _general_solution(analysis: LinearAnalysis, x0: list[float]) -> GeneralSolut
 def linear_analysis(system: System) -> LinearAnalysis:
     """The linear stability analysis of ``system`` about steady vertical descent.
 
-    Uses the slopes C_Nα and the values C_T at α = 0 of the system's coefficient models.
+    Uses the slopes C_Nα and the values C_T at α = 0 of the system's coefficient models,
+    and the system's first-order lags (``tau1``, ``tau3``; docs/theory.md §5.6) if it has
+    any; ``lag="delay"`` is not available yet (a ParameterError).
     """
     system = _system(system)
     if system.inputs.get("equilibrium", True) is False:
@@ -346,7 +376,7 @@ def linear_analysis(system: System) -> LinearAnalysis:
             "equilibrium of it, so the linear analysis about it does not apply"
         )
     try:
-        core = _core.linear_analysis(system._core)
+        core = _core.linear_analysis(system._lagged)
     except SimulationError as exc:
         # Finite inputs whose G coefficients or polynomial leave double precision's range:
         # the inputs are out of range for the analysis, not a failure of it.
@@ -409,7 +439,8 @@ _SYMBOLS: tuple[str, ...] = tuple(_core.SWEEP_SYMBOLS)
 
 
 def _sweep_columns(arrays: dict[str, ArrayLike]) -> tuple[list[FloatArray], bool, tuple[int, ...]]:
-    """The 16 sweep columns, flattened: length n, or length 1 for a constant."""
+    """The sweep columns (the paper symbols, tau1 and tau3, then Fr or Fr_ratio), flattened:
+    length n, or length 1 for a constant."""
     unknown = sorted(set(arrays) - {*_SYMBOLS, "Fr", "Fr_ratio"})
     if unknown:
         raise ParameterError(
@@ -422,6 +453,8 @@ def _sweep_columns(arrays: dict[str, ArrayLike]) -> tuple[list[FloatArray], bool
         name: np.asarray(v, dtype=np.float64) for name, v in _sample.PAPER_SAMPLE_RATIOS.items()
     }
     values[froude_key] = np.asarray(_sample.PAPER_SAMPLE_FR)  # replaced below when given
+    for name in ("tau1", "tau3"):
+        values[name] = np.asarray(0.0)  # no lag unless given
     for name, value in arrays.items():
         arr = check_real_array(name, value)
         bad = np.flatnonzero(~np.isfinite(arr))
@@ -430,6 +463,13 @@ def _sweep_columns(arrays: dict[str, ArrayLike]) -> tuple[list[FloatArray], bool
             raise ParameterError(
                 f"{name}{index} = {float(arr.flat[bad[0]])!r} is not finite; "
                 "every value must be a finite real number"
+            )
+        if name in ("tau1", "tau3") and np.any(arr < 0.0):
+            bad_tau = int(np.flatnonzero(arr.reshape(-1) < 0.0)[0])
+            index = [int(i) for i in np.unravel_index(bad_tau, arr.shape)]
+            raise ParameterError(
+                f"{name}{index} = {float(arr.flat[bad_tau])!r} is out of range; it must be >= 0 "
+                "(a time lag in t*)"
             )
         values[name] = arr
     names = [*_SYMBOLS, froude_key]
@@ -449,7 +489,11 @@ def _sweep_columns(arrays: dict[str, ArrayLike]) -> tuple[list[FloatArray], bool
 
 
 def lambda_p(
-    *, n_threads: int | None = None, i1_convention: I1Convention = "paper", **arrays: ArrayLike
+    *,
+    n_threads: int | None = None,
+    i1_convention: I1Convention = "paper",
+    lag: LagForm = "first_order",
+    **arrays: ArrayLike,
 ) -> FloatArray:
     """λp, the most positive real part of the roots, over a sweep of paper symbols.
 
@@ -459,15 +503,19 @@ def lambda_p(
         Threads of the local pool; default all cores. Results do not depend on it.
     i1_convention : {"paper", "consistent"}, default "paper"
         The form of i1, as in :func:`parastab.paper_sample`.
+    lag : {"first_order", "delay"}, default "first_order"
+        The form of the lags tau1 and tau3; "delay" is not available yet.
     **arrays : array_like
         Paper symbols (CNa1, CT1, rA, Bm, Bi, r1g, rD1, r21, CI1, CNa3, CT3, r4T, r3T, rD3,
-        CI3) and Fr or Fr_ratio, as arrays that broadcast together. The others take the
-        paper sample's values (Eqs. 32–33, Fr = 19.7).
+        CI3), Fr or Fr_ratio, and the lags tau1 and tau3 (in t*, >= 0; docs/theory.md
+        §5.6), as arrays that broadcast together. The others take the paper sample's values
+        (Eqs. 32–33, Fr = 19.7, no lag).
 
     Returns
     -------
     ndarray
-        λp, of the broadcast shape.
+        λp, of the broadcast shape: over 7 roots where τ1 = τ3 = 0, over 7 + n with n
+        lagged bodies.
 
     Examples
     --------
@@ -475,6 +523,8 @@ def lambda_p(
     >>> lp = ps.lambda_p(CNa1=np.linspace(0.1, 1.0, 10), r1g=[[0.02], [0.05]])
     >>> lp.shape
     (2, 10)
+    >>> ps.lambda_p(CNa1=1.0, tau1=[0.0, 0.6]).shape
+    (2,)
     """
     columns, is_ratio, shape = _sweep_columns(arrays)
     if 0 in shape:
@@ -486,6 +536,7 @@ def lambda_p(
         is_ratio,
         _check_convention(i1_convention),
         _threads(n_threads),
+        check_choice("lag", lag, ("first_order", "delay")),
     )
     return out.reshape(shape)
 
@@ -493,7 +544,10 @@ def lambda_p(
 def roots_batch(
     *, n_threads: int | None = None, i1_convention: I1Convention = "paper", **arrays: ArrayLike
 ) -> ComplexArray:
-    """The 7 sorted roots over a sweep of paper symbols, shape (..., 7); see :func:`lambda_p`."""
+    """The 7 sorted roots over a sweep of paper symbols, shape (..., 7); see :func:`lambda_p`.
+
+    Without lags: tau1 and tau3 must be 0 here (a lagged point has 7 + n roots; see
+    :func:`linear_analysis`)."""
     columns, is_ratio, shape = _sweep_columns(arrays)
     if 0 in shape:
         return np.empty((*shape, 7), dtype=np.complex128)

@@ -13,6 +13,7 @@ from types import MappingProxyType
 from typing import Any, Literal, cast
 
 from . import _core, _sample
+from ._core import CoreSystem as _CoreSystem
 from ._errors import (
     ParameterError,
     check_bool,
@@ -23,9 +24,11 @@ from ._errors import (
 )
 from .aero import AeroModel, Linear, Polynomial, Table, aero_from_dict, as_model
 
-__all__ = ["I1Convention", "System", "paper_sample"]
+__all__ = ["I1Convention", "LagForm", "System", "lag_in_tstar", "paper_sample"]
 
 I1Convention = Literal["paper", "consistent"]
+LagForm = Literal["first_order", "delay"]
+LagUnit = Literal["tstar", "seconds", "diameters"]
 
 _Kind = Literal["ratios", "physical", "dimensionless"]
 
@@ -124,20 +127,31 @@ class System:
         by construction.
     C0 : float or None
         The descent speed in m/s, known only for physical input.
+    tau1, tau3 : float
+        The equivalent time lags of the parachute's and the payload's crossflow
+        (Ericsson and Reding; docs/theory.md §5.2, §5.6), in t* = C0 t / L; 0 is none.
+    lag : {"first_order", "delay"}
+        Their form: τ a' = x − a, or a(t) = x(t − τ). Only the linear analysis
+        (:func:`parastab.linear_analysis`, :func:`parastab.lambda_p`,
+        :func:`parastab.stability_boundary`) takes a lag so far, and only first order; the
+        nonlinear model raises a ParameterError for a lagged system.
     """
 
     __slots__ = (
         "C0",
         "Fr",
         "Fr_m",
-        "_core",
         "_derived",
+        "_lagged",
         "aero_parachute",
         "aero_payload",
         "dimensionless",
         "i1_convention",
         "inputs",
         "kind",
+        "lag",
+        "tau1",
+        "tau3",
     )
 
     dimensionless: Mapping[str, float]
@@ -149,8 +163,11 @@ class System:
     C0: float | None
     Fr: float
     Fr_m: float
+    tau1: float
+    tau3: float
+    lag: LagForm
     _derived: Mapping[str, float]
-    _core: _core.CoreSystem
+    _lagged: _CoreSystem
 
     def __init__(self) -> None:
         raise TypeError(
@@ -169,6 +186,7 @@ class System:
         i1_convention: I1Convention,
         c0: float | None,
         check_equilibrium: bool = True,
+        lags: tuple[float, float, LagForm] = (0.0, 0.0, "first_order"),
     ) -> System:
         core = _core.CoreSystem(
             dict(dimensionless),
@@ -176,6 +194,8 @@ class System:
             aero_payload.to_dict(),
             check_equilibrium,
         )
+        tau1, tau3, lag = lags
+        lagged = core.with_lag(tau1, tau3, lag) if (tau1, tau3) != (0.0, 0.0) else core
         derived = core.derived()
         _check_derived(dimensionless, "dimensionless")
         _check_derived(derived, "derived")
@@ -191,11 +211,28 @@ class System:
             "Fr": derived["Fr"],
             "Fr_m": derived["Fr_m"],
             "_derived": MappingProxyType(derived),
-            "_core": core,
+            "_lagged": lagged,
+            "tau1": tau1,
+            "tau3": tau3,
+            "lag": lag,
         }
         for name, value in values.items():
             object.__setattr__(self, name, value)
         return self
+
+    @property
+    def _core(self) -> _CoreSystem:
+        """The core of the nonlinear model, which has no lag yet: a ParameterError for a
+        lagged system, so that no nonlinear path ignores the lag silently."""
+        if self.tau1 != 0.0 or self.tau3 != 0.0:
+            raise ParameterError(
+                f"tau1 = {self.tau1!r}, tau3 = {self.tau3!r} (lag = {self.lag!r}): the "
+                "nonlinear model (simulate, simulate_batch, monte_carlo, rhs, jacobian, trim, "
+                "linearize, ...) does not support a time lag yet; it must be tau1 = tau3 = 0 "
+                "there. The linear analysis (linear_analysis, lambda_p, stability_boundary) "
+                "takes it"
+            )
+        return self._lagged
 
     # --- entry points ---------------------------------------------------------------
 
@@ -223,6 +260,9 @@ class System:
         CT3: float | None = None,
         aero_parachute: AeroModel | None = None,
         aero_payload: AeroModel | None = None,
+        tau1: float = 0.0,
+        tau3: float = 0.0,
+        lag: LagForm = "first_order",
     ) -> System:
         """A system from the paper's convenient parameters (Eqs. 18–25).
 
@@ -252,6 +292,11 @@ class System:
             terms of the models given.
         aero_parachute, aero_payload : AeroModel, optional
             Coefficient models; CT1 and CT3 are their values at α = 0.
+        tau1, tau3 : float, default 0
+            The parachute's and the payload's equivalent time lags, in t* = C0 t / L, >= 0
+            (see :class:`System`; :func:`lag_in_tstar` converts seconds or diameters).
+        lag : {"first_order", "delay"}, default "first_order"
+            The lags' form.
 
         Raises
         ------
@@ -275,7 +320,8 @@ class System:
         )
         inputs: dict[str, Any] = {**params, "i1_convention": convention}
         inputs.update(aero_parachute=chute, aero_payload=payload)
-        return cls._build("ratios", inputs, d, chute, payload, convention, None)
+        lags = _lags(inputs, tau1, tau3, lag)
+        return cls._build("ratios", inputs, d, chute, payload, convention, None, lags=lags)
 
     @classmethod
     def from_physical(
@@ -301,6 +347,10 @@ class System:
         CT3: float | None = None,
         aero_parachute: AeroModel | None = None,
         aero_payload: AeroModel | None = None,
+        tau1: float = 0.0,
+        tau3: float = 0.0,
+        lag: LagForm = "first_order",
+        tau_unit: LagUnit = "tstar",
     ) -> System:
         """A system from physical quantities in SI units (Eq. 14).
 
@@ -330,6 +380,26 @@ class System:
             Gravitational acceleration, m/s², > 0.
         CNa1, CT1, CNa3, CT3, aero_parachute, aero_payload
             The aerodynamics, as in :meth:`from_ratios`.
+        tau1, tau3 : float, default 0
+            The equivalent time lags of the parachute and the payload, >= 0, in the unit
+            ``tau_unit``.
+        lag : {"first_order", "delay"}, default "first_order"
+            The lags' form.
+        tau_unit : {"tstar", "seconds", "diameters"}, default "tstar"
+            The unit of tau1 and tau3: dimensionless t* = C0 t / L; seconds; or body
+            diameters travelled, τj = k Dj / C0 s, the usual way of quoting a lag. Stored
+            as given; ``system.tau1`` and ``system.tau3`` are in t* (:func:`lag_in_tstar`).
+
+        Examples
+        --------
+        A canopy lag of one diameter travelled:
+
+        >>> import parastab as ps
+        >>> s = ps.System.from_physical(m1=10.0, m3=100.0, I1=5.0, I3=20.0, ma=5.0, Ia=2.0,
+        ...     D1=8.0, D3=0.5, L1=4.0, L2=10.0, L3=0.5, L4=0.2, rho=1.2, CNa1=0.5, CT1=0.8,
+        ...     CNa3=1.0, CT3=0.5, tau1=1.0, tau_unit="diameters")
+        >>> round(s.tau1, 6)  # k D1 / L = 8 / 14.5
+        0.551724
         """
         chute = _with_linear_terms("parachute", aero_parachute, CNa1, CT1)
         payload = _with_linear_terms("payload", aero_payload, CNa3, CT3)
@@ -338,7 +408,15 @@ class System:
         params = {k: _as_float(k, v) for k, v in given.items()}
         d, c0 = _core.dimensionless_from_physical({**params, "CT1": chute.ct0, "CT3": payload.ct0})
         inputs: dict[str, Any] = {**params, "aero_parachute": chute, "aero_payload": payload}
-        return cls._build("physical", inputs, d, chute, payload, "consistent", c0)
+        unit = cast("LagUnit", check_choice("tau_unit", tau_unit, _LAG_UNITS))
+        t1, t3, form = _lags(inputs, tau1, tau3, lag)
+        if unit != "tstar":
+            inputs["tau_unit"] = unit
+            length = params["L1"] + params["L2"] + params["L3"]
+            t1 = lag_in_tstar(t1, unit, C0=c0, L=length, D=params["D1"], name="tau1")
+            t3 = lag_in_tstar(t3, unit, C0=c0, L=length, D=params["D3"], name="tau3")
+        lags = (t1, t3, form)
+        return cls._build("physical", inputs, d, chute, payload, "consistent", c0, lags=lags)
 
     @classmethod
     def from_dimensionless(
@@ -362,6 +440,9 @@ class System:
         aero_parachute: AeroModel | None = None,
         aero_payload: AeroModel | None = None,
         equilibrium: bool = True,
+        tau1: float = 0.0,
+        tau3: float = 0.0,
+        lag: LagForm = "first_order",
     ) -> System:
         """A system from the dimensionless set of Eq. 14 itself.
 
@@ -369,6 +450,7 @@ class System:
         the value steady vertical descent requires; if given it must equal that, unless
         ``equilibrium=False``: then CT0 is free, steady descent is no longer an equilibrium
         and the linear analysis does not apply (free fall, studies of other trims).
+        ``tau1``, ``tau3`` and ``lag`` as in :meth:`from_ratios`.
         """
         equilibrium = check_bool("equilibrium", equilibrium)
         chute = _with_linear_terms("parachute", aero_parachute, CNa1, CT1)
@@ -385,8 +467,9 @@ class System:
         inputs.update(aero_parachute=chute, aero_payload=payload)
         if not equilibrium:
             inputs["equilibrium"] = False
+        lags = _lags(inputs, tau1, tau3, lag)
         return cls._build(
-            "dimensionless", inputs, d, chute, payload, "consistent", None, equilibrium
+            "dimensionless", inputs, d, chute, payload, "consistent", None, equilibrium, lags
         )
 
     # --- derived values -------------------------------------------------------------
@@ -482,6 +565,74 @@ class System:
         return f"System.from_{self.kind}({args})"
 
 
+_LAG_FORMS = ("first_order", "delay")
+_LAG_UNITS = ("tstar", "seconds", "diameters")
+
+
+def _check_tau(name: str, value: object) -> float:
+    tau = check_finite(name, value)
+    if not tau >= 0.0:
+        raise ParameterError(f"{name} = {tau!r} is out of range; it must be >= 0 (a time lag)")
+    return tau
+
+
+def _lags(
+    inputs: dict[str, Any], tau1: object, tau3: object, lag: object
+) -> tuple[float, float, LagForm]:
+    """The checked lags; recorded in ``inputs`` only where they differ from the defaults,
+    so that a system without a lag has the inputs (repr, dict, hash) it always had."""
+    t1, t3 = _check_tau("tau1", tau1), _check_tau("tau3", tau3)
+    form = cast("LagForm", check_choice("lag", lag, _LAG_FORMS))
+    for key, value in (("tau1", t1), ("tau3", t3)):
+        if value != 0.0:
+            inputs[key] = value
+    if form != "first_order":
+        inputs["lag"] = form
+    return t1, t3, form
+
+
+def lag_in_tstar(
+    tau: float,
+    unit: LagUnit,
+    *,
+    C0: float | None = None,
+    L: float | None = None,
+    D: float | None = None,
+    name: str = "tau",
+) -> float:
+    """A time lag in t* = C0 t / L from ``unit``: "tstar" (as it is), "seconds"
+    (τ* = C0 τ / L, needs C0 in m/s and L in m) or "diameters" (k diameters D travelled,
+    τ = k D / C0 s, so τ* = k D / L, needs D and L in m).
+
+    >>> from parastab.system import lag_in_tstar
+    >>> lag_in_tstar(0.5, "seconds", C0=20.0, L=10.0)
+    1.0
+    >>> lag_in_tstar(2.0, "diameters", D=5.0, L=10.0)
+    1.0
+    """
+    tau = _check_tau(name, tau)
+    unit = cast("LagUnit", check_choice("tau_unit", unit, _LAG_UNITS))
+    if unit == "tstar":
+        return tau
+    if L is None or not (check_finite("L", L) > 0.0):
+        raise ParameterError(f"L = {L!r} is out of range; converting a lag needs L > 0 (m)")
+    if unit == "seconds":
+        if C0 is None or not (check_finite("C0", C0) > 0.0):
+            raise ParameterError(
+                f"C0 = {C0!r} is out of range; converting a lag in seconds needs C0 > 0 (m/s)"
+            )
+        out = tau * C0 / L
+    else:
+        if D is None or not (check_finite("D", D) > 0.0):
+            raise ParameterError(
+                f"D = {D!r} is out of range; converting a lag in diameters needs D > 0 (m)"
+            )
+        out = tau * D / L
+    if not math.isfinite(out):
+        raise ParameterError(f"{name} = {tau!r} {unit} is out of range: {out!r} in t*")
+    return out
+
+
 def _check_convention(value: object) -> I1Convention:
     return cast("I1Convention", check_choice("i1_convention", value, ("paper", "consistent")))
 
@@ -497,7 +648,7 @@ def paper_sample(
     aero: Literal["linear", "cubic"] = "linear",
     *,
     i1_convention: I1Convention = "paper",
-    **overrides: float,
+    **overrides: Any,
 ) -> System:
     """Wolf's sample system (Eqs. 32–33) with Fr = 19.7 and the printed i1 formula.
 
@@ -511,7 +662,8 @@ def paper_sample(
         The form of i1; "paper" reproduces Eq. 34 (docs/theory.md §3.6).
     **overrides : float
         Paper symbols (CNa1, CT1, rA, Bm, Bi, r1g, rD1, r21, CI1, CNa3, CT3, r4T, r3T, rD3,
-        CI3) and Fr or Fr_ratio.
+        CI3) and Fr or Fr_ratio; and the lags tau1, tau3 (in t*) and lag, as in
+        :meth:`System.from_ratios`.
 
     Examples
     --------
@@ -519,7 +671,7 @@ def paper_sample(
     >>> round(ps.paper_sample(CNa1=1.0).Fr, 1)
     19.7
     """
-    allowed = {*_sample.PAPER_SAMPLE_RATIOS, "Fr", "Fr_ratio"}
+    allowed = {*_sample.PAPER_SAMPLE_RATIOS, "Fr", "Fr_ratio", "tau1", "tau3", "lag"}
     unknown = sorted(set(overrides) - allowed)
     if unknown:
         raise ParameterError(

@@ -47,4 +47,4 @@ pub mod simulate;
 
 pub use aero::AeroModel;
 pub use error::{Error, ParamError};
-pub use params::{Dimensionless, Froude, I1Convention, Physical, Ratios, System};
+pub use params::{Dimensionless, Froude, I1Convention, Lag, LagForm, Physical, Ratios, System};

@@ -28,6 +28,80 @@ pub enum Froude {
     Ratio(f64),
 }
 
+/// The form of an equivalent time lag (Ericsson and Reding; model.md §8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LagForm {
+    /// τ a' = x − a: one state per lagged body and plane.
+    FirstOrder,
+    /// a(t) = x(t − τ): a pure delay.
+    Delay,
+}
+
+/// The equivalent time lags of the parachute (τ1) and the payload (τ3) on their crossflow
+/// (model.md §8), dimensionless in t* = C0 t / L. Zero is no lag, the quasi-steady model.
+///
+/// Only the linear analysis uses it so far; the nonlinear model is quasi-steady, and the
+/// Python entry points refuse a lagged system there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lag {
+    /// τ1, the parachute's lag, ≥ 0.
+    pub tau1: f64,
+    /// τ3, the payload's lag, ≥ 0.
+    pub tau3: f64,
+    /// The form, for both bodies.
+    pub form: LagForm,
+}
+
+impl Lag {
+    /// No lag: the quasi-steady model of the paper.
+    pub const NONE: Self = Self {
+        tau1: 0.0,
+        tau3: 0.0,
+        form: LagForm::FirstOrder,
+    };
+
+    /// A validated lag: each τ finite and ≥ 0.
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError`] naming `tau1` or `tau3`.
+    pub fn new(tau1: f64, tau3: f64, form: LagForm) -> Result<Self, ParamError> {
+        let lag = Self { tau1, tau3, form };
+        lag.validate()?;
+        Ok(lag)
+    }
+
+    /// Check that each τ is finite and ≥ 0.
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError`] naming `tau1` or `tau3`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (name, tau) in [("tau1", self.tau1), ("tau3", self.tau3)] {
+            if !tau.is_finite() {
+                return Err(ParamError::NotFinite {
+                    name: name.to_owned(),
+                    value: tau,
+                });
+            }
+            if tau < 0.0 {
+                return Err(range_error(name, tau, ">= 0 (a time lag in t*)"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether there is no lag at all (both τ are 0): the quasi-steady model, exactly.
+    pub fn is_none(&self) -> bool {
+        self.tau1 == 0.0 && self.tau3 == 0.0
+    }
+
+    /// The number of lagged bodies n (τ > 0), so the linear polynomial has degree 7 + n.
+    pub fn count(&self) -> usize {
+        usize::from(self.tau1 > 0.0) + usize::from(self.tau3 > 0.0)
+    }
+}
+
 /// The paper's convenient parameters (Eqs. 18–22), with C_T1 and C_T3 at α = 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ratios {
@@ -411,6 +485,8 @@ pub struct System {
     pub payload: AeroModel,
     /// The air it descends through; still air unless [`System::with_air`] sets another.
     pub air: AirModel,
+    /// The bodies' equivalent time lags; none unless [`System::with_lag`] sets them.
+    pub lag: Lag,
 }
 
 impl System {
@@ -435,6 +511,7 @@ impl System {
             parachute,
             payload,
             air: AirModel::Still,
+            lag: Lag::NONE,
         };
         system.validate_derived()?;
         Ok(system)
@@ -495,6 +572,7 @@ impl System {
             parachute,
             payload,
             air: AirModel::Still,
+            lag: Lag::NONE,
         };
         system.validate_derived()?;
         Ok(system)
@@ -503,6 +581,16 @@ impl System {
     /// The same system in `air`.
     pub fn with_air(self, air: AirModel) -> Self {
         Self { air, ..self }
+    }
+
+    /// The same system with the lags `lag`.
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError`] naming `tau1` or `tau3` if one is negative or not finite.
+    pub fn with_lag(self, lag: Lag) -> Result<Self, ParamError> {
+        lag.validate()?;
+        Ok(Self { lag, ..self })
     }
 
     /// The riser force f0 = C_T1 − r1g CT0 in the reference state.

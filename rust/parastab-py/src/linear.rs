@@ -2,10 +2,11 @@
 
 use numpy::{Complex64, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use parastab_core::linear::{
-    self, GeneralSolution, LinearAnalysis, LinearError, SweepPoint, N_STATES,
+    self, AnyAnalysis, GeneralSolution, LinearError, Mode, ModeTerm, SweepPoint,
+    LINEAR_STATE_NAMES, N_STATES,
 };
 use parastab_core::model::{self, State, N_DYNAMIC};
-use parastab_core::params::{Froude, I1Convention, Ratios};
+use parastab_core::params::{Froude, I1Convention, Lag, LagForm, Ratios};
 use parastab_core::roots;
 use pyo3::prelude::*;
 
@@ -36,131 +37,216 @@ fn matrix<'py>(
     Ok(PyArray2::from_vec2(py, &data)?)
 }
 
-/// The linear analysis of one system (Eqs. 26–35), computed in Rust.
+/// The linear analysis of one system (Eqs. 26–35), computed in Rust: quasi-steady, or with
+/// first-order lags (7 + n states).
 #[pyclass(frozen, module = "parastab._core")]
 pub struct LinearCore {
-    inner: LinearAnalysis,
+    inner: AnyAnalysis,
+}
+
+/// Per root: (Re, Im, natural frequency, damping ratio, period, time to half, to double).
+type ModeRow = (f64, f64, f64, f64, f64, f64, f64);
+
+fn mode_row(m: &Mode) -> ModeRow {
+    (
+        m.root.re,
+        m.root.im,
+        m.natural_frequency,
+        m.damping_ratio,
+        m.period,
+        m.time_to_half,
+        m.time_to_double,
+    )
+}
+
+type Terms = Vec<Vec<(f64, f64, f64, f64)>>;
+
+fn terms_of(
+    n: usize,
+    terms: impl Fn(usize) -> Result<Vec<ModeTerm>, LinearError>,
+) -> PyResult<Terms> {
+    (0..n)
+        .map(|i| {
+            Ok(terms(i)
+                .map_err(CoreError::from)?
+                .iter()
+                .map(|t| (t.sigma, t.omega, t.a, t.b))
+                .collect())
+        })
+        .collect()
 }
 
 #[pymethods]
 impl LinearCore {
     #[getter]
     fn g<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.g)
+        let g = match &self.inner {
+            AnyAnalysis::QuasiSteady(a) => &a.g,
+            AnyAnalysis::Lagged(a) => &a.g,
+        };
+        PyArray1::from_slice(py, g)
     }
 
     #[getter]
     fn polynomial<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.polynomial)
+        match &self.inner {
+            AnyAnalysis::QuasiSteady(a) => PyArray1::from_slice(py, &a.polynomial),
+            AnyAnalysis::Lagged(a) => PyArray1::from_slice(py, &a.polynomial),
+        }
     }
 
     #[getter]
     fn roots<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Complex64>> {
-        PyArray1::from_slice(py, &self.inner.roots)
+        match &self.inner {
+            AnyAnalysis::QuasiSteady(a) => PyArray1::from_slice(py, &a.roots),
+            AnyAnalysis::Lagged(a) => PyArray1::from_slice(py, &a.roots),
+        }
+    }
+
+    /// The names of the states, in the order of the state matrix.
+    #[getter]
+    fn state_names(&self) -> Vec<&'static str> {
+        match &self.inner {
+            AnyAnalysis::QuasiSteady(_) => LINEAR_STATE_NAMES.to_vec(),
+            AnyAnalysis::Lagged(a) => a.state_names(),
+        }
     }
 
     #[getter]
     fn state_matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let a = &self.inner.state_matrix;
-        matrix(py, N_STATES, N_STATES, |i, j| a[(i, j)])
+        match &self.inner {
+            AnyAnalysis::QuasiSteady(a) => {
+                let a = &a.state_matrix;
+                matrix(py, N_STATES, N_STATES, |i, j| a[(i, j)])
+            }
+            AnyAnalysis::Lagged(a) => {
+                let a = &a.state_matrix;
+                matrix(py, a.nrows(), a.ncols(), |i, j| a[(i, j)])
+            }
+        }
     }
 
     #[getter]
     fn axial_root(&self) -> f64 {
-        self.inner.axial_root
+        match &self.inner {
+            AnyAnalysis::QuasiSteady(a) => a.axial_root,
+            AnyAnalysis::Lagged(a) => a.axial_root,
+        }
     }
 
     #[getter]
     fn lambda_p(&self) -> f64 {
-        self.inner.lambda_p()
+        match &self.inner {
+            AnyAnalysis::QuasiSteady(a) => a.lambda_p(),
+            AnyAnalysis::Lagged(a) => a.lambda_p(),
+        }
     }
 
     /// Per root: (Re, Im, natural frequency, damping ratio, period, time to half, to double).
-    #[allow(clippy::type_complexity)]
-    fn modes(&self) -> Vec<(f64, f64, f64, f64, f64, f64, f64)> {
-        self.inner
-            .modes()
-            .iter()
-            .map(|m| {
-                (
-                    m.root.re,
-                    m.root.im,
-                    m.natural_frequency,
-                    m.damping_ratio,
-                    m.period,
-                    m.time_to_half,
-                    m.time_to_double,
-                )
-            })
-            .collect()
+    fn modes(&self) -> Vec<ModeRow> {
+        match &self.inner {
+            AnyAnalysis::QuasiSteady(a) => a.modes().iter().map(mode_row).collect(),
+            AnyAnalysis::Lagged(a) => a.modes().iter().map(mode_row).collect(),
+        }
     }
 
-    /// The general solution for x0: (amplitudes (7, 7) complex, terms per state).
+    /// The general solution for x0: (amplitudes (n, n) complex, terms per state, the full
+    /// initial state).
     #[allow(clippy::type_complexity)]
     fn general_solution<'py>(
         &self,
         py: Python<'py>,
         x0: Vec<f64>,
-    ) -> PyResult<(
-        Bound<'py, PyArray2<Complex64>>,
-        Vec<Vec<(f64, f64, f64, f64)>>,
-    )> {
-        let solution: GeneralSolution = self
-            .inner
-            .general_solution(&x0_from(&x0)?)
-            .map_err(CoreError::from)?;
-        let amp = &solution.amplitudes;
-        let rows: Vec<Vec<Complex64>> = (0..N_STATES)
-            .map(|i| (0..N_STATES).map(|k| amp[(i, k)]).collect())
-            .collect();
-        let terms = (0..N_STATES)
-            .map(|i| {
-                Ok(solution
-                    .terms(i)
-                    .map_err(CoreError::from)?
-                    .iter()
-                    .map(|t| (t.sigma, t.omega, t.a, t.b))
-                    .collect())
-            })
-            .collect::<PyResult<Vec<_>>>()?;
-        Ok((PyArray2::from_vec2(py, &rows)?, terms))
+    ) -> PyResult<(Bound<'py, PyArray2<Complex64>>, Terms, Vec<f64>)> {
+        match &self.inner {
+            AnyAnalysis::QuasiSteady(a) => {
+                let solution: GeneralSolution = a
+                    .general_solution(&x0_from(&x0)?)
+                    .map_err(CoreError::from)?;
+                let amp = &solution.amplitudes;
+                let rows: Vec<Vec<Complex64>> = (0..N_STATES)
+                    .map(|i| (0..N_STATES).map(|k| amp[(i, k)]).collect())
+                    .collect();
+                let terms = terms_of(N_STATES, |i| solution.terms(i))?;
+                Ok((PyArray2::from_vec2(py, &rows)?, terms, x0))
+            }
+            AnyAnalysis::Lagged(a) => {
+                let solution = a.general_solution(&x0).map_err(CoreError::from)?;
+                let n = solution.roots.len();
+                let amp = &solution.amplitudes;
+                let rows: Vec<Vec<Complex64>> = (0..n)
+                    .map(|i| (0..n).map(|k| amp[(i, k)]).collect())
+                    .collect();
+                let terms = terms_of(n, |i| solution.terms(i))?;
+                Ok((PyArray2::from_vec2(py, &rows)?, terms, solution.x0))
+            }
+        }
     }
 
-    /// The modal solution for x0 evaluated at times t: shape (7, len(t)).
+    /// The modal solution for x0 evaluated at times t: shape (n, len(t)).
     fn evaluate<'py>(
         &self,
         py: Python<'py>,
         x0: Vec<f64>,
         t: Vec<f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let solution = self
-            .inner
-            .general_solution(&x0_from(&x0)?)
-            .map_err(CoreError::from)?;
-        let x = py.detach(|| solution.evaluate_many(&t));
-        matrix(py, N_STATES, t.len(), |i, j| x[j][i])
+        match &self.inner {
+            AnyAnalysis::QuasiSteady(a) => {
+                let solution = a
+                    .general_solution(&x0_from(&x0)?)
+                    .map_err(CoreError::from)?;
+                let x = py.detach(|| solution.evaluate_many(&t));
+                matrix(py, N_STATES, t.len(), |i, j| x[j][i])
+            }
+            AnyAnalysis::Lagged(a) => {
+                let solution = a.general_solution(&x0).map_err(CoreError::from)?;
+                let x = py.detach(|| solution.evaluate_many(&t));
+                matrix(py, solution.roots.len(), t.len(), |i, j| x[j][i])
+            }
+        }
     }
 
-    /// The response by the matrix exponential at times t: shape (7, len(t)).
+    /// The response by the matrix exponential at times t: shape (n, len(t)).
     fn response<'py>(
         &self,
         py: Python<'py>,
         t: Vec<f64>,
         x0: Vec<f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let x0 = x0_from(&x0)?;
-        let x = py
-            .detach(|| self.inner.response(&t, &x0))
-            .map_err(CoreError::from)?;
-        matrix(py, N_STATES, t.len(), |i, j| x[j][i])
+        match &self.inner {
+            AnyAnalysis::QuasiSteady(a) => {
+                let x0 = x0_from(&x0)?;
+                let x = py
+                    .detach(|| a.response(&t, &x0))
+                    .map_err(CoreError::from)?;
+                matrix(py, N_STATES, t.len(), |i, j| x[j][i])
+            }
+            AnyAnalysis::Lagged(a) => {
+                let x = py
+                    .detach(|| a.response(&t, &x0))
+                    .map_err(CoreError::from)?;
+                matrix(py, a.n_states(), t.len(), |i, j| x[j][i])
+            }
+        }
     }
 }
 
-/// The linear analysis of `system`.
+/// The linear analysis of `system`, with its lags if it has any.
 #[pyfunction]
 pub fn linear_analysis(system: &CoreSystem) -> PyResult<LinearCore> {
-    let inner = LinearAnalysis::new(&system.inner).map_err(CoreError::from)?;
+    let inner = AnyAnalysis::new(&system.inner).map_err(CoreError::from)?;
     Ok(LinearCore { inner })
+}
+
+/// The lag form named `name`.
+pub(crate) fn lag_form(name: &str) -> PyResult<LagForm> {
+    match name {
+        "first_order" => Ok(LagForm::FirstOrder),
+        "delay" => Ok(LagForm::Delay),
+        other => Err(error::parameter_error(format!(
+            "lag = {other:?} is out of range; it must be \"first_order\" or \"delay\""
+        ))),
+    }
 }
 
 /// The exact Jacobian of the right-hand side at time `t` and state `y`: over the first 21
@@ -190,10 +276,13 @@ pub fn jacobian<'py>(
     }
 }
 
-const SYMBOLS: [&str; 15] = [
+const SYMBOLS: [&str; 17] = [
     "CNa1", "CT1", "rA", "Bm", "Bi", "r1g", "rD1", "r21", "CI1", "CNa3", "CT3", "r4T", "r3T",
-    "rD3", "CI3",
+    "rD3", "CI3", "tau1", "tau3",
 ];
+
+/// The columns of τ1 and τ3 (in t*) among the sweep's columns.
+const TAU_COLUMNS: [usize; 2] = [15, 16];
 
 /// The sweep's columns, read in place: each of the batch's length, or 1 for a constant.
 /// Points are built on the fly in the worker threads, so no array of points is stored.
@@ -235,6 +324,30 @@ impl<'a> Columns<'a> {
         })
     }
 
+    /// Whether every point's τ1 and τ3 are 0: the quasi-steady sweep, exactly.
+    fn without_lag(&self) -> bool {
+        TAU_COLUMNS
+            .iter()
+            .all(|&k| self.cols[k].iter().all(|&t| t == 0.0))
+    }
+
+    /// The lags at point `i`, unchecked (the point's λp checks them).
+    fn lag(&self, i: usize, form: LagForm) -> Lag {
+        let v = |k: usize| {
+            let c = self.cols[k];
+            if c.len() == 1 {
+                c[0]
+            } else {
+                c[i]
+            }
+        };
+        Lag {
+            tau1: v(TAU_COLUMNS[0]),
+            tau3: v(TAU_COLUMNS[1]),
+            form,
+        }
+    }
+
     fn point(&self, i: usize) -> SweepPoint {
         let v = |k: usize| {
             let c = self.cols[k];
@@ -244,7 +357,7 @@ impl<'a> Columns<'a> {
                 c[i]
             }
         };
-        let fr = v(15);
+        let fr = v(17);
         SweepPoint {
             ratios: Ratios {
                 ct1: v(1),
@@ -314,24 +427,33 @@ fn at_point(index: usize, e: LinearError) -> PyErr {
     .into()
 }
 
-/// λp at every point of a sweep. `columns` are the 15 paper symbols in the order of
-/// `SWEEP_SYMBOLS`, then Fr (or Fr/Fr_m when `froude_is_ratio`), flattened: each of the
-/// batch's length, or of length 1 for a constant.
+/// λp at every point of a sweep. `columns` are the 15 paper symbols and τ1, τ3 in the order
+/// of `SWEEP_SYMBOLS`, then Fr (or Fr/Fr_m when `froude_is_ratio`), flattened: each of the
+/// batch's length, or of length 1 for a constant. `lag` is the lags' form.
 #[pyfunction]
-#[pyo3(signature = (columns, froude_is_ratio, i1_convention, n_threads))]
+#[pyo3(signature = (columns, froude_is_ratio, i1_convention, n_threads, lag = "first_order"))]
 pub fn lambda_p_batch<'py>(
     py: Python<'py>,
     columns: Vec<PyReadonlyArray1<'py, f64>>,
     froude_is_ratio: bool,
     i1_convention: &str,
     n_threads: Option<usize>,
+    lag: &str,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let columns = Columns::new(&columns, froude_is_ratio, convention(i1_convention)?)?;
+    let form = lag_form(lag)?;
     let array = PyArray1::<f64>::zeros(py, columns.n, false);
     let mut values = array.readwrite();
-    let failed = chunked_into(py, values.as_slice_mut()?, n_threads, |i| {
-        columns.point(i).lambda_p()
-    })?;
+    let failed = if columns.without_lag() {
+        // The quasi-steady sweep, untouched.
+        chunked_into(py, values.as_slice_mut()?, n_threads, |i| {
+            columns.point(i).lambda_p()
+        })?
+    } else {
+        chunked_into(py, values.as_slice_mut()?, n_threads, |i| {
+            columns.point(i).lagged_lambda_p(&columns.lag(i, form))
+        })?
+    };
     match failed {
         Some((i, e)) => Err(at_point(i, e)),
         None => Ok(array),
@@ -349,6 +471,12 @@ pub fn roots_batch<'py>(
     n_threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray2<Complex64>>> {
     let columns = Columns::new(&columns, froude_is_ratio, convention(i1_convention)?)?;
+    if !columns.without_lag() {
+        return Err(error::parameter_error(
+            "tau1 and tau3 must be 0 in roots_batch: a lagged point has 7 + n roots; use \
+             linear_analysis for the roots with a lag, or lambda_p for λp",
+        ));
+    }
     let array = PyArray2::<Complex64>::zeros(py, (columns.n, N_STATES), false);
     let mut values = array.readwrite();
     let (rows, _) = values.as_slice_mut()?.as_chunks_mut::<N_STATES>();

@@ -364,6 +364,22 @@ pub fn lambda_p_of_polynomial(coeffs: &[f64; 8]) -> Result<f64, RootError> {
     Ok(z.iter().fold(f64::NEG_INFINITY, |m, w| m.max(w.re)))
 }
 
+/// The largest real part among the roots of a real polynomial of any degree, coefficients
+/// highest power first: [`lambda_p_of_polynomial`] for degree 7, otherwise the largest real
+/// part of [`roots`].
+///
+/// # Errors
+///
+/// As [`roots`].
+pub fn lambda_p_of_coefficients(coeffs: &[f64]) -> Result<f64, RootError> {
+    if let Ok(c) = <&[f64; 8]>::try_from(coeffs) {
+        return lambda_p_of_polynomial(c);
+    }
+    Ok(roots(coeffs)?
+        .iter()
+        .fold(f64::NEG_INFINITY, |a, w| a.max(w.re)))
+}
+
 /// How closely [`lambda_p_of_polynomial`]'s fast path must settle λp, relative to |λp|.
 pub const LAMBDA_P_TOLERANCE: f64 = 1e-10;
 
