@@ -1,4 +1,6 @@
-//! The degree-7 fast path: structure-of-arrays Aberth in Jacobi form.
+//! The fast path: structure-of-arrays Aberth in Jacobi form, for degree 7 (the quasi-steady
+//! polynomial of Eq. 29) and 8 and 9 (with first-order lags), each monomorphised with its
+//! own fixed arrays.
 
 use super::*;
 
@@ -28,27 +30,32 @@ pub(super) fn exp2_approx(v: f64) -> f64 {
     f64::from_bits(((e + 1023.0) as u64) << 52) * (1.0 + f)
 }
 
-/// Unit vectors for the degree-7 starting points: `unity[m][i]` = e^{2πi·i/m} and
-/// `offset[k]` = e^{i(2πk/7 + 0.7)}, computed once.
+/// The largest degree of the fast path.
+pub(super) const FAST_MAX_DEGREE: usize = 9;
+
+/// Unit vectors for the fast path's starting points: `unity[m][i]` = e^{2πi·i/m} and
+/// `offset[n][k]` = e^{i(2πk/n + 0.7)} for degree n, computed once.
 pub(super) struct StartTable {
-    unity: [[C64; 7]; 8],
-    offset: [C64; 8],
+    unity: [[C64; FAST_MAX_DEGREE]; FAST_MAX_DEGREE + 1],
+    offset: [[C64; FAST_MAX_DEGREE + 1]; FAST_MAX_DEGREE + 1],
 }
 
 pub(super) fn start_table() -> &'static StartTable {
     static TABLE: std::sync::OnceLock<StartTable> = std::sync::OnceLock::new();
     TABLE.get_or_init(|| {
-        let mut unity = [[C64::new(0.0, 0.0); 7]; 8];
+        let mut unity = [[C64::new(0.0, 0.0); FAST_MAX_DEGREE]; FAST_MAX_DEGREE + 1];
         for (m, row) in unity.iter_mut().enumerate().skip(1) {
             for (i, w) in row.iter_mut().enumerate().take(m) {
                 let (s, c) = (2.0 * PI * i as f64 / m as f64).sin_cos();
                 *w = C64::new(c, s);
             }
         }
-        let mut offset = [C64::new(0.0, 0.0); 8];
-        for (k, w) in offset.iter_mut().enumerate() {
-            let (s, c) = (2.0 * PI * k as f64 / 7.0 + START_ANGLE).sin_cos();
-            *w = C64::new(c, s);
+        let mut offset = [[C64::new(0.0, 0.0); FAST_MAX_DEGREE + 1]; FAST_MAX_DEGREE + 1];
+        for (n, row) in offset.iter_mut().enumerate().skip(1) {
+            for (k, w) in row.iter_mut().enumerate() {
+                let (s, c) = (2.0 * PI * k as f64 / n as f64 + START_ANGLE).sin_cos();
+                *w = C64::new(c, s);
+            }
         }
         StartTable { unity, offset }
     })
@@ -59,10 +66,22 @@ pub(super) fn start_table() -> &'static StartTable {
 /// circles' sizes matter, to within a few per cent).
 #[inline(always)]
 pub(super) fn initial_guesses7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f64; LANES]) {
+    initial_guesses_fast(c, xs, ys);
+}
+
+/// [`initial_guesses7`] for a monic `c` of degree M − 1 ≤ [`FAST_MAX_DEGREE`] in L ≥ M − 1
+/// lanes; the idle lanes are 0.
+#[inline(always)]
+pub(super) fn initial_guesses_fast<const M: usize, const L: usize>(
+    c: &[f64; M],
+    xs: &mut [f64; L],
+    ys: &mut [f64; L],
+) {
+    let n = M - 1;
     let table = start_table();
-    let mut logs = [0.0; 8];
-    for k in 0..8 {
-        let a = c[7 - k].abs();
+    let mut logs = [0.0; M];
+    for k in 0..M {
+        let a = c[n - k].abs();
         // Zero (or subnormal) coefficients are off the hull.
         logs[k] = if a >= f64::MIN_POSITIVE {
             log2_approx(a)
@@ -70,14 +89,14 @@ pub(super) fn initial_guesses7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f6
             f64::NEG_INFINITY
         };
     }
-    let mut hull = [0usize; 8];
+    let mut hull = [0usize; M];
     let h = upper_hull(&logs, &mut hull);
     let mut next = 0usize;
     for e in 0..h - 1 {
         let (k0, k1) = (hull[e], hull[e + 1]);
         let m = k1 - k0;
         let mut local = [C64::new(0.0, 0.0); 2];
-        if dominant_roots(c, 7, k0, m, &mut local) {
+        if dominant_roots(c, n, k0, m, &mut local) {
             for w in &local[..m] {
                 xs[next] = w.re;
                 ys[next] = w.im;
@@ -86,7 +105,7 @@ pub(super) fn initial_guesses7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f6
             continue;
         }
         let radius = exp2_approx(((logs[k0] - logs[k1]) / m as f64).clamp(-1000.0, 1000.0));
-        let offset = table.offset[k0] * radius;
+        let offset = table.offset[n][k0] * radius;
         for w in &table.unity[m][..m] {
             let z = offset * w;
             xs[next] = z.re;
@@ -94,8 +113,10 @@ pub(super) fn initial_guesses7(c: &[f64; 8], xs: &mut [f64; LANES], ys: &mut [f6
             next += 1;
         }
     }
-    xs[7] = 0.0;
-    ys[7] = 0.0;
+    for i in n..L {
+        xs[i] = 0.0;
+        ys[i] = 0.0;
+    }
 }
 
 /// Aberth–Ehrlich sweeps in Jacobi form for a monic degree-7 `c`, the roots held as
@@ -115,22 +136,35 @@ pub(super) fn aberth7(
     xs: &mut [f64; LANES],
     ys: &mut [f64; LANES],
 ) -> Option<([f64; LANES], [f64; LANES])> {
-    let tol = residual_tolerance(7);
-    let mut done = [false; LANES];
-    done[7] = true;
+    aberth_fast(c, xs, ys)
+}
+
+/// [`aberth7`] for a monic `c` of degree n = M − 1 in L ≥ n lanes (the idle lanes done).
+#[inline(always)]
+pub(super) fn aberth_fast<const M: usize, const L: usize>(
+    c: &[f64; M],
+    xs: &mut [f64; L],
+    ys: &mut [f64; L],
+) -> Option<([f64; L], [f64; L])> {
+    let n = M - 1;
+    let tol = residual_tolerance(n);
+    let mut done = [false; L];
+    for d in done.iter_mut().skip(n) {
+        *d = true;
+    }
     for _ in 0..MAX_ABERTH_SWEEPS {
-        let mut pr = [1.0; LANES];
-        let mut pi = [0.0; LANES];
-        let mut dr = [0.0; LANES];
-        let mut di = [0.0; LANES];
-        let mut s = [1.0; LANES];
-        let mut r = [0.0; LANES];
-        for i in 0..LANES {
+        let mut pr = [1.0; L];
+        let mut pi = [0.0; L];
+        let mut dr = [0.0; L];
+        let mut di = [0.0; L];
+        let mut s = [1.0; L];
+        let mut r = [0.0; L];
+        for i in 0..L {
             r[i] = (xs[i] * xs[i] + ys[i] * ys[i]).sqrt();
         }
         for &a in &c[1..] {
             let aa = a.abs();
-            for i in 0..LANES {
+            for i in 0..L {
                 let (x, y) = (xs[i], ys[i]);
                 let ndr = dr[i] * x - di[i] * y + pr[i];
                 let ndi = dr[i] * y + di[i] * x + pi[i];
@@ -144,7 +178,7 @@ pub(super) fn aberth7(
             }
         }
         let mut all = true;
-        for i in 0..LANES {
+        for i in 0..L {
             let bound = tol * s[i];
             done[i] |= pr[i] * pr[i] + pi[i] * pi[i] <= bound * bound;
             all &= done[i];
@@ -153,7 +187,7 @@ pub(super) fn aberth7(
             // The squares decide only while bound² is a normal number: past that (roots or
             // coefficients beyond about 1e±150, where inf ≤ inf passed at the starting
             // points) the general path, which scales, takes over.
-            let safe = s[..7]
+            let safe = s[..n]
                 .iter()
                 .all(|&s| (SQUARE_SAFE_MIN..=SQUARE_SAFE_MAX).contains(&(tol * s)));
             if !safe {
@@ -168,10 +202,10 @@ pub(super) fn aberth7(
             ));
         }
         // Σ_{j≠i} 1/(z_i − z_j); the j = i term has d² = 0 and is skipped.
-        let mut sr = [0.0; LANES];
-        let mut si = [0.0; LANES];
-        for j in 0..7 {
-            for i in 0..LANES {
+        let mut sr = [0.0; L];
+        let mut si = [0.0; L];
+        for j in 0..n {
+            for i in 0..L {
                 let dx = xs[i] - xs[j];
                 let dy = ys[i] - ys[j];
                 let d2 = dx * dx + dy * dy;
@@ -180,7 +214,7 @@ pub(super) fn aberth7(
                 si[i] -= dy * q;
             }
         }
-        for i in 0..LANES {
+        for i in 0..L {
             // step = p / (p' − p·Σ); frozen roots keep their place.
             let qr = dr[i] - (pr[i] * sr[i] - pi[i] * si[i]);
             let qi = di[i] - (pr[i] * si[i] + pi[i] * sr[i]);
@@ -206,15 +240,21 @@ pub(super) fn aberth7(
 /// lane-wise so that it runs in SIMD registers.
 #[inline(always)]
 pub(super) fn coinciding7(xs: &[f64; LANES], ys: &[f64; LANES]) -> bool {
+    coinciding_fast(7, xs, ys)
+}
+
+/// [`coinciding7`] for the first `n` of L lanes.
+#[inline(always)]
+pub(super) fn coinciding_fast<const L: usize>(n: usize, xs: &[f64; L], ys: &[f64; L]) -> bool {
     // Each root is at distance 0 from itself; a second 0 is a coincidence.
-    let mut zeros = [0.0; LANES];
-    for j in 0..7 {
-        for i in 0..LANES {
+    let mut zeros = [0.0; L];
+    for j in 0..n {
+        for i in 0..L {
             let (dx, dy) = (xs[i] - xs[j], ys[i] - ys[j]);
             zeros[i] += if dx * dx + dy * dy == 0.0 { 1.0 } else { 0.0 };
         }
     }
-    zeros[..7].iter().any(|&k| k > 1.0)
+    zeros[..n].iter().any(|&k| k > 1.0)
 }
 
 /// Π_{j≠i} |z_i − z_j|² for each of the kernel's seven roots, lane-wise, if every product

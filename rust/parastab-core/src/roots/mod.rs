@@ -356,7 +356,8 @@ pub fn lambda_p_of_polynomial(coeffs: &[f64; 8]) -> Result<f64, RootError> {
             }
         }
     }
-    if !settles_lambda_p(&z, &radius) && !refine_rightmost(c, &mut z[..m], &mut radius[..m]) {
+    if !settles_lambda_p(&z, &radius) && !refine_rightmost(c, &mut z[..m], &mut radius[..m], 7)
+    {
         return polished_lambda_p(coeffs);
     }
     unscale(c, &mut z[..m], scale, 7)?;
@@ -365,8 +366,9 @@ pub fn lambda_p_of_polynomial(coeffs: &[f64; 8]) -> Result<f64, RootError> {
 }
 
 /// The largest real part among the roots of a real polynomial of any degree, coefficients
-/// highest power first: [`lambda_p_of_polynomial`] for degree 7, otherwise the largest real
-/// part of [`roots`].
+/// highest power first: [`lambda_p_of_polynomial`] for degree 7, the same fast path
+/// monomorphised for degrees 8 and 9 (within [`LAMBDA_P_TOLERANCE`] of |λp|, as there),
+/// otherwise the largest real part of [`roots`].
 ///
 /// # Errors
 ///
@@ -375,9 +377,13 @@ pub fn lambda_p_of_coefficients(coeffs: &[f64]) -> Result<f64, RootError> {
     if let Ok(c) = <&[f64; 8]>::try_from(coeffs) {
         return lambda_p_of_polynomial(c);
     }
-    Ok(roots(coeffs)?
-        .iter()
-        .fold(f64::NEG_INFINITY, |a, w| a.max(w.re)))
+    if let Ok(c) = <&[f64; 9]>::try_from(coeffs) {
+        return lambda_p_fast::<9, 8>(c);
+    }
+    if let Ok(c) = <&[f64; 10]>::try_from(coeffs) {
+        return lambda_p_fast::<10, 12>(c);
+    }
+    general_lambda_p(coeffs)
 }
 
 /// How closely [`lambda_p_of_polynomial`]'s fast path must settle λp, relative to |λp|.
@@ -387,10 +393,11 @@ pub const LAMBDA_P_TOLERANCE: f64 = 1e-10;
 /// [`LAMBDA_P_TOLERANCE`]: every root that may be the rightmost (Re z + ρ ≥ max(Re z − ρ))
 /// has ρ ≤ the tolerance times |λp|.
 #[inline(always)]
-fn settles_lambda_p(z: &[C64; 7], radius: &[f64; 7]) -> bool {
+fn settles_lambda_p(z: &[C64], radius: &[f64]) -> bool {
+    let n = z.len();
     let lp = z.iter().fold(f64::NEG_INFINITY, |a, w| a.max(w.re));
-    let lower = (0..7).fold(f64::NEG_INFINITY, |a, i| a.max(z[i].re - radius[i]));
-    (0..7).all(|i| z[i].re + radius[i] < lower || radius[i] <= LAMBDA_P_TOLERANCE * lp.abs())
+    let lower = (0..n).fold(f64::NEG_INFINITY, |a, i| a.max(z[i].re - radius[i]));
+    (0..n).all(|i| z[i].re + radius[i] < lower || radius[i] <= LAMBDA_P_TOLERANCE * lp.abs())
 }
 
 /// Newton steps with the compensated Horner scheme ([`compensated_horner`]) on the roots
@@ -399,7 +406,7 @@ fn settles_lambda_p(z: &[C64; 7], radius: &[f64; 7]) -> bool {
 /// Whether that settles λp ([`settles_lambda_p`], the zero roots past `z` included).
 #[cold]
 #[inline(never)]
-fn refine_rightmost(c: &[f64], z: &mut [C64], radius: &mut [f64]) -> bool {
+fn refine_rightmost(c: &[f64], z: &mut [C64], radius: &mut [f64], degree: usize) -> bool {
     const N: usize = POLISH_LANES;
     let m = z.len();
     if m == 0 {
@@ -446,11 +453,56 @@ fn refine_rightmost(c: &[f64], z: &mut [C64], radius: &mut [f64]) -> bool {
         z[i] = C64::new(x[l], y[l]);
         radius[i] = p / dr[l].hypot(di[l]) + f64::EPSILON * x[l].abs();
     }
-    let mut all = [C64::new(0.0, 0.0); 7];
-    let mut rad = [0.0; 7];
+    let mut all = [C64::new(0.0, 0.0); FAST_MAX_DEGREE];
+    let mut rad = [0.0; FAST_MAX_DEGREE];
     all[..m].copy_from_slice(z);
     rad[..m].copy_from_slice(radius);
-    settles_lambda_p(&all, &rad)
+    settles_lambda_p(&all[..degree], &rad[..degree])
+}
+
+/// λp of a real polynomial of degree 8 or 9 (coefficients highest power first, M = degree
+/// + 1 of them) in L lanes: the fast path of [`lambda_p_of_polynomial`] for the lagged
+/// polynomials (docs/theory.md §5.6), the same kernel monomorphised for the degree. Where
+/// the kernel does not converge, or its roots do not settle λp after the compensated
+/// Newton step, it is the largest real part of [`roots`].
+#[inline(always)]
+fn lambda_p_fast<const M: usize, const L: usize>(coeffs: &[f64; M]) -> Result<f64, RootError> {
+    let n = M - 1;
+    let mut monic = [0.0; M];
+    let (zeros, scale) = normalise(coeffs, &mut monic)?;
+    let mut z = [C64::new(0.0, 0.0); L];
+    let mut radius = [0.0; L];
+    // The kernel's approximate logarithms need a normal constant term (so no zero roots).
+    if zeros == 0 && monic[n].abs() >= f64::MIN_POSITIVE {
+        let mut xs = [0.0; L];
+        let mut ys = [0.0; L];
+        initial_guesses_fast(&monic, &mut xs, &mut ys);
+        if let Some((_, error)) = aberth_fast(&monic, &mut xs, &mut ys) {
+            if !coinciding_fast(n, &xs, &ys) {
+                for i in 0..n {
+                    z[i] = C64::new(xs[i], ys[i]);
+                    radius[i] = error[i];
+                }
+                let c = &monic[..];
+                let settled = settles_lambda_p(&z[..n], &radius[..n])
+                    || refine_rightmost(c, &mut z[..n], &mut radius[..n], n);
+                if settled {
+                    unscale(c, &mut z[..n], scale, n)?;
+                    return Ok(z[..n].iter().fold(f64::NEG_INFINITY, |m, w| m.max(w.re)));
+                }
+            }
+        }
+    }
+    general_lambda_p(coeffs)
+}
+
+/// λp from [`roots`]: the last resort of [`lambda_p_fast`], out of line.
+#[cold]
+#[inline(never)]
+fn general_lambda_p(coeffs: &[f64]) -> Result<f64, RootError> {
+    Ok(roots(coeffs)?
+        .iter()
+        .fold(f64::NEG_INFINITY, |a, w| a.max(w.re)))
 }
 
 /// λp from [`roots7`]: the fast path's last resort, out of line.
