@@ -17,6 +17,8 @@ from .system import System
 __all__ = ["lambda_p_map", "stability_boundary"]
 
 _AERO_SYMBOLS = ("CNa1", "CT1", "CNa3", "CT3")
+# The lags (in t*; docs/theory.md §5.6) are parameters of every system, given or not.
+_LAG_SYMBOLS = ("tau1", "tau3")
 
 
 #: The most grid points of :func:`stability_boundary`.
@@ -45,7 +47,8 @@ def _iterable(value: object) -> Sequence[Any]:
 
 
 def _check_names(system: System, names: Sequence[str]) -> None:
-    allowed = {k for k, v in system.inputs.items() if isinstance(v, float)} | set(_AERO_SYMBOLS)
+    allowed = {k for k, v in system.inputs.items() if isinstance(v, float)}
+    allowed |= {*_AERO_SYMBOLS, *_LAG_SYMBOLS}
     for name in names:
         if name not in allowed:
             raise ParameterError(
@@ -66,11 +69,11 @@ def _evaluator(system: System, names: Sequence[str]) -> Callable[..., NDArray[np
         if {"Fr", "Fr_ratio"} & set(names):
             held.pop("Fr", None)
             held.pop("Fr_ratio", None)
-        convention = system.i1_convention
+        convention, form = system.i1_convention, system.lag
 
         def sweep(**arrays: ArrayLike) -> NDArray[np.float64]:
             symbols: dict[str, Any] = {**held, **arrays}
-            return lambda_p(i1_convention=convention, **symbols)
+            return lambda_p(i1_convention=convention, lag=form, **symbols)
 
         return sweep
 
@@ -108,6 +111,12 @@ def stability_boundary(
     >>> import parastab as ps
     >>> ps.stability_boundary(ps.paper_sample(), "CNa1", (0.05, 2.0)).round(4)
     array([0.2211, 1.1859])
+
+    The lags are parameters too (first order, in t*; docs/theory.md §5.6):
+
+    >>> b = ps.stability_boundary(ps.paper_sample(tau1=0.6), "CNa1", (0.05, 2.0))
+    >>> len(b)
+    2
     """
     system = _system(system)
     _check_name("name", name)
@@ -160,7 +169,8 @@ def lambda_p_map(
     Parameters
     ----------
     x, y : (name, values)
-        Parameters of the system's entry point or CNa1, CT1, CNa3, CT3, and their values.
+        Parameters of the system's entry point or CNa1, CT1, CNa3, CT3, tau1, tau3, and
+        their values.
     """
     system = _system(system)
     axes = []

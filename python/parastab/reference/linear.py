@@ -38,10 +38,13 @@ if TYPE_CHECKING:
 __all__ = [
     "LINEAR_STATE_NAMES",
     "GeneralSolution",
+    "LaggedReference",
     "LinearAnalysis",
     "ModeTerm",
     "characteristic_polynomial",
     "g_coefficients",
+    "lagged_analysis",
+    "lagged_state_matrix",
     "linear_analysis",
     "sort_roots",
     "state_matrix",
@@ -621,4 +624,111 @@ def linear_analysis(system: _SystemLike) -> LinearAnalysis:
         state_matrix=a,
         axial_root=-float(g[14]),
         _eigenvectors=_readonly(v),
+    )
+
+
+# --- equivalent time lags, first order (docs/theory.md §5.6) -------------------------------
+
+
+def _lag_value(name: str, value: object) -> float:
+    tau = check_finite(name, value)
+    if not tau >= 0.0:
+        raise ParameterError(f"{name} = {tau!r} is out of range; it must be >= 0 (a time lag)")
+    return tau
+
+
+@dataclass(frozen=True, eq=False)
+class LaggedReference:
+    """The reference's linear analysis with first-order lags.
+
+    Attributes
+    ----------
+    state_names : tuple of str
+        ``LINEAR_STATE_NAMES``, then "a1" if τ1 > 0 and "a3" if τ3 > 0.
+    state_matrix : numpy.ndarray, shape (7 + n, 7 + n)
+    polynomial : numpy.ndarray, shape (8 + n,)
+        det(λI − A), highest power first, monic, by cofactor expansion (no eigenvalues).
+    roots : numpy.ndarray, shape (7 + n,)
+        The eigenvalues of ``state_matrix``, sorted by `sort_roots`.
+    lambda_p : float
+        The largest real part of the roots.
+    """
+
+    state_names: tuple[str, ...]
+    state_matrix: FloatArray
+    polynomial: FloatArray
+    roots: ComplexArray
+    lambda_p: float
+
+    def response(self, t: ArrayLike, x0: ArrayLike) -> FloatArray:
+        """exp(A t) x0 by scipy's ``expm``, shape (7 + n, len(t)); ``x0`` has 7 + n states."""
+        times = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        x = np.asarray(x0, dtype=np.float64)
+        return np.stack([scipy.linalg.expm(self.state_matrix * tk) @ x for tk in times], axis=1)
+
+
+def lagged_state_matrix(system: _SystemLike, tau1: float, tau3: float) -> FloatArray:
+    """The state matrix of Eq. 29 with first-order lags on the normal forces.
+
+    Built apart from the core's row-by-row form: the quasi-steady normal force of body j is a
+    rank-one term b_j c_jᵀ of `state_matrix` (b_j the force's rows, c_j its crossflow:
+    c1 = u1, c3 = u3 + r4 q3). With a lag that term is removed, the force reads the lag
+    state a_j instead (column b_j), and a_j' = (c_jᵀ x − a_j)/τ_j.
+    """
+    t1, t3 = _lag_value("tau1", tau1), _lag_value("tau3", tau3)
+    g = g_coefficients(system)
+    r4 = float(system.dimensionless["r4"])
+    base = state_matrix(g)
+    idx = {name: k for k, name in enumerate(LINEAR_STATE_NAMES)}
+    forces = []
+    if t1 > 0.0:
+        b = np.zeros(_N)
+        b[idx["u1"]] = -g[0]
+        c = np.zeros(_N)
+        c[idx["u1"]] = 1.0
+        forces.append((b, c, t1))
+    if t3 > 0.0:
+        b = np.zeros(_N)
+        b[idx["u3"]], b[idx["q3"]] = -g[4], -g[8]
+        c = np.zeros(_N)
+        c[idx["u3"]], c[idx["q3"]] = 1.0, r4
+        forces.append((b, c, t3))
+    n = _N + len(forces)
+    a = np.zeros((n, n))
+    a[:_N, :_N] = base
+    for k, (b, c, tau) in enumerate(forces):
+        a[:_N, :_N] -= np.outer(b, c)
+        a[:_N, _N + k] = b
+        a[_N + k, :_N] = c / tau
+        a[_N + k, _N + k] = -1.0 / tau
+    return a
+
+
+def lagged_analysis(system: _SystemLike, *, tau1: float = 0.0, tau3: float = 0.0) -> LaggedReference:
+    """The linear analysis of ``system`` with first-order lags τ1, τ3 (in t*).
+
+    Roots are the eigenvalues of `lagged_state_matrix`; the polynomial is its
+    det(λI − A), expanded by cofactors of the matrix of polynomials.
+    """
+    a = lagged_state_matrix(system, tau1, tau3)
+    n = a.shape[0]
+    m = [
+        [Polynomial([-a[i, j], 1.0]) if i == j else Polynomial([-a[i, j]]) for j in range(n)]
+        for i in range(n)
+    ]
+    coef = np.zeros(n + 1)
+    low_first = np.asarray(_determinant(m).coef, dtype=np.float64)
+    coef[: low_first.size] = low_first
+    roots = sort_roots(np.linalg.eigvals(a))
+    names = list(LINEAR_STATE_NAMES)
+    if _lag_value("tau1", tau1) > 0.0:
+        names.append("a1")
+    if _lag_value("tau3", tau3) > 0.0:
+        names.append("a3")
+    return LaggedReference(
+        state_names=tuple(names),
+        state_matrix=_readonly(a),
+        polynomial=_readonly(coef[::-1] / coef[-1]),
+        roots=_readonly(roots),
+        lambda_p=float(np.max(roots.real)),
     )
