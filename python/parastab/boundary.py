@@ -114,9 +114,8 @@ def stability_boundary(
 
     The lags are parameters too (first order, in t*; docs/theory.md §5.6):
 
-    >>> b = ps.stability_boundary(ps.paper_sample(tau1=0.6), "CNa1", (0.05, 2.0))
-    >>> len(b)
-    2
+    >>> ps.stability_boundary(ps.paper_sample(tau1=0.6), "CNa1", (0.05, 2.0)).round(4)
+    array([0.5762])
     """
     system = _system(system)
     _check_name("name", name)
