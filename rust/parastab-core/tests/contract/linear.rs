@@ -648,3 +648,156 @@ proptest! {
         }
     }
 }
+
+// --- first-order lags (docs/theory.md §5.6) ----------------------------------------------
+
+use nalgebra::DMatrix;
+use parastab_core::{Lag, LagForm};
+
+fn lag(tau1: f64, tau3: f64) -> Lag {
+    Lag::new(tau1, tau3, LagForm::FirstOrder).unwrap()
+}
+
+/// det(λI − A) for a dynamic A, by complex LU.
+fn det_dyn(a: &DMatrix<f64>, z: C64) -> C64 {
+    let n = a.nrows();
+    (DMatrix::<C64>::identity(n, n) * z - a.map(|x| Complex::new(x, 0.0))).determinant()
+}
+
+/// The eigenvalues of a dynamic A by the real Schur form after balancing.
+fn schur_dyn(a: &DMatrix<f64>) -> Vec<C64> {
+    let mut b = a.clone();
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
+    let e = Schur::try_new(b, f64::EPSILON, 100_000)
+        .unwrap()
+        .complex_eigenvalues();
+    e.iter().copied().collect()
+}
+
+/// The lagged polynomial is det(λI − A) of the lagged state matrix, and its roots are A's
+/// eigenvalues, within `rel` of the spectral radius.
+fn check_lagged(g: &GCoefficients, r4: f64, l: &Lag, rel: f64) {
+    let p = lagged_polynomial(g, r4, l.tau1, l.tau3);
+    assert_eq!(p.degree(), 7 + l.count());
+    let a = lagged_state_matrix(g, r4, l);
+    for z in [C64::new(0.2, 0.7), C64::new(-0.9, 0.05), C64::new(1.5, -2.5)] {
+        let (got, want) = (eval(p.coefficients(), z), det_dyn(&a, z));
+        // Rounding of the closed form and of LU, against the size of the terms.
+        assert!(
+            (got - want).norm() <= 1e-12 * scale(p.coefficients(), z),
+            "{l:?} at {z}: {got} vs {want}"
+        );
+    }
+    let roots = lagged_roots_of_g(g, r4, l).unwrap();
+    let eig = schur_dyn(&a);
+    let rho = eig.iter().map(|z| z.norm()).fold(1.0, f64::max);
+    for z in &roots {
+        let nearest = eig.iter().map(|w| (w - z).norm()).fold(f64::INFINITY, f64::min);
+        assert!(nearest <= rel * rho, "{l:?}: root {z} vs Schur, {nearest:e}");
+    }
+    let lp = lagged_lambda_p_of_g(g, r4, l).unwrap();
+    let lp_roots = roots.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+    // The fast path settles λp to LAMBDA_P_TOLERANCE of itself.
+    assert!(
+        (lp - lp_roots).abs() <= 2.0 * roots::LAMBDA_P_TOLERANCE * lp.abs() + 1e-15 * rho,
+        "{l:?}: {lp} vs {lp_roots}"
+    );
+}
+
+#[test]
+fn lagged_polynomial_roots_and_lambda_p_of_the_sample() {
+    for cn1 in [0.1, 1.0] {
+        let s = sample_system(cn1);
+        let g = g_coefficients(&s);
+        for (t1, t3) in [(0.074, 0.0), (0.6, 0.0), (0.0, 0.3), (0.6, 0.3), (40.0, 1e-3)] {
+            check_lagged(&g, s.params.r4, &lag(t1, t3), 1e-10);
+            let a = LaggedAnalysis::new(&s.clone().with_lag(lag(t1, t3)).unwrap()).unwrap();
+            assert_eq!(a.roots.len(), 7 + lag(t1, t3).count());
+            assert_eq!(a.polynomial.len(), 8 + lag(t1, t3).count());
+            // Eigenvectors: A v = λ v to rounding.
+            for (k, z) in a.roots.iter().enumerate() {
+                let v = a.eigenvectors().column(k);
+                let av = a.state_matrix.map(|x| Complex::new(x, 0.0)) * v;
+                assert!((av - v * *z).norm() < 1e-10, "{z}");
+            }
+        }
+    }
+}
+
+#[test]
+fn lags_to_zero_give_the_quasi_steady_roots() {
+    for cn1 in [0.1, 1.0] {
+        let s = sample_system(cn1);
+        let g = g_coefficients(&s);
+        let quasi = roots_of_g(&g).unwrap();
+        let lp0 = lambda_p_of_g(&g).unwrap();
+        for (t1, t3) in [(1e-12, 0.0), (0.0, 1e-12), (1e-12, 1e-12)] {
+            let l = lag(t1, t3);
+            let roots = lagged_roots_of_g(&g, s.params.r4, &l).unwrap();
+            // The n extra roots near −1/τ; the others within O(τ) of the quasi-steady ones.
+            let extra = roots.iter().filter(|z| z.re < -1e6).count();
+            assert_eq!(extra, l.count());
+            for z in roots.iter().filter(|z| z.re < -1e6) {
+                assert!((z.re * 1e-12 + 1.0).abs() < 1e-6 && z.im == 0.0, "{z}");
+            }
+            for z in &quasi {
+                let d = roots.iter().map(|w| (w - z).norm()).fold(f64::INFINITY, f64::min);
+                assert!(d < 1e-10, "{z}: {d:e}");
+            }
+            let lp = lagged_lambda_p_of_g(&g, s.params.r4, &l).unwrap();
+            assert!((lp - lp0).abs() < 1e-10, "{lp} vs {lp0}");
+        }
+        // τ = 0 exactly is the quasi-steady path, bit for bit.
+        let none = lagged_lambda_p_of_g(&g, s.params.r4, &Lag::NONE).unwrap();
+        assert_eq!(none.to_bits(), lp0.to_bits());
+        let any = AnyAnalysis::new(&s).unwrap();
+        assert!(matches!(any, AnyAnalysis::QuasiSteady(ref a) if a.roots == quasi));
+    }
+}
+
+#[test]
+fn bad_lags_are_errors_naming_them() {
+    for (t1, t3, name) in [
+        (-1.0, 0.0, "tau1 = -1.0"),
+        (f64::NAN, 0.0, "tau1 = NaN"),
+        (0.0, f64::INFINITY, "tau3 = inf"),
+        (0.0, -1e-300, "tau3 = -1e-300"),
+    ] {
+        let e = Lag::new(t1, t3, LagForm::FirstOrder).unwrap_err().to_string();
+        assert!(e.contains(name), "{e}");
+        let bad = Lag {
+            tau1: t1,
+            tau3: t3,
+            form: LagForm::FirstOrder,
+        };
+        let e = sample(1.0).lagged_lambda_p(&bad).unwrap_err().to_string();
+        assert!(e.contains(name), "{e}");
+    }
+    let delay = Lag::new(0.1, 0.0, LagForm::Delay).unwrap();
+    let e = sample(1.0).lagged_lambda_p(&delay).unwrap_err().to_string();
+    assert!(e.contains("not available yet"), "{e}");
+    let s = sample_system(1.0).with_lag(delay).unwrap();
+    assert!(AnyAnalysis::new(&s).is_err());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(128)
+    ))]
+
+    #[test]
+    fn random_lagged_systems(
+        p in any_point(),
+        t1 in prop_oneof![Just(0.0), 1e-3..50.0f64],
+        t3 in prop_oneof![Just(0.0), 1e-3..50.0f64],
+    ) {
+        prop_assume!(t1 > 0.0 || t3 > 0.0);
+        let g = p.g_coefficients().unwrap();
+        let r4 = p.ratios.dimensionless().unwrap().r4;
+        // As for the quasi-steady roots (random_systems): clusters of small roots are
+        // known to ε‖A‖κ, within 1e-10 of the spectral radius.
+        check_lagged(&g, r4, &lag(t1, t3), 1e-9);
+        let lp = p.lagged_lambda_p(&lag(t1, t3)).unwrap();
+        prop_assert_eq!(lp.to_bits(), lagged_lambda_p_of_g(&g, r4, &lag(t1, t3)).unwrap().to_bits());
+    }
+}
