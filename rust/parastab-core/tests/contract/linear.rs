@@ -791,7 +791,8 @@ proptest! {
         t1 in prop_oneof![Just(0.0), 1e-3..50.0f64],
         t3 in prop_oneof![Just(0.0), 1e-3..50.0f64],
     ) {
-        prop_assume!(t1 > 0.0 || t3 > 0.0);
+        // At least one lag (no lag at all is random_systems' case).
+        let t1 = if t1 == 0.0 && t3 == 0.0 { 1.0 } else { t1 };
         let g = p.g_coefficients().unwrap();
         let r4 = p.ratios.dimensionless().unwrap().r4;
         // As for the quasi-steady roots (random_systems): clusters of small roots are
