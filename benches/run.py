@@ -15,6 +15,8 @@ Cases (BENCHMARKS.md says what each measures):
   against diffrax on JAX, vmapped over the same samples, and against the reference and
   numba run one by one on a subset, their per-run time extrapolated;
 - lambda_p: a 10⁶-point λp sweep against numpy eigenvalues of the state matrices;
+- lag: the same sweep with first-order lags (τ1, then τ1 and τ3: degrees 8 and 9) against
+  the sweep without, paired: the throughput kept (issue 16's target: at least half);
 - roots: the roots of 10⁵ characteristic polynomials against numpy eigenvalues of their
   companion matrices, and numpy.roots on a subset.
 
@@ -852,6 +854,54 @@ def case_lambda_p(report: Report, sizes: Sizes) -> None:
         )
 
 
+def case_lag(report: Report, sizes: Sizes) -> None:
+    n, m = sizes.lp_points, min(sizes.lp_numpy_points, sizes.lp_points)
+    print(f"\n== lag: the lambda_p sweep of {n} points with first-order lags, against none")
+    values = sweep(n, SEED)
+    rng = np.random.default_rng(SEED + 16)
+    lags = {"tau1": rng.uniform(0.01, 2.0, n), "tau3": rng.uniform(0.01, 2.0, n)}
+    cases = {"one lag": {"tau1": lags["tau1"]}, "two lags": lags}
+    for label, taus in cases.items():
+        mine = ps.lambda_p(**values, **taus)  # also the warm-up
+        # The reference's lagged state matrices (numpy eigenvalues), on the first m points.
+        theirs = np.array(
+            [
+                np.linalg.eigvals(
+                    ref_linear.lagged_state_matrix(
+                        ref_params.paper_sample(**point(values, i)),
+                        **{k: float(v[i]) for k, v in taus.items()},
+                    )
+                ).real.max()
+                for i in range(m)
+            ]
+        )
+        report.check(
+            f"lag {label} numpy",
+            float(np.max(np.abs(mine[:m] - theirs))),
+            AGREE_LAMBDA_P,
+            f"max |lambda_p gap| over {m} points",
+        )
+    for threads, tag in ((None, "all cores"), (1, "1 thread")):
+        fns = {"none": lambda t=threads: ps.lambda_p(n_threads=t, **values)}
+        for label, taus in cases.items():
+            fns[label] = lambda t=threads, taus=taus: ps.lambda_p(n_threads=t, **values, **taus)
+        times = paired(fns, sizes.repeat)
+        for label in cases:
+            report.add(
+                ratio_row(
+                    f"lambda_p sweep {n}, {label}",
+                    f"ps.lambda_p with {label}, {tag}",
+                    times[label],
+                    "ps.lambda_p without lags",
+                    times["none"],
+                    per=float(n),
+                    unit=" per point",
+                    target=0.5,
+                    note="throughput kept with first-order lags (degree 8: one lag, 9: two)",
+                )
+            )
+
+
 def companion(polys: FloatArray) -> FloatArray:
     """numpy.roots' companion matrices of monic polynomials (highest power first)."""
     n, deg = polys.shape[0], polys.shape[1] - 1
@@ -994,7 +1044,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--only",
         nargs="+",
-        choices=("rhs", "trajectory", "wind", "critical", "monte_carlo", "lambda_p", "roots"),
+        choices=(
+            "rhs",
+            "trajectory",
+            "wind",
+            "critical",
+            "monte_carlo",
+            "lambda_p",
+            "lag",
+            "roots",
+        ),
         help="run these cases only",
     )
     args = parser.parse_args(argv)
@@ -1002,7 +1061,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.repeat:
         sizes = Sizes(**{**asdict(sizes), "repeat": args.repeat})
     chosen = set(
-        args.only or ("rhs", "trajectory", "wind", "critical", "monte_carlo", "lambda_p", "roots")
+        args.only
+        or ("rhs", "trajectory", "wind", "critical", "monte_carlo", "lambda_p", "lag", "roots")
     )
     started = time.perf_counter()
     report = Report(quick=args.quick, sizes=sizes, machine=machine())
@@ -1029,6 +1089,7 @@ def main(argv: list[str] | None = None) -> int:
             ("critical", lambda: case_critical(report, sizes)),
             ("monte_carlo", lambda: case_monte_carlo(report, sizes, numba, jaxm)),
             ("lambda_p", lambda: case_lambda_p(report, sizes)),
+            ("lag", lambda: case_lag(report, sizes)),
             ("roots", lambda: case_roots(report, sizes)),
         ):
             if name in chosen:

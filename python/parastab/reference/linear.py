@@ -667,7 +667,7 @@ class LaggedReference:
         return np.stack([scipy.linalg.expm(self.state_matrix * tk) @ x for tk in times], axis=1)
 
 
-def lagged_state_matrix(system: _SystemLike, tau1: float, tau3: float) -> FloatArray:
+def lagged_state_matrix(system: _SystemLike, tau1: float = 0.0, tau3: float = 0.0) -> FloatArray:
     """The state matrix of Eq. 29 with first-order lags on the normal forces.
 
     Built apart from the core's row-by-row form: the quasi-steady normal force of body j is a
@@ -704,7 +704,9 @@ def lagged_state_matrix(system: _SystemLike, tau1: float, tau3: float) -> FloatA
     return a
 
 
-def lagged_analysis(system: _SystemLike, *, tau1: float = 0.0, tau3: float = 0.0) -> LaggedReference:
+def lagged_analysis(
+    system: _SystemLike, *, tau1: float = 0.0, tau3: float = 0.0
+) -> LaggedReference:
     """The linear analysis of ``system`` with first-order lags τ1, τ3 (in t*).
 
     Roots are the eigenvalues of `lagged_state_matrix`; the polynomial is its

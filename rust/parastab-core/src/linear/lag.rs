@@ -19,35 +19,6 @@ pub const MAX_LAG_STATES: usize = 2;
 /// The largest degree of the lagged characteristic polynomial, 7 + 2.
 pub const MAX_LAG_DEGREE: usize = N_STATES + MAX_LAG_STATES;
 
-/// Lowest power first, degree at most [`MAX_LAG_DEGREE`].
-type Low = [f64; MAX_LAG_DEGREE + 1];
-
-fn low(c: &[f64]) -> Low {
-    let mut out = [0.0; MAX_LAG_DEGREE + 1];
-    out[..c.len()].copy_from_slice(c);
-    out
-}
-
-/// a·b, lowest power first; the degrees must sum to at most 9.
-#[inline(always)]
-fn mul(a: &Low, b: &Low) -> Low {
-    let mut out = [0.0; MAX_LAG_DEGREE + 1];
-    for (i, &x) in a.iter().enumerate() {
-        if x == 0.0 {
-            continue;
-        }
-        for (j, &y) in b.iter().enumerate().take(MAX_LAG_DEGREE + 1 - i) {
-            out[i + j] += x * y;
-        }
-    }
-    out
-}
-
-#[inline(always)]
-fn lin(a: f64, x: &Low, b: f64, y: &Low) -> Low {
-    std::array::from_fn(|k| a * x[k] + b * y[k])
-}
-
 /// The lagged characteristic polynomial: monic, highest power first, of degree 7 + n.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LagPolynomial {
@@ -88,40 +59,51 @@ impl LagPolynomial {
 /// G5 r4, G10 = G9 r4).
 pub fn lagged_polynomial(g: &GCoefficients, r4: f64, tau1: f64, tau3: f64) -> LagPolynomial {
     let [g1, g2, g3, g4, g5, _, g7, g8, g9, _, g11, g12, g13, g14, _] = *g;
-    let t1 = low(&[1.0, tau1]);
-    let t3 = low(&[1.0, tau3]);
-    let s1 = low(&[g4, 0.0, 1.0]);
-    let s3 = low(&[g11, 0.0, 1.0]);
-    let lam = low(&[0.0, 1.0]);
+    // Lowest power first, each array of its exact length (the hot path of lagged sweeps).
+    let t1 = [1.0, tau1];
+    let t3 = [1.0, tau3];
+    let s1 = [g4, 0.0, 1.0];
+    let s3 = [g11, 0.0, 1.0];
     // λ T1 + G1 and λ T3 + G5.
-    let e1 = low(&[g1, 1.0, tau1]);
-    let e3 = low(&[g5, 1.0, tau3]);
-    let d1 = mul(&s1, &e1);
-    let n1 = lin(
-        g12,
-        &mul(&t1, &low(&[g4 * g2 - g3 * g4, g4, -g3])),
-        -g4,
-        &mul(&low(&[g12, g13]), &e1),
-    );
-    let s3t3 = mul(&s3, &t3);
-    let mut d3 = mul(&lam, &s3t3);
-    d3[0] += g5 * g11 - g9 * g7;
-    d3[1] -= g9;
-    d3[2] += g9 * r4 + g5;
-    let mut inner = lin(g8, &s3t3, g11, &mul(&low(&[g7, 1.0]), &t3));
+    let e1 = [g1, 1.0, tau1];
+    let e3 = [g5, 1.0, tau3];
+    let d1: [f64; 5] = poly_mul(s1, e1);
+    let a1: [f64; 4] = poly_mul(t1, [g4 * g2 - g3 * g4, g4, -g3]);
+    let b1: [f64; 4] = poly_mul([g12, g13], e1);
+    let n1: [f64; 4] = std::array::from_fn(|k| g12 * a1[k] - g4 * b1[k]);
+    let s3t3: [f64; 4] = poly_mul(s3, t3);
+    let d3 = [
+        g5 * g11 - g9 * g7,
+        s3t3[0] - g9,
+        s3t3[1] + g9 * r4 + g5,
+        s3t3[2],
+        s3t3[3],
+    ];
+    let c3: [f64; 3] = poly_mul([g7, 1.0], t3);
+    let mut inner = [
+        g8 * s3t3[0] + g11 * c3[0],
+        g8 * s3t3[1] + g11 * c3[1],
+        g8 * s3t3[2] + g11 * c3[2],
+        g8 * s3t3[3],
+    ];
     inner[1] += g8 * g9 * r4 + g11 * g5 * r4;
-    let mut right = lin(-g11, &e3, 0.0, &e3);
-    right[0] -= g9 * g8;
-    let n3 = lin(-g12, &inner, 1.0, &mul(&low(&[-g12, g14]), &right));
-    let ld1d3 = mul(&lam, &mul(&d1, &d3));
-    let d3n1 = mul(&d3, &n1);
-    let d1n3 = mul(&d1, &n3);
-    let p: Low = std::array::from_fn(|k| ld1d3[k] - d3n1[k] - d1n3[k]);
+    let right = [-g11 * e3[0] - g9 * g8, -g11 * e3[1], -g11 * e3[2]];
+    let outer: [f64; 4] = poly_mul([-g12, g14], right);
+    let n3: [f64; 4] = std::array::from_fn(|k| -g12 * inner[k] + outer[k]);
+    let d1d3: [f64; 9] = poly_mul(d1, d3);
+    let d3n1: [f64; 8] = poly_mul(d3, n1);
+    let d1n3: [f64; 8] = poly_mul(d1, n3);
+    // λ D1 D3 − D3 N1 − D1 N3, lowest power first.
+    let mut p = [0.0; MAX_LAG_DEGREE + 1];
+    p[1..].copy_from_slice(&d1d3);
+    for k in 0..8 {
+        p[k] -= d3n1[k] + d1n3[k];
+    }
     let degree = N_STATES + usize::from(tau1 > 0.0) + usize::from(tau3 > 0.0);
-    let lead = p[degree];
+    let inv = 1.0 / p[degree];
     let mut coeffs = [0.0; MAX_LAG_DEGREE + 1];
-    for k in 0..=degree {
-        coeffs[k] = p[degree - k] / lead;
+    for k in 1..=degree {
+        coeffs[k] = p[degree - k] * inv;
     }
     coeffs[0] = 1.0;
     LagPolynomial { coeffs, degree }
@@ -251,7 +233,10 @@ impl SweepPoint {
         }
         check_lag(lag)?;
         let d = self.ratios.dimensionless()?;
-        let g = self.g_coefficients()?;
+        let aero = self.aero();
+        finite("cn_alpha1", aero.cn_alpha1)?;
+        finite("cn_alpha3", aero.cn_alpha3)?;
+        let g = g_from_parts(&d, &aero);
         lagged_lambda_p_of_g(&g, d.r4, lag)
     }
 }
