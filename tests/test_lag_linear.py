@@ -64,7 +64,17 @@ def backward_error(p: np.ndarray, z: complex) -> float:
 
 @settings(max_examples=60, deadline=None)
 @given(systems(), lags, lags)
-def test_roots_and_polynomial_match_the_reference(system: ps.System, tau1: float, tau3: float) -> None:
+def test_roots_and_polynomial_match_the_reference(
+    system: ps.System, tau1: float, tau3: float
+) -> None:
+    try:
+        ps.linear_analysis(system)
+    except ps.ParameterError:
+        # Out of range already without a lag (a subnormal slope: the polynomial's roots
+        # leave double precision's range): then with one too, and for the same reason.
+        with pytest.raises(ps.ParameterError, match="out of range for the linear analysis"):
+            ps.linear_analysis(system.replace(tau1=tau1, tau3=tau3))
+        return
     lin = ps.linear_analysis(system.replace(tau1=tau1, tau3=tau3))
     theirs = ref.lagged_analysis(system, tau1=tau1, tau3=tau3)
     n = 7 + (tau1 > 0) + (tau3 > 0)
@@ -72,7 +82,9 @@ def test_roots_and_polynomial_match_the_reference(system: ps.System, tau1: float
     assert lin.state_names == theirs.state_names
     # The reference removes the normal force as a rank-one term: G10 − G9 r4 leaves rounding.
     scale = float(np.max(np.abs(theirs.state_matrix)))
-    np.testing.assert_allclose(lin.state_matrix, theirs.state_matrix, rtol=1e-14, atol=1e-15 * scale)
+    np.testing.assert_allclose(
+        lin.state_matrix, theirs.state_matrix, rtol=1e-14, atol=1e-15 * scale
+    )
     # Each side's roots are roots of the other side's polynomial, to a backward error of a
     # few hundred roundings (the core's root contract is 2^-40 ≈ 9e-13).
     for z in lin.roots:
@@ -184,8 +196,9 @@ def test_lambda_p_sweeps_over_lags_agree_with_analyses(lag_kw: str) -> None:
             # The sweep's fast path settles λp to 1e-10 of itself (roots module).
             assert lp[i, j] == pytest.approx(want, rel=1e-9, abs=1e-15)
     both = ps.lambda_p(tau1=taus[:, None], tau3=taus[None, :], n_threads=2)
-    one = np.array([[ps.linear_analysis(ps.paper_sample(tau1=a, tau3=b)).lambda_p for b in taus]
-                    for a in taus])
+    one = np.array(
+        [[ps.linear_analysis(ps.paper_sample(tau1=a, tau3=b)).lambda_p for b in taus] for a in taus]
+    )
     np.testing.assert_allclose(both, one, rtol=1e-9, atol=1e-15)
 
 

@@ -196,7 +196,20 @@ pub fn lagged_lambda_p_of_g(g: &GCoefficients, r4: f64, lag: &Lag) -> Result<f64
     check_g(g)?;
     finite("r4", r4)?;
     let p = lagged_polynomial(g, r4, lag.tau1, lag.tau3);
-    Ok(roots::lambda_p_of_coefficients(p.coefficients())?)
+    // Started from the quasi-steady roots' polygon and the lags' own roots near −1/τ.
+    let mut seeds = [0.0; MAX_LAG_STATES];
+    let mut k = 0;
+    for tau in [lag.tau1, lag.tau3] {
+        if tau > 0.0 {
+            seeds[k] = -1.0 / tau;
+            k += 1;
+        }
+    }
+    Ok(roots::lambda_p_near(
+        p.coefficients(),
+        &characteristic_polynomial(g),
+        &seeds[..k],
+    )?)
 }
 
 /// The 7 + n roots with first-order lags, sorted as [`crate::roots::sort_roots`].

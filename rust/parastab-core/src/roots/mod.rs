@@ -467,6 +467,17 @@ fn refine_rightmost(c: &[f64], z: &mut [C64], radius: &mut [f64], degree: usize)
 /// Newton step, it is the largest real part of [`roots`].
 #[inline(always)]
 fn lambda_p_fast<const M: usize, const L: usize>(coeffs: &[f64; M]) -> Result<f64, RootError> {
+    lambda_p_seeded::<M, L>(coeffs, None)
+}
+
+/// [`lambda_p_fast`], started, when `near` is given, from the Newton-polygon points of the
+/// degree-7 polynomial `near.0` and the real points `near.1` (one per degree past 7) instead
+/// of the polygon of `coeffs` itself.
+#[inline(always)]
+fn lambda_p_seeded<const M: usize, const L: usize>(
+    coeffs: &[f64; M],
+    near: Option<(&[f64; 8], &[f64])>,
+) -> Result<f64, RootError> {
     let n = M - 1;
     let mut monic = [0.0; M];
     let (zeros, scale) = normalise(coeffs, &mut monic)?;
@@ -476,7 +487,9 @@ fn lambda_p_fast<const M: usize, const L: usize>(coeffs: &[f64; M]) -> Result<f6
     if zeros == 0 && monic[n].abs() >= f64::MIN_POSITIVE {
         let mut xs = [0.0; L];
         let mut ys = [0.0; L];
-        initial_guesses_fast(&monic, &mut xs, &mut ys);
+        if !near.is_some_and(|(q, seeds)| seed_guesses(q, seeds, scale, &mut xs, &mut ys)) {
+            initial_guesses_fast(&monic, &mut xs, &mut ys);
+        }
         if let Some((_, error)) = aberth_fast(&monic, &mut xs, &mut ys) {
             if !coinciding_fast(n, &xs, &ys) {
                 for i in 0..n {
@@ -494,6 +507,66 @@ fn lambda_p_fast<const M: usize, const L: usize>(coeffs: &[f64; M]) -> Result<f6
         }
     }
     general_lambda_p(coeffs)
+}
+
+/// Starting points in w = z/2^`scale`: those of [`initial_guesses7`] for the degree-7 `q`,
+/// then the real `seeds`, each a little off the axis (a real start of a real polynomial
+/// stays real under the iteration, and a seed may have to pair up). False, leaving the
+/// arrays as they are, if `q` does not suit the kernel (zero roots, a scaled form).
+#[inline(always)]
+fn seed_guesses<const L: usize>(
+    q: &[f64; 8],
+    seeds: &[f64],
+    scale: i32,
+    xs: &mut [f64; L],
+    ys: &mut [f64; L],
+) -> bool {
+    let mut monic = [0.0; 8];
+    match normalise(q, &mut monic) {
+        Ok((0, 0)) if monic[7].abs() >= f64::MIN_POSITIVE && seeds.len() + 7 <= L => {}
+        _ => return false,
+    }
+    let (mut x7, mut y7) = ([0.0; LANES], [0.0; LANES]);
+    initial_guesses7(&monic, &mut x7, &mut y7);
+    let unit = libm::scalbn(1.0, -scale);
+    for i in 0..7 {
+        xs[i] = x7[i] * unit;
+        ys[i] = y7[i] * unit;
+    }
+    for (k, &s) in seeds.iter().enumerate() {
+        if !s.is_finite() {
+            return false;
+        }
+        // Apart from each other, in case two seeds are equal.
+        let w = s * unit * (1.0 + 0.01 * k as f64);
+        xs[7 + k] = w;
+        ys[7 + k] = 0.01 * w.abs();
+    }
+    for i in 7 + seeds.len()..L {
+        xs[i] = 0.0;
+        ys[i] = 0.0;
+    }
+    true
+}
+
+/// λp of a real polynomial `coeffs` (highest power first) of degree 7 + `seeds.len()` ≤ 9
+/// whose roots lie near those of the degree-7 `near` and near the real points `seeds`: the
+/// lagged characteristic polynomial, near the quasi-steady one and −1/τ_j
+/// (docs/theory.md §5.6). The Aberth iteration of [`lambda_p_of_coefficients`] started
+/// there rather than from the Newton polygon of `coeffs`, whose circles merge a lag's root
+/// with a mode of similar size; the same checks and fallbacks, so the same contract.
+///
+/// # Errors
+///
+/// As [`roots`].
+pub fn lambda_p_near(coeffs: &[f64], near: &[f64; 8], seeds: &[f64]) -> Result<f64, RootError> {
+    if let (Ok(c), 1) = (<&[f64; 9]>::try_from(coeffs), seeds.len()) {
+        return lambda_p_seeded::<9, 8>(c, Some((near, seeds)));
+    }
+    if let (Ok(c), 2) = (<&[f64; 10]>::try_from(coeffs), seeds.len()) {
+        return lambda_p_seeded::<10, 12>(c, Some((near, seeds)));
+    }
+    lambda_p_of_coefficients(coeffs)
 }
 
 /// λp from [`roots`]: the last resort of [`lambda_p_fast`], out of line.
