@@ -192,8 +192,8 @@ impl CoreSystem {
     /// The same system with first-order lags or delays of `tau1`, `tau3` (in t*); `lag`
     /// is "first_order" or "delay".
     fn with_lag(&self, tau1: f64, tau3: f64, lag: &str) -> PyResult<Self> {
-        let lag = parastab_core::Lag::new(tau1, tau3, linear::lag_form(lag)?)
-            .map_err(CoreError::from)?;
+        let lag =
+            parastab_core::Lag::new(tau1, tau3, linear::lag_form(lag)?).map_err(CoreError::from)?;
         Ok(Self {
             inner: self.inner.clone().with_lag(lag).map_err(CoreError::from)?,
         })

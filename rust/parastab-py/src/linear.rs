@@ -216,15 +216,11 @@ impl LinearCore {
         match &self.inner {
             AnyAnalysis::QuasiSteady(a) => {
                 let x0 = x0_from(&x0)?;
-                let x = py
-                    .detach(|| a.response(&t, &x0))
-                    .map_err(CoreError::from)?;
+                let x = py.detach(|| a.response(&t, &x0)).map_err(CoreError::from)?;
                 matrix(py, N_STATES, t.len(), |i, j| x[j][i])
             }
             AnyAnalysis::Lagged(a) => {
-                let x = py
-                    .detach(|| a.response(&t, &x0))
-                    .map_err(CoreError::from)?;
+                let x = py.detach(|| a.response(&t, &x0)).map_err(CoreError::from)?;
                 matrix(py, a.n_states(), t.len(), |i, j| x[j][i])
             }
         }

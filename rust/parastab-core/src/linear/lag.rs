@@ -217,11 +217,7 @@ pub fn lagged_lambda_p_of_g(g: &GCoefficients, r4: f64, lag: &Lag) -> Result<f64
 /// # Errors
 ///
 /// As [`lagged_lambda_p_of_g`].
-pub fn lagged_roots_of_g(
-    g: &GCoefficients,
-    r4: f64,
-    lag: &Lag,
-) -> Result<Vec<C64>, LinearError> {
+pub fn lagged_roots_of_g(g: &GCoefficients, r4: f64, lag: &Lag) -> Result<Vec<C64>, LinearError> {
     check_lag(lag)?;
     if lag.is_none() {
         return Ok(roots_of_g(g)?.to_vec());
@@ -604,9 +600,9 @@ fn dyn_eigenvectors(a: &DMatrix<f64>, roots: &[C64]) -> DMatrix<C64> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum AnyAnalysis {
     /// No lag: [`LinearAnalysis`], exactly as without lags.
-    QuasiSteady(LinearAnalysis),
+    QuasiSteady(Box<LinearAnalysis>),
     /// First-order lags.
-    Lagged(LaggedAnalysis),
+    Lagged(Box<LaggedAnalysis>),
 }
 
 impl AnyAnalysis {
@@ -618,9 +614,9 @@ impl AnyAnalysis {
     pub fn new(system: &System) -> Result<Self, LinearError> {
         check_lag(&system.lag)?;
         if system.lag.is_none() {
-            Ok(Self::QuasiSteady(LinearAnalysis::new(system)?))
+            Ok(Self::QuasiSteady(Box::new(LinearAnalysis::new(system)?)))
         } else {
-            Ok(Self::Lagged(LaggedAnalysis::new(system)?))
+            Ok(Self::Lagged(Box::new(LaggedAnalysis::new(system)?)))
         }
     }
 }
@@ -655,7 +651,11 @@ mod tests {
             let p = lagged_polynomial(&g, r4, t1, t3);
             assert_eq!(p.degree(), 7 + lag.count());
             let a = lagged_state_matrix(&g, r4, &lag);
-            for z in [C64::new(0.3, 0.9), C64::new(-1.1, 0.2), C64::new(0.05, -2.0)] {
+            for z in [
+                C64::new(0.3, 0.9),
+                C64::new(-1.1, 0.2),
+                C64::new(0.05, -2.0),
+            ] {
                 let want = det(&a, z);
                 let got = roots::evaluate(p.coefficients(), z);
                 let scale: f64 = p
@@ -665,7 +665,10 @@ mod tests {
                     .enumerate()
                     .map(|(k, c)| c.abs() * z.norm().powi(k as i32))
                     .sum();
-                assert!((got - want).norm() < 1e-13 * scale, "{t1} {t3}: {got} {want}");
+                assert!(
+                    (got - want).norm() < 1e-13 * scale,
+                    "{t1} {t3}: {got} {want}"
+                );
             }
         }
     }
@@ -680,7 +683,10 @@ mod tests {
         let rp = roots::roots(p.coefficients()).unwrap();
         let rq = roots::roots7(&q).unwrap();
         for z in rq {
-            let nearest = rp.iter().map(|w| (w - z).norm()).fold(f64::INFINITY, f64::min);
+            let nearest = rp
+                .iter()
+                .map(|w| (w - z).norm())
+                .fold(f64::INFINITY, f64::min);
             assert!(nearest < 1e-11, "{z}: {nearest}");
         }
     }

@@ -356,8 +356,7 @@ pub fn lambda_p_of_polynomial(coeffs: &[f64; 8]) -> Result<f64, RootError> {
             }
         }
     }
-    if !settles_lambda_p(&z, &radius) && !refine_rightmost(c, &mut z[..m], &mut radius[..m], 7)
-    {
+    if !settles_lambda_p(&z, &radius) && !refine_rightmost(c, &mut z[..m], &mut radius[..m], 7) {
         return polished_lambda_p(coeffs);
     }
     unscale(c, &mut z[..m], scale, 7)?;
@@ -460,8 +459,8 @@ fn refine_rightmost(c: &[f64], z: &mut [C64], radius: &mut [f64], degree: usize)
     settles_lambda_p(&all[..degree], &rad[..degree])
 }
 
-/// λp of a real polynomial of degree 8 or 9 (coefficients highest power first, M = degree
-/// + 1 of them) in L lanes: the fast path of [`lambda_p_of_polynomial`] for the lagged
+/// λp of a real polynomial of degree 8 or 9 (coefficients highest power first, M of them,
+/// one more than the degree) in L lanes: the fast path of [`lambda_p_of_polynomial`] for the lagged
 /// polynomials (docs/theory.md §5.6), the same kernel monomorphised for the degree. Where
 /// the kernel does not converge, or its roots do not settle λp after the compensated
 /// Newton step, it is the largest real part of [`roots`].

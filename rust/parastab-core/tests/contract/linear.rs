@@ -680,7 +680,11 @@ fn check_lagged(g: &GCoefficients, r4: f64, l: &Lag, rel: f64) {
     let p = lagged_polynomial(g, r4, l.tau1, l.tau3);
     assert_eq!(p.degree(), 7 + l.count());
     let a = lagged_state_matrix(g, r4, l);
-    for z in [C64::new(0.2, 0.7), C64::new(-0.9, 0.05), C64::new(1.5, -2.5)] {
+    for z in [
+        C64::new(0.2, 0.7),
+        C64::new(-0.9, 0.05),
+        C64::new(1.5, -2.5),
+    ] {
         let (got, want) = (eval(p.coefficients(), z), det_dyn(&a, z));
         // Rounding of the closed form and of LU, against the size of the terms.
         assert!(
@@ -692,8 +696,14 @@ fn check_lagged(g: &GCoefficients, r4: f64, l: &Lag, rel: f64) {
     let eig = schur_dyn(&a);
     let rho = eig.iter().map(|z| z.norm()).fold(1.0, f64::max);
     for z in &roots {
-        let nearest = eig.iter().map(|w| (w - z).norm()).fold(f64::INFINITY, f64::min);
-        assert!(nearest <= rel * rho, "{l:?}: root {z} vs Schur, {nearest:e}");
+        let nearest = eig
+            .iter()
+            .map(|w| (w - z).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest <= rel * rho,
+            "{l:?}: root {z} vs Schur, {nearest:e}"
+        );
     }
     let lp = lagged_lambda_p_of_g(g, r4, l).unwrap();
     let lp_roots = roots.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
@@ -709,7 +719,13 @@ fn lagged_polynomial_roots_and_lambda_p_of_the_sample() {
     for cn1 in [0.1, 1.0] {
         let s = sample_system(cn1);
         let g = g_coefficients(&s);
-        for (t1, t3) in [(0.074, 0.0), (0.6, 0.0), (0.0, 0.3), (0.6, 0.3), (40.0, 1e-3)] {
+        for (t1, t3) in [
+            (0.074, 0.0),
+            (0.6, 0.0),
+            (0.0, 0.3),
+            (0.6, 0.3),
+            (40.0, 1e-3),
+        ] {
             check_lagged(&g, s.params.r4, &lag(t1, t3), 1e-10);
             let a = LaggedAnalysis::new(&s.clone().with_lag(lag(t1, t3)).unwrap()).unwrap();
             assert_eq!(a.roots.len(), 7 + lag(t1, t3).count());
@@ -741,7 +757,10 @@ fn lags_to_zero_give_the_quasi_steady_roots() {
                 assert!((z.re * 1e-12 + 1.0).abs() < 1e-6 && z.im == 0.0, "{z}");
             }
             for z in &quasi {
-                let d = roots.iter().map(|w| (w - z).norm()).fold(f64::INFINITY, f64::min);
+                let d = roots
+                    .iter()
+                    .map(|w| (w - z).norm())
+                    .fold(f64::INFINITY, f64::min);
                 assert!(d < 1e-10, "{z}: {d:e}");
             }
             let lp = lagged_lambda_p_of_g(&g, s.params.r4, &l).unwrap();
@@ -763,7 +782,9 @@ fn bad_lags_are_errors_naming_them() {
         (0.0, f64::INFINITY, "tau3 = inf"),
         (0.0, -1e-300, "tau3 = -1e-300"),
     ] {
-        let e = Lag::new(t1, t3, LagForm::FirstOrder).unwrap_err().to_string();
+        let e = Lag::new(t1, t3, LagForm::FirstOrder)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(name), "{e}");
         let bad = Lag {
             tau1: t1,
