@@ -42,7 +42,7 @@ from .model import (
 from .montecarlo import MonteCarloResult, monte_carlo
 from .simulate import SimulationResult, simulate
 from .steady import Trim, TrimError, trim, trims
-from .system import I1Convention, System, paper_sample
+from .system import I1Convention, System, lag_in_tstar, paper_sample
 
 __all__ = [
     "INTERRUPTED",
@@ -73,6 +73,7 @@ __all__ = [
     "dist",
     "events",
     "jacobian",
+    "lag_in_tstar",
     "lambda_p",
     "lambda_p_map",
     "landing_scatter",

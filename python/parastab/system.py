@@ -604,10 +604,10 @@ def lag_in_tstar(
     (τ* = C0 τ / L, needs C0 in m/s and L in m) or "diameters" (k diameters D travelled,
     τ = k D / C0 s, so τ* = k D / L, needs D and L in m).
 
-    >>> from parastab.system import lag_in_tstar
-    >>> lag_in_tstar(0.5, "seconds", C0=20.0, L=10.0)
+    >>> import parastab as ps
+    >>> ps.lag_in_tstar(0.5, "seconds", C0=20.0, L=10.0)
     1.0
-    >>> lag_in_tstar(2.0, "diameters", D=5.0, L=10.0)
+    >>> ps.lag_in_tstar(2.0, "diameters", D=5.0, L=10.0)
     1.0
     """
     tau = _check_tau(name, tau)

@@ -191,3 +191,65 @@ fn the_issue_13_polynomials() {
         assert!(backward_error(&c, w) <= BACKWARD_ERROR_BOUND, "{w}");
     }
 }
+
+/// A monic polynomial of degree 8 or 9 from known roots: real ones and conjugate pairs of
+/// moduli 10^[−3, 2], so the roots are distinct and the polynomial moderately graded.
+fn known_roots() -> impl Strategy<Value = (Vec<f64>, Vec<C64>)> {
+    (
+        8..=9usize,
+        0..=4usize,
+        proptest::collection::vec((-3.0..2.0f64, 0.0..std::f64::consts::PI, any::<bool>()), 9),
+    )
+        .prop_map(|(degree, pairs, draws)| {
+            let mut z = Vec::new();
+            for &(e, angle, sign) in &draws {
+                if z.len() + 2 <= degree && z.len() < 2 * pairs {
+                    let w = C64::from_polar(10f64.powf(e), angle.max(0.05));
+                    z.push(w);
+                    z.push(w.conj());
+                } else if z.len() < degree {
+                    let r = 10f64.powf(e);
+                    z.push(C64::new(if sign { r } else { -r }, 0.0));
+                }
+            }
+            // Expand Π (λ − z), highest power first.
+            let mut c = vec![C64::new(1.0, 0.0)];
+            for w in &z {
+                let mut next = vec![C64::new(0.0, 0.0); c.len() + 1];
+                for (k, a) in c.iter().enumerate() {
+                    next[k] += a;
+                    next[k + 1] -= a * w;
+                }
+                c = next;
+            }
+            (c.iter().map(|a| a.re).collect(), z)
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256)
+    ))]
+
+    /// The λp fast path for degrees 8 and 9 (the lagged polynomials) agrees with the roots of
+    /// the general path, from its own starting points and from seeds however poor.
+    #[test]
+    fn lambda_p_of_degrees_8_and_9((c, z) in known_roots(), seed in -50.0..-0.01f64) {
+        let rho = z.iter().map(|w| w.norm()).fold(1.0, f64::max);
+        let all = roots::roots(&c).unwrap();
+        for w in &all {
+            prop_assert!(backward_error(&c, *w) <= BACKWARD_ERROR_BOUND);
+        }
+        let want = all.iter().map(|w| w.re).fold(f64::NEG_INFINITY, f64::max);
+        let fast = roots::lambda_p_of_coefficients(&c).unwrap();
+        // Both within their error bounds of the rightmost root: 1e-10 of |λp| (the fast
+        // path's tolerance) plus the general path's backward error times the scale.
+        let tol = 2e-10 * want.abs() + 1e-11 * rho;
+        prop_assert!((fast - want).abs() <= tol, "{:?}: {} vs {}", c, fast, want);
+        // Seeded from an unrelated degree-7 polynomial and equal real seeds: still right.
+        let near = [1.0, 0.3, 2.0, 0.1, 0.5, 0.02, 0.01, 1e-4];
+        let seeds = vec![seed; c.len() - 8];
+        let seeded = roots::lambda_p_near(&c, &near, &seeds).unwrap();
+        prop_assert!((seeded - want).abs() <= tol, "{:?}: seeded {} vs {}", c, seeded, want);
+    }
+}
