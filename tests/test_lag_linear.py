@@ -234,16 +234,103 @@ def test_bad_tau_is_a_parameter_error_naming_it(name: str, bad: float) -> None:
         ps.paper_sample(tau1=0.1, lag="second_order")
 
 
-def test_delay_is_not_available_yet() -> None:
+def test_delay_has_no_polynomial_but_a_delay_analysis() -> None:
     system = ps.paper_sample(tau1=0.1, lag="delay")
     assert system.lag == "delay"
-    with pytest.raises(ps.ParameterError, match="not available yet"):
+    with pytest.raises(ps.ParameterError, match="delay_analysis"):
         ps.linear_analysis(system)
-    with pytest.raises(ps.ParameterError, match="not available yet"):
-        ps.lambda_p(tau1=0.1, lag="delay")
     # Without a lag the form does not matter.
     plain = ps.linear_analysis(ps.paper_sample())
     assert ps.linear_analysis(ps.paper_sample(lag="delay")).lambda_p == plain.lambda_p
+
+
+def pade_lambda_p(cn1: float, tau1: float, tau3: float) -> float:
+    m = ref.pade_state_matrix(ref_params.paper_sample(CNa1=cn1), tau1=tau1, tau3=tau3)
+    return float(np.max(np.linalg.eigvals(m).real))
+
+
+@pytest.mark.parametrize("cn1", [0.1, 1.0])
+@pytest.mark.parametrize(("tau1", "tau3"), [(0.074, 0.0), (0.6, 0.0), (0.0, 0.3), (0.6, 0.3)])
+def test_delay_roots_are_certified_roots(cn1: float, tau1: float, tau3: float) -> None:
+    d = ps.delay_analysis(ps.paper_sample(CNa1=cn1, tau1=tau1, tau3=tau3, lag="delay"))
+    assert d.lambda_p == d.roots[0].real == np.max(d.roots.real)
+    # The certificate: as many zeros in the box as roots found there (the box holds every
+    # zero with Re >= its left edge, which lies just left of λp).
+    assert d.box_re[0] < d.lambda_p < d.box_re[1]
+    assert d.zeros_in_box == int(np.count_nonzero(d.roots.real > d.box_re[0])) >= 1
+    # Each root is a zero of the reference's det(λI − A(λ)), computed with numpy: relative
+    # to the size of the matrix's terms, rounding.
+    a = ref.state_matrix(ref.g_coefficients(ref_params.paper_sample(CNa1=cn1)))
+    for z in d.roots:
+        f = ref.delay_characteristic(ref_params.paper_sample(CNa1=cn1), z, tau1=tau1, tau3=tau3)
+        size = (abs(z) + np.linalg.norm(a, 2) + 1.0) ** 7
+        assert abs(f) < 1e-13 * size
+    # Conjugate-closed, pairs adjacent.
+    upper = d.roots[d.roots.imag > 0]
+    assert np.all(np.isin(np.conj(upper), d.roots))
+    # The sweep gives the same certified λp, bit for bit (the same routine).
+    sweep = ps.lambda_p(CNa1=cn1, tau1=tau1, tau3=tau3, lag="delay")[()]
+    assert sweep == d.lambda_p
+    assert len(d.modes) == len(d.roots)
+
+
+def hadamard_residual(system: ps.System, z: complex, tau1: float, tau3: float) -> float:
+    """|det M| over Hadamard's bound Π ‖row‖ for M = zI − A(z) of the reference's delayed
+    state matrix: 0 at a root, and at most 1."""
+    a = ref.state_matrix(ref.g_coefficients(system)).astype(np.complex128)
+    # The normal forces b cᵀ, each read τ late: A(z) = A − Σ b cᵀ (1 − e^{−zτ}).
+    one = ref.delay_characteristic(system, z, tau1=tau1, tau3=tau3)
+    m = z * np.eye(7) - a
+    for name, tau in (("tau1", tau1), ("tau3", tau3)):
+        if tau > 0.0:
+            lagged = ref.lagged_state_matrix(system, **{name: 1.0})
+            b, c = lagged[:7, 7], lagged[7, :7]
+            m += np.outer(b, c) * (1.0 - np.exp(-z * tau))
+    assert abs(np.linalg.det(m) - one) <= 1e-9 * np.prod(np.linalg.norm(m, axis=1))
+    return abs(one) / float(np.prod(np.linalg.norm(m, axis=1)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(systems(), st.floats(1e-3, 20.0), st.sampled_from([0.0, 0.3, 5.0]))
+def test_delay_roots_of_random_systems_are_certified_or_refused(
+    system: ps.System, tau1: float, tau3: float
+) -> None:
+    try:
+        ps.linear_analysis(system)
+    except ps.ParameterError:
+        return  # out of range without the delay already
+    try:
+        d = ps.delay_analysis(system.replace(tau1=tau1, tau3=tau3, lag="delay"))
+    except ps.SimulationError as exc:
+        # A long delay brings roots the seeds do not reach, and roots on the imaginary axis
+        # (zero slopes) defeat the contour: refused, never a wrong λp.
+        assert "not certified" in str(exc)
+        return
+    assert d.zeros_in_box == int(np.count_nonzero(d.roots.real > d.box_re[0]))
+    for z in d.roots:
+        assert hadamard_residual(system, complex(z), tau1, tau3) < 1e-12
+
+
+def test_delay_and_first_order_agree_to_first_order_in_tau() -> None:
+    # e^{−sτ} − 1/(1 + sτ) = O((sτ)²), so λp differs by O(τ²): halving τ quarters the gap.
+    def gap(tau: float) -> float:
+        d = ps.delay_analysis(ps.paper_sample(CNa1=0.1, tau3=tau, lag="delay")).lambda_p
+        f = ps.linear_analysis(ps.paper_sample(CNa1=0.1, tau3=tau)).lambda_p
+        return abs(d - f)
+
+    assert 3.0 < gap(0.3) / gap(0.15) < 5.0
+    assert 3.0 < gap(0.15) / gap(0.075) < 5.0
+
+
+def test_delay_agrees_with_pade_to_its_order() -> None:
+    # Padé(2,2) is e^{−sτ} to O((sτ)⁵): halving τ divides the gap by about 32. The
+    # payload's delay moves the sample's (C_Nα1 = 1) rightmost pair.
+    def gap(tau: float) -> float:
+        d = ps.delay_analysis(ps.paper_sample(CNa1=1.0, tau3=tau, lag="delay")).lambda_p
+        return abs(d - pade_lambda_p(1.0, 0.0, tau))
+
+    assert gap(0.6) < 1e-8
+    assert 16.0 < gap(0.3) / gap(0.15) < 64.0
 
 
 def test_nonlinear_paths_refuse_a_lag() -> None:

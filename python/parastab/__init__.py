@@ -21,9 +21,11 @@ from .critical import CriticalDisturbance, critical_disturbance
 from .landing import LandingScatter, landing_scatter
 from .linear import (
     LINEAR_STATE_NAMES,
+    DelayAnalysis,
     GeneralSolution,
     LinearAnalysis,
     ModeTerm,
+    delay_analysis,
     jacobian,
     lambda_p,
     linear_analysis,
@@ -52,6 +54,7 @@ __all__ = [
     "Case",
     "CaseFileError",
     "CriticalDisturbance",
+    "DelayAnalysis",
     "GeneralSolution",
     "I1Convention",
     "LandingScatter",
@@ -70,6 +73,7 @@ __all__ = [
     "constraint_residual",
     "critical",
     "critical_disturbance",
+    "delay_analysis",
     "dist",
     "events",
     "jacobian",

@@ -23,6 +23,7 @@ __all__ = [
     "__version__",
     "build_config",
     "constraint_residual",
+    "delay_analysis",
     "dimensionless_from_physical",
     "dimensionless_from_ratios",
     "jacobian",
@@ -140,6 +141,9 @@ def monodromy(
     atol: float,
     max_steps: int,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]: ...
+def delay_analysis(
+    system: CoreSystem,
+) -> tuple[NDArray[np.float64], NDArray[np.complex128], float, tuple[float, float], float, int]: ...
 def lambda_p_batch(
     columns: Sequence[NDArray[np.float64]],
     froude_is_ratio: bool,

@@ -35,9 +35,11 @@ if TYPE_CHECKING:
 
 __all__ = [
     "LINEAR_STATE_NAMES",
+    "DelayAnalysis",
     "GeneralSolution",
     "LinearAnalysis",
     "ModeTerm",
+    "delay_analysis",
     "jacobian",
     "lambda_p",
     "linear_analysis",
@@ -367,7 +369,8 @@ def linear_analysis(system: System) -> LinearAnalysis:
 
     Uses the slopes C_Nα and the values C_T at α = 0 of the system's coefficient models,
     and the system's first-order lags (``tau1``, ``tau3``; docs/theory.md §5.6) if it has
-    any; ``lag="delay"`` is not available yet (a ParameterError).
+    any. A delay (``lag="delay"``) has no finite polynomial or state matrix: it is a
+    ParameterError here, and :func:`delay_analysis` gives its roots and λp.
     """
     system = _system(system)
     if system.inputs.get("equilibrium", True) is False:
@@ -386,6 +389,83 @@ def linear_analysis(system: System) -> LinearAnalysis:
             f"{exc}; its coefficients are too large or too small for double precision"
         ) from None
     return LinearAnalysis(core, system)
+
+
+@dataclass(frozen=True, eq=False)
+class DelayAnalysis:
+    """The linear analysis with pure delays a_j(t) = χ_j(t − τ_j) (docs/theory.md §5.6).
+
+    The characteristic function is a quasi-polynomial with infinitely many roots; these are
+    the ones nearest the imaginary axis, found by Newton's method from the first-order and
+    Padé(2,2) roots. λp is certified by the argument principle: ``zeros_in_box`` zeros of
+    the characteristic function lie in the box Re λ ∈ ``box_re``, |Im λ| ≤ ``box_im``, which
+    holds every zero with Re λ ≥ ``box_re[0]``, and exactly that many of ``roots`` are in it.
+
+    Attributes
+    ----------
+    G : ndarray, shape (15,)
+        G1..G15, as without the delay.
+    roots : ndarray of complex
+        The roots found, by decreasing real part, conjugate pairs adjacent (+Im first).
+    lambda_p : float
+        The largest real part of all the roots.
+    box_re : (float, float)
+        The certificate box's real extent: its left edge lies just left of λp.
+    box_im : float
+        The box's half-height.
+    zeros_in_box : int
+        The argument principle's count of zeros in the box.
+
+    >>> import parastab as ps
+    >>> d = ps.delay_analysis(ps.paper_sample(CNa1=1.0, tau1=0.6, lag="delay"))
+    >>> d.zeros_in_box == int(sum(d.roots.real > d.box_re[0]))
+    True
+    """
+
+    G: FloatArray
+    roots: ComplexArray
+    lambda_p: float
+    box_re: tuple[float, float]
+    box_im: float
+    zeros_in_box: int
+    system: System
+
+    @property
+    def modes(self) -> pd.DataFrame:
+        """One row per root found, as :attr:`LinearAnalysis.modes`."""
+        return _modes_frame(_mode_rows(self.roots))
+
+    def damp(self) -> tuple[FloatArray, FloatArray, ComplexArray]:
+        """(wn, zeta, poles) of the roots found, as :meth:`LinearAnalysis.damp`."""
+        return _damp(_mode_rows(self.roots), self.roots)
+
+
+def delay_analysis(system: System) -> DelayAnalysis:
+    """The roots nearest the imaginary axis and λp of ``system`` with pure delays of its
+    ``tau1`` and ``tau3`` (in t*), whatever its ``lag``: see :class:`DelayAnalysis`.
+
+    Raises
+    ------
+    ParameterError
+        For a system out of range, as :func:`linear_analysis`.
+    SimulationError
+        If the argument principle's count disagrees with the roots found (a root was
+        missed), so that λp is not certified.
+    """
+    system = _system(system)
+    core = system._lagged
+    if system.lag != "delay":
+        core = core.with_lag(system.tau1, system.tau3, "delay")
+    g, roots, lp, box_re, box_im, zeros = _core.delay_analysis(core)
+    return DelayAnalysis(
+        G=_readonly(g),
+        roots=_readonly(roots),
+        lambda_p=float(lp),
+        box_re=(float(box_re[0]), float(box_re[1])),
+        box_im=float(box_im),
+        zeros_in_box=int(zeros),
+        system=system,
+    )
 
 
 def jacobian(
@@ -504,7 +584,8 @@ def lambda_p(
     i1_convention : {"paper", "consistent"}, default "paper"
         The form of i1, as in :func:`parastab.paper_sample`.
     lag : {"first_order", "delay"}, default "first_order"
-        The form of the lags tau1 and tau3; "delay" is not available yet.
+        The form of the lags tau1 and tau3; with "delay" each point's λp is certified as
+        :func:`delay_analysis`'s (about a millisecond a point).
     **arrays : array_like
         Paper symbols (CNa1, CT1, rA, Bm, Bi, r1g, rD1, r21, CI1, CNa3, CT3, r4T, r3T, rD3,
         CI3), Fr or Fr_ratio, and the lags tau1 and tau3 (in t*, >= 0; docs/theory.md
@@ -572,8 +653,8 @@ def _out_of_range_named(
         return np.asarray(sweep(columns, is_ratio, *args))
     except SimulationError as exc:
         found = re.match(r"point (\d+)", str(exc))
-        if found is None:
-            raise
+        if found is None or "not certified" in str(exc):
+            raise  # a delayed λp the argument principle could not certify: no input error
         k = int(found.group(1))
         names = [*_SYMBOLS, "Fr_ratio" if is_ratio else "Fr"]
         at = {n: float(c[0] if c.size == 1 else c[k]) for n, c in zip(names, columns, strict=True)}

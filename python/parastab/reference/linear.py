@@ -42,10 +42,12 @@ __all__ = [
     "LinearAnalysis",
     "ModeTerm",
     "characteristic_polynomial",
+    "delay_characteristic",
     "g_coefficients",
     "lagged_analysis",
     "lagged_state_matrix",
     "linear_analysis",
+    "pade_state_matrix",
     "sort_roots",
     "state_matrix",
 ]
@@ -734,3 +736,54 @@ def lagged_analysis(
         roots=_readonly(roots),
         lambda_p=float(np.max(roots.real)),
     )
+
+
+# --- pure delays (docs/theory.md §5.6) -----------------------------------------------------
+
+
+def _normal_forces(system: _SystemLike, tau1: float, tau3: float) -> list[tuple[Any, Any, float]]:
+    """(b_j, c_j, τ_j) of each lagged body: the normal force's rows and its crossflow."""
+    g = g_coefficients(system)
+    r4 = float(system.dimensionless["r4"])
+    idx = {name: k for k, name in enumerate(LINEAR_STATE_NAMES)}
+    out = []
+    if _lag_value("tau1", tau1) > 0.0:
+        b, c = np.zeros(_N), np.zeros(_N)
+        b[idx["u1"]], c[idx["u1"]] = -g[0], 1.0
+        out.append((b, c, float(tau1)))
+    if _lag_value("tau3", tau3) > 0.0:
+        b, c = np.zeros(_N), np.zeros(_N)
+        b[idx["u3"]], b[idx["q3"]] = -g[4], -g[8]
+        c[idx["u3"]], c[idx["q3"]] = 1.0, r4
+        out.append((b, c, float(tau3)))
+    return out
+
+
+def delay_characteristic(
+    system: _SystemLike, lam: complex, *, tau1: float = 0.0, tau3: float = 0.0
+) -> complex:
+    """det(λI − A(λ)) with pure delays: each normal force b_j c_jᵀ x of `state_matrix` reads
+    its crossflow τ_j earlier, A(λ) = A − Σ_j b_j c_jᵀ (1 − e^{−λτ_j}). Its zeros are the
+    delayed system's roots."""
+    a = state_matrix(g_coefficients(system)).astype(np.complex128)
+    for b, c, tau in _normal_forces(system, tau1, tau3):
+        a -= np.outer(b, c) * (1.0 - np.exp(-lam * tau))
+    return complex(np.linalg.det(lam * np.eye(_N) - a))
+
+
+def pade_state_matrix(system: _SystemLike, *, tau1: float = 0.0, tau3: float = 0.0) -> FloatArray:
+    """The state matrix with each delay replaced by its Padé(2,2) approximant,
+    e^{−sτ} ≈ (12 − 6sτ + s²τ²)/(12 + 6sτ + s²τ²) = 1 − 12sτ/(s²τ² + 6sτ + 12), realised
+    with two states per body (x'' + 6x'/τ + 12x/τ² = c_jᵀx, a_j = c_jᵀx − 12x'/τ)."""
+    forces = _normal_forces(system, tau1, tau3)
+    n = _N + 2 * len(forces)
+    m = np.zeros((n, n))
+    m[:_N, :_N] = state_matrix(g_coefficients(system))
+    for k, (b, c, tau) in enumerate(forces):
+        i = _N + 2 * k
+        m[i, i + 1] = 1.0
+        m[i + 1, i] = -12.0 / tau**2
+        m[i + 1, i + 1] = -6.0 / tau
+        m[i + 1, :_N] += c
+        m[:_N, i + 1] += -12.0 / tau * b
+    return m

@@ -541,6 +541,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<linear::LinearCore>()?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(linear::linear_analysis, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::delay_analysis, m)?)?;
     m.add_function(wrap_pyfunction!(linear::jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(orbit::monodromy, m)?)?;
     m.add_function(wrap_pyfunction!(config::build_config, m)?)?;

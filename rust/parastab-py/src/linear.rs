@@ -234,6 +234,35 @@ pub fn linear_analysis(system: &CoreSystem) -> PyResult<LinearCore> {
     Ok(LinearCore { inner })
 }
 
+/// The roots of `system`'s delayed characteristic function nearest the imaginary axis:
+/// (G, roots, λp, (c, r) the certificate box's real extent, its half-height, the zeros in
+/// it by the argument principle).
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+pub fn delay_analysis<'py>(
+    py: Python<'py>,
+    system: &CoreSystem,
+) -> PyResult<(
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<Complex64>>,
+    f64,
+    (f64, f64),
+    f64,
+    usize,
+)> {
+    let (g, d) = py
+        .detach(|| linear::delay_analysis(&system.inner))
+        .map_err(CoreError::from)?;
+    Ok((
+        PyArray1::from_slice(py, &g),
+        PyArray1::from_slice(py, &d.roots),
+        d.lambda_p,
+        d.box_re,
+        d.box_im,
+        d.zeros_in_box,
+    ))
+}
+
 /// The lag form named `name`.
 pub(crate) fn lag_form(name: &str) -> PyResult<LagForm> {
     match name {

@@ -166,18 +166,9 @@ pub fn lagged_state_matrix(g: &GCoefficients, r4: f64, lag: &Lag) -> DMatrix<f64
     a
 }
 
-/// Refuse what the linear analysis cannot do yet: a pure delay.
+/// Check a lag.
 pub(super) fn check_lag(lag: &Lag) -> Result<(), LinearError> {
-    lag.validate()?;
-    if lag.form == LagForm::Delay && !lag.is_none() {
-        return Err(ParamError::Inconsistent(format!(
-            "lag = \"delay\" (tau1 = {:?}, tau3 = {:?}) is not available yet in the linear \
-             analysis; use lag = \"first_order\"",
-            lag.tau1, lag.tau3
-        ))
-        .into());
-    }
-    Ok(())
+    Ok(lag.validate()?)
 }
 
 /// λp with first-order lags from G1..G15 and r4: the largest real part of the 7 + n roots
@@ -192,6 +183,9 @@ pub fn lagged_lambda_p_of_g(g: &GCoefficients, r4: f64, lag: &Lag) -> Result<f64
     check_lag(lag)?;
     if lag.is_none() {
         return lambda_p_of_g(g);
+    }
+    if lag.form == LagForm::Delay {
+        return Ok(delay_roots(g, r4, lag)?.lambda_p);
     }
     check_g(g)?;
     finite("r4", r4)?;
@@ -221,6 +215,14 @@ pub fn lagged_roots_of_g(g: &GCoefficients, r4: f64, lag: &Lag) -> Result<Vec<C6
     check_lag(lag)?;
     if lag.is_none() {
         return Ok(roots_of_g(g)?.to_vec());
+    }
+    if lag.form == LagForm::Delay {
+        return Err(ParamError::Inconsistent(
+            "a delay has infinitely many roots; use delay_roots for those nearest the \
+             imaginary axis"
+                .to_owned(),
+        )
+        .into());
     }
     check_g(g)?;
     finite("r4", r4)?;
@@ -289,10 +291,12 @@ impl LaggedAnalysis {
     /// As [`LaggedAnalysis::new`].
     pub fn from_parts(g: GCoefficients, r4: f64, lag: Lag) -> Result<Self, LinearError> {
         check_lag(&lag)?;
-        if lag.is_none() {
-            return Err(ParamError::Inconsistent(
-                "tau1 = tau3 = 0: there is no lag; use LinearAnalysis".to_owned(),
-            )
+        if lag.is_none() || lag.form == LagForm::Delay {
+            return Err(ParamError::Inconsistent(format!(
+                "LaggedAnalysis takes first-order lags (tau1 = {:?}, tau3 = {:?}, {:?}); use \
+                 LinearAnalysis without a lag and delay_roots for a delay",
+                lag.tau1, lag.tau3, lag.form
+            ))
             .into());
         }
         let roots = lagged_roots_of_g(&g, r4, &lag)?;
@@ -606,15 +610,24 @@ pub enum AnyAnalysis {
 }
 
 impl AnyAnalysis {
-    /// The analysis of `system`, with its lags if it has any.
+    /// The analysis of `system`, with its first-order lags if it has any.
     ///
     /// # Errors
     ///
-    /// As [`LinearAnalysis::new`] and [`LaggedAnalysis::new`].
+    /// As [`LinearAnalysis::new`] and [`LaggedAnalysis::new`]; [`LinearError::Param`] for
+    /// a delay (see [`delay_roots`]).
     pub fn new(system: &System) -> Result<Self, LinearError> {
         check_lag(&system.lag)?;
         if system.lag.is_none() {
             Ok(Self::QuasiSteady(Box::new(LinearAnalysis::new(system)?)))
+        } else if system.lag.form == LagForm::Delay {
+            Err(ParamError::Inconsistent(format!(
+                "lag = \"delay\" (tau1 = {:?}, tau3 = {:?}): a delay has no finite \
+                 polynomial, state matrix or modal solution; delay_analysis gives its roots \
+                 nearest the imaginary axis and λp",
+                system.lag.tau1, system.lag.tau3
+            ))
+            .into())
         } else {
             Ok(Self::Lagged(Box::new(LaggedAnalysis::new(system)?)))
         }

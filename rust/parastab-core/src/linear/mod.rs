@@ -36,6 +36,7 @@ use crate::roots::{self, RootError, C64};
 mod analysis;
 mod batches;
 mod coefficients;
+mod delay;
 mod eigen;
 mod lag;
 mod modes;
@@ -45,6 +46,7 @@ mod sweep;
 pub use analysis::*;
 pub use batches::*;
 pub use coefficients::*;
+pub use delay::*;
 use eigen::*;
 pub use lag::*;
 pub use modes::*;
@@ -103,6 +105,11 @@ pub enum LinearError {
         /// The largest accepted, [`MAX_EIGENVECTOR_CONDITION`].
         max: f64,
     },
+    /// The roots of a delayed characteristic function could not be certified: the
+    /// argument principle's count of zeros right of λp's neighbourhood disagrees with the
+    /// roots found, or could not be made.
+    #[error("the delayed analysis's λp is not certified: {0}")]
+    DelayUncertified(String),
     /// A batch point failed; `source` says why.
     #[error("point {index}: {source}")]
     AtPoint {

@@ -794,11 +794,16 @@ fn bad_lags_are_errors_naming_them() {
         let e = sample(1.0).lagged_lambda_p(&bad).unwrap_err().to_string();
         assert!(e.contains(name), "{e}");
     }
+    // A delay has no finite polynomial: AnyAnalysis refuses it, its λp is delay_roots'.
     let delay = Lag::new(0.1, 0.0, LagForm::Delay).unwrap();
-    let e = sample(1.0).lagged_lambda_p(&delay).unwrap_err().to_string();
-    assert!(e.contains("not available yet"), "{e}");
     let s = sample_system(1.0).with_lag(delay).unwrap();
     assert!(AnyAnalysis::new(&s).is_err());
+    let lp = sample(1.0).lagged_lambda_p(&delay).unwrap();
+    let (g, d) = delay_analysis(&s).unwrap();
+    assert_eq!(lp.to_bits(), d.lambda_p.to_bits());
+    assert_eq!(g, g_coefficients(&s));
+    let inside = d.roots.iter().filter(|z| z.re > d.box_re.0).count();
+    assert_eq!(d.zeros_in_box, inside);
 }
 
 proptest! {
