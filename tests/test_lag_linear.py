@@ -216,6 +216,10 @@ def test_stability_boundary_in_a_lag() -> None:
     lagged = ps.paper_sample(tau1=0.6)
     for c in ps.stability_boundary(lagged, "CNa1", (0.05, 2.0)):
         assert abs(ps.lambda_p(CNa1=c, tau1=0.6)[()]) < 1e-9
+    # So does a delayed physical one, point by point.
+    physical = ps.System.from_physical(**PHYSICAL, tau1=0.5, lag="delay")
+    for c in ps.stability_boundary(physical, "CNa1", (0.0, 3.0), n_grid=31):
+        assert abs(ps.delay_analysis(physical.replace(CNa1=c)).lambda_p) < 1e-9
 
 
 @pytest.mark.parametrize("bad", [-1.0, -1e-300, math.nan, math.inf, -math.inf])

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._errors import ParameterError, check_finite, check_int, check_positive, check_real_array
-from .linear import lambda_p, linear_analysis
+from .linear import delay_analysis, lambda_p, linear_analysis
 from .model import _system
 from .system import System
 
@@ -84,7 +84,9 @@ def _evaluator(system: System, names: Sequence[str]) -> Callable[..., NDArray[np
             changed = system.replace(
                 **{n: float(g[index]) for n, g in zip(names, grids, strict=True)}
             )
-            out[index] = linear_analysis(changed).lambda_p
+            delayed = changed.lag == "delay" and (changed.tau1, changed.tau3) != (0.0, 0.0)
+            analysis = delay_analysis(changed) if delayed else linear_analysis(changed)
+            out[index] = analysis.lambda_p
         return out
 
     return one_by_one

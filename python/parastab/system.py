@@ -131,10 +131,11 @@ class System:
         The equivalent time lags of the parachute's and the payload's crossflow
         (Ericsson and Reding; docs/theory.md §5.2, §5.6), in t* = C0 t / L; 0 is none.
     lag : {"first_order", "delay"}
-        Their form: τ a' = x − a, or a(t) = x(t − τ). Only the linear analysis
-        (:func:`parastab.linear_analysis`, :func:`parastab.lambda_p`,
-        :func:`parastab.stability_boundary`) takes a lag so far, and only first order; the
-        nonlinear model raises a ParameterError for a lagged system.
+        Their form: τ a' = x − a, or a(t) = x(t − τ). Only the linear analysis takes a
+        lag so far (:func:`parastab.linear_analysis` first order,
+        :func:`parastab.delay_analysis` delays, :func:`parastab.lambda_p` and
+        :func:`parastab.stability_boundary` either); the nonlinear model raises a
+        ParameterError for a lagged system.
     """
 
     __slots__ = (
@@ -229,8 +230,8 @@ class System:
                 f"tau1 = {self.tau1!r}, tau3 = {self.tau3!r} (lag = {self.lag!r}): the "
                 "nonlinear model (simulate, simulate_batch, monte_carlo, rhs, jacobian, trim, "
                 "linearize, ...) does not support a time lag yet; it must be tau1 = tau3 = 0 "
-                "there. The linear analysis (linear_analysis, lambda_p, stability_boundary) "
-                "takes it"
+                "there. The linear analysis (linear_analysis, lambda_p, stability_boundary "
+                "and delay_analysis) takes it"
             )
         return self._lagged
 

@@ -40,8 +40,8 @@ pub enum LagForm {
 /// The equivalent time lags of the parachute (τ1) and the payload (τ3) on their crossflow
 /// (model.md §8), dimensionless in t* = C0 t / L. Zero is no lag, the quasi-steady model.
 ///
-/// Only the linear analysis uses it so far; the nonlinear model is quasi-steady, and the
-/// Python entry points refuse a lagged system there.
+/// Only the linear analysis uses it so far (first order and delay); the nonlinear model is
+/// quasi-steady and ignores it, and the Python entry points refuse a lagged system there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lag {
     /// τ1, the parachute's lag, ≥ 0.

@@ -160,11 +160,22 @@ fn pade_polynomial(parts: &Parts, tau1: f64, tau3: f64) -> Vec<f64> {
 }
 
 /// The winding number of F around the rectangle [x0, x1] × [−y, y], following arg F along
-/// the edges. Each step is at most π/8 over |F'/F| at its start (the rate at which arg F
-/// turns there, so that no full turn hides between two samples) and turns arg F by less
-/// than π/4, or it is halved. An error, saying where, if F vanishes on the contour (to
-/// rounding) or the steps cannot resolve it.
-fn winding(parts: &Parts, tau1: f64, tau3: f64, x0: f64, x1: f64, y: f64) -> Result<f64, String> {
+/// the edges. A step is at most π/8 over |F'/F| at its start (the rate at which arg F turns
+/// there) and a quarter of the distance to the nearest of the roots `known`; each of its
+/// halves must turn arg F by less than π/4, or it is halved, so that no full turn hides
+/// between two samples. An error, saying where, if F vanishes on the contour (to rounding)
+/// or the steps cannot resolve it.
+#[allow(clippy::too_many_arguments)]
+fn winding(
+    parts: &Parts,
+    tau1: f64,
+    tau3: f64,
+    x0: f64,
+    x1: f64,
+    y: f64,
+    known: &[C64],
+) -> Result<f64, String> {
+    use std::f64::consts::{FRAC_PI_4, FRAC_PI_8};
     let corners = [
         C64::new(x0, -y),
         C64::new(x1, -y),
@@ -187,28 +198,34 @@ fn winding(parts: &Parts, tau1: f64, tau3: f64, x0: f64, x1: f64, y: f64) -> Res
     for edge in corners.windows(2) {
         let (a, b) = (edge[0], edge[1]);
         let length = (b - a).norm();
-        let coarse: f64 = 1.0 / 256.0;
+        let at = |t: f64| a + (b - a) * t;
         let (mut prev, mut rate) = value(a)?;
         let mut t = 0.0f64;
         while t < 1.0 {
-            let mut step = coarse
-                .min(std::f64::consts::FRAC_PI_8 / (rate * length).max(1e-300))
+            let here = at(t);
+            let near = known
+                .iter()
+                .map(|w| (w - here).norm())
+                .fold(f64::INFINITY, f64::min);
+            let mut step = (1.0f64 / 256.0)
+                .min(FRAC_PI_8 / (rate * length).max(1e-300))
+                .min(0.25 * near / length)
                 .min(1.0 - t);
             loop {
-                evaluations += 1;
-                if evaluations > 5_000_000 || step < 1e-15 {
+                evaluations += 2;
+                if evaluations > 20_000_000 || step < 1e-15 {
                     return Err(format!(
-                        "the certificate's contour cannot be followed near {:.6e}",
-                        a + (b - a) * t
+                        "the certificate's contour cannot be followed near {here:.6e}"
                     ));
                 }
-                let (next, next_rate) = value(a + (b - a) * (t + step))?;
-                let turn = (next / prev).arg();
-                if turn.abs() > std::f64::consts::FRAC_PI_4 {
+                let (mid, _) = value(at(t + 0.5 * step))?;
+                let (next, next_rate) = value(at(t + step))?;
+                let (first, second) = ((mid / prev).arg(), (next / mid).arg());
+                if first.abs() > FRAC_PI_4 || second.abs() > FRAC_PI_4 {
                     step /= 2.0;
                     continue;
                 }
-                total += turn;
+                total += first + second;
                 (prev, rate) = (next, next_rate);
                 t += step;
                 break;
@@ -313,7 +330,7 @@ pub fn delay_roots(g: &GCoefficients, r4: f64, lag: &Lag) -> Result<DelayRoots, 
     }
     let r = 1.01 * bound.max(1.0) + c.abs();
     let inside = found.iter().filter(|z| z.re > c).count();
-    let count = winding(&parts, tau1, tau3, c, r, r).map_err(uncertified)?;
+    let count = winding(&parts, tau1, tau3, c, r, r, &found).map_err(uncertified)?;
     let zeros = count.round();
     if (count - zeros).abs() > 0.05 || zeros < 0.0 || zeros as usize != inside {
         return Err(uncertified(format!(
@@ -375,10 +392,10 @@ mod tests {
         // pairs at ±40i and ±0.8i, all in the box; a coarse walk aliased two full turns.
         let mut p = Parts { p: [[0.0; 8]; 4] };
         p.p[0] = [0.0, -3.55e-14, 0.0, 1034.96, 0.0, 1611.35, 0.0, 1.0];
-        let w = winding(&p, 0.001, 0.0, -4.0, 2700.0, 2700.0).unwrap();
+        let w = winding(&p, 0.001, 0.0, -4.0, 2700.0, 2700.0, &[]).unwrap();
         assert!((w - 7.0).abs() < 1e-6, "{w}");
         // A box right of the imaginary axis holds none of them.
-        let w = winding(&p, 0.001, 0.0, 1.0, 2700.0, 2700.0).unwrap();
+        let w = winding(&p, 0.001, 0.0, 1.0, 2700.0, 2700.0, &[]).unwrap();
         assert!(w.abs() < 1e-6, "{w}");
     }
 
