@@ -407,7 +407,7 @@ mod tests {
                 let lag = Lag::new(t1, t3, LagForm::Delay).unwrap();
                 let d = delay_roots(&g, r4, &lag).unwrap();
                 assert!(d.zeros_in_box >= 1);
-                assert_eq!(d.lambda_p, d.roots[0].re);
+                assert_eq!(d.lambda_p.to_bits(), d.roots[0].re.to_bits());
             }
         }
     }

@@ -801,7 +801,10 @@ fn bad_lags_are_errors_naming_them() {
     let lp = sample(1.0).lagged_lambda_p(&delay).unwrap();
     let (g, d) = delay_analysis(&s).unwrap();
     assert_eq!(lp.to_bits(), d.lambda_p.to_bits());
-    assert_eq!(g, g_coefficients(&s));
+    assert!(g
+        .iter()
+        .zip(&g_coefficients(&s))
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
     let inside = d.roots.iter().filter(|z| z.re > d.box_re.0).count();
     assert_eq!(d.zeros_in_box, inside);
 }
