@@ -216,10 +216,19 @@ def test_stability_boundary_in_a_lag() -> None:
     lagged = ps.paper_sample(tau1=0.6)
     for c in ps.stability_boundary(lagged, "CNa1", (0.05, 2.0)):
         assert abs(ps.lambda_p(CNa1=c, tau1=0.6)[()]) < 1e-9
-    # So does a delayed physical one, point by point.
-    physical = ps.System.from_physical(**PHYSICAL, tau1=0.5, lag="delay")
-    for c in ps.stability_boundary(physical, "CNa1", (0.0, 3.0), n_grid=31):
-        assert abs(ps.delay_analysis(physical.replace(CNa1=c)).lambda_p) < 1e-9
+    # So does a delayed system of another entry point, point by point.
+    sample = ps.paper_sample()
+    direct = ps.System.from_dimensionless(
+        **{k: sample.dimensionless[k] for k in ("k1", "i1", "k3", "i3", "r1", "r2", "r3")},
+        **{k: sample.dimensionless[k] for k in ("r4", "rA", "r1g")},
+        **sample.symbols,
+        tau1=0.6,
+        lag="delay",
+    )
+    crossings = ps.stability_boundary(direct, "CNa1", (0.05, 2.0), n_grid=41)
+    assert len(crossings) >= 1
+    for c in crossings:
+        assert abs(ps.delay_analysis(direct.replace(CNa1=c)).lambda_p) < 1e-9
 
 
 @pytest.mark.parametrize("bad", [-1.0, -1e-300, math.nan, math.inf, -math.inf])
