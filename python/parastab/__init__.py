@@ -21,9 +21,11 @@ from .critical import CriticalDisturbance, critical_disturbance
 from .landing import LandingScatter, landing_scatter
 from .linear import (
     LINEAR_STATE_NAMES,
+    DelayAnalysis,
     GeneralSolution,
     LinearAnalysis,
     ModeTerm,
+    delay_analysis,
     jacobian,
     lambda_p,
     linear_analysis,
@@ -52,7 +54,7 @@ from .model import (
 from .montecarlo import MonteCarloResult, monte_carlo
 from .simulate import SimulationResult, simulate
 from .steady import Trim, TrimError, trim, trims
-from .system import I1Convention, System, paper_sample
+from .system import I1Convention, System, lag_in_tstar, paper_sample
 
 __all__ = [
     "INTERRUPTED",
@@ -64,6 +66,7 @@ __all__ = [
     "Case",
     "CaseFileError",
     "CriticalDisturbance",
+    "DelayAnalysis",
     "GeneralSolution",
     "I1Convention",
     "LandingScatter",
@@ -82,9 +85,11 @@ __all__ = [
     "constraint_residual",
     "critical",
     "critical_disturbance",
+    "delay_analysis",
     "dist",
     "events",
     "jacobian",
+    "lag_in_tstar",
     "lambda_p",
     "lambda_p_map",
     "landing_scatter",

@@ -38,11 +38,16 @@ if TYPE_CHECKING:
 __all__ = [
     "LINEAR_STATE_NAMES",
     "GeneralSolution",
+    "LaggedReference",
     "LinearAnalysis",
     "ModeTerm",
     "characteristic_polynomial",
+    "delay_characteristic",
     "g_coefficients",
+    "lagged_analysis",
+    "lagged_state_matrix",
     "linear_analysis",
+    "pade_state_matrix",
     "sort_roots",
     "state_matrix",
 ]
@@ -622,3 +627,163 @@ def linear_analysis(system: _SystemLike) -> LinearAnalysis:
         axial_root=-float(g[14]),
         _eigenvectors=_readonly(v),
     )
+
+
+# --- equivalent time lags, first order (docs/theory.md §5.6) -------------------------------
+
+
+def _lag_value(name: str, value: object) -> float:
+    tau = check_finite(name, value)
+    if not tau >= 0.0:
+        raise ParameterError(f"{name} = {tau!r} is out of range; it must be >= 0 (a time lag)")
+    return tau
+
+
+@dataclass(frozen=True, eq=False)
+class LaggedReference:
+    """The reference's linear analysis with first-order lags.
+
+    Attributes
+    ----------
+    state_names : tuple of str
+        ``LINEAR_STATE_NAMES``, then "a1" if τ1 > 0 and "a3" if τ3 > 0.
+    state_matrix : numpy.ndarray, shape (7 + n, 7 + n)
+    polynomial : numpy.ndarray, shape (8 + n,)
+        det(λI − A), highest power first, monic, by cofactor expansion (no eigenvalues).
+    roots : numpy.ndarray, shape (7 + n,)
+        The eigenvalues of ``state_matrix``, sorted by `sort_roots`.
+    lambda_p : float
+        The largest real part of the roots.
+    """
+
+    state_names: tuple[str, ...]
+    state_matrix: FloatArray
+    polynomial: FloatArray
+    roots: ComplexArray
+    lambda_p: float
+
+    def response(self, t: ArrayLike, x0: ArrayLike) -> FloatArray:
+        """exp(A t) x0 by scipy's ``expm``, shape (7 + n, len(t)); ``x0`` has 7 + n states."""
+        times = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        x = np.asarray(x0, dtype=np.float64)
+        return np.stack([scipy.linalg.expm(self.state_matrix * tk) @ x for tk in times], axis=1)
+
+
+def lagged_state_matrix(system: _SystemLike, tau1: float = 0.0, tau3: float = 0.0) -> FloatArray:
+    """The state matrix of Eq. 29 with first-order lags on the normal forces.
+
+    Built apart from the core's row-by-row form: the quasi-steady normal force of body j is a
+    rank-one term b_j c_jᵀ of `state_matrix` (b_j the force's rows, c_j its crossflow:
+    c1 = u1, c3 = u3 + r4 q3). With a lag that term is removed, the force reads the lag
+    state a_j instead (column b_j), and a_j' = (c_jᵀ x − a_j)/τ_j.
+    """
+    t1, t3 = _lag_value("tau1", tau1), _lag_value("tau3", tau3)
+    g = g_coefficients(system)
+    r4 = float(system.dimensionless["r4"])
+    base = state_matrix(g)
+    idx = {name: k for k, name in enumerate(LINEAR_STATE_NAMES)}
+    forces = []
+    if t1 > 0.0:
+        b = np.zeros(_N)
+        b[idx["u1"]] = -g[0]
+        c = np.zeros(_N)
+        c[idx["u1"]] = 1.0
+        forces.append((b, c, t1))
+    if t3 > 0.0:
+        b = np.zeros(_N)
+        b[idx["u3"]], b[idx["q3"]] = -g[4], -g[8]
+        c = np.zeros(_N)
+        c[idx["u3"]], c[idx["q3"]] = 1.0, r4
+        forces.append((b, c, t3))
+    n = _N + len(forces)
+    a = np.zeros((n, n))
+    a[:_N, :_N] = base
+    for k, (b, c, tau) in enumerate(forces):
+        a[:_N, :_N] -= np.outer(b, c)
+        a[:_N, _N + k] = b
+        a[_N + k, :_N] = c / tau
+        a[_N + k, _N + k] = -1.0 / tau
+    return a
+
+
+def lagged_analysis(
+    system: _SystemLike, *, tau1: float = 0.0, tau3: float = 0.0
+) -> LaggedReference:
+    """The linear analysis of ``system`` with first-order lags τ1, τ3 (in t*).
+
+    Roots are the eigenvalues of `lagged_state_matrix`; the polynomial is its
+    det(λI − A), expanded by cofactors of the matrix of polynomials.
+    """
+    a = lagged_state_matrix(system, tau1, tau3)
+    n = a.shape[0]
+    m = [
+        [Polynomial([-a[i, j], 1.0]) if i == j else Polynomial([-a[i, j]]) for j in range(n)]
+        for i in range(n)
+    ]
+    coef = np.zeros(n + 1)
+    low_first = np.asarray(_determinant(m).coef, dtype=np.float64)
+    coef[: low_first.size] = low_first
+    roots = sort_roots(np.linalg.eigvals(a))
+    names = list(LINEAR_STATE_NAMES)
+    if _lag_value("tau1", tau1) > 0.0:
+        names.append("a1")
+    if _lag_value("tau3", tau3) > 0.0:
+        names.append("a3")
+    return LaggedReference(
+        state_names=tuple(names),
+        state_matrix=_readonly(a),
+        polynomial=_readonly(coef[::-1] / coef[-1]),
+        roots=_readonly(roots),
+        lambda_p=float(np.max(roots.real)),
+    )
+
+
+# --- pure delays (docs/theory.md §5.6) -----------------------------------------------------
+
+
+def _normal_forces(system: _SystemLike, tau1: float, tau3: float) -> list[tuple[Any, Any, float]]:
+    """(b_j, c_j, τ_j) of each lagged body: the normal force's rows and its crossflow."""
+    g = g_coefficients(system)
+    r4 = float(system.dimensionless["r4"])
+    idx = {name: k for k, name in enumerate(LINEAR_STATE_NAMES)}
+    out = []
+    if _lag_value("tau1", tau1) > 0.0:
+        b, c = np.zeros(_N), np.zeros(_N)
+        b[idx["u1"]], c[idx["u1"]] = -g[0], 1.0
+        out.append((b, c, float(tau1)))
+    if _lag_value("tau3", tau3) > 0.0:
+        b, c = np.zeros(_N), np.zeros(_N)
+        b[idx["u3"]], b[idx["q3"]] = -g[4], -g[8]
+        c[idx["u3"]], c[idx["q3"]] = 1.0, r4
+        out.append((b, c, float(tau3)))
+    return out
+
+
+def delay_characteristic(
+    system: _SystemLike, lam: complex, *, tau1: float = 0.0, tau3: float = 0.0
+) -> complex:
+    """det(λI − A(λ)) with pure delays: each normal force b_j c_jᵀ x of `state_matrix` reads
+    its crossflow τ_j earlier, A(λ) = A − Σ_j b_j c_jᵀ (1 − e^{−λτ_j}). Its zeros are the
+    delayed system's roots."""
+    a = state_matrix(g_coefficients(system)).astype(np.complex128)
+    for b, c, tau in _normal_forces(system, tau1, tau3):
+        a -= np.outer(b, c) * (1.0 - np.exp(-lam * tau))
+    return complex(np.linalg.det(lam * np.eye(_N) - a))
+
+
+def pade_state_matrix(system: _SystemLike, *, tau1: float = 0.0, tau3: float = 0.0) -> FloatArray:
+    """The state matrix with each delay replaced by its Padé(2,2) approximant,
+    e^{−sτ} ≈ (12 − 6sτ + s²τ²)/(12 + 6sτ + s²τ²) = 1 − 12sτ/(s²τ² + 6sτ + 12), realised
+    with two states per body (x'' + 6x'/τ + 12x/τ² = c_jᵀx, a_j = c_jᵀx − 12x'/τ)."""
+    forces = _normal_forces(system, tau1, tau3)
+    n = _N + 2 * len(forces)
+    m = np.zeros((n, n))
+    m[:_N, :_N] = state_matrix(g_coefficients(system))
+    for k, (b, c, tau) in enumerate(forces):
+        i = _N + 2 * k
+        m[i, i + 1] = 1.0
+        m[i + 1, i] = -12.0 / tau**2
+        m[i + 1, i + 1] = -6.0 / tau
+        m[i + 1, :_N] += c
+        m[:_N, i + 1] += -12.0 / tau * b
+    return m

@@ -36,7 +36,9 @@ use crate::roots::{self, RootError, C64};
 mod analysis;
 mod batches;
 mod coefficients;
+mod delay;
 mod eigen;
+mod lag;
 mod modes;
 mod solution;
 mod sweep;
@@ -44,7 +46,9 @@ mod sweep;
 pub use analysis::*;
 pub use batches::*;
 pub use coefficients::*;
+pub use delay::*;
 use eigen::*;
+pub use lag::*;
 pub use modes::*;
 pub use solution::*;
 pub use sweep::*;
@@ -101,6 +105,11 @@ pub enum LinearError {
         /// The largest accepted, [`MAX_EIGENVECTOR_CONDITION`].
         max: f64,
     },
+    /// The roots of a delayed characteristic function could not be certified: the
+    /// argument principle's count of zeros right of λp's neighbourhood disagrees with the
+    /// roots found, or could not be made.
+    #[error("the delayed analysis's λp is not certified: {0}")]
+    DelayUncertified(String),
     /// A batch point failed; `source` says why.
     #[error("point {index}: {source}")]
     AtPoint {
