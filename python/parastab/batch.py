@@ -343,8 +343,10 @@ def _cores(systems: list[System], n: int, winds: Sequence[object]) -> list[CoreS
     for i, (system, w) in enumerate(zip(runs, winds, strict=True)):
         key = (id(system), id(w))
         if key not in made:
+            # The system's own errors (a lag the runs do not take) are not the wind's.
+            core = system._core
             try:
-                made[key] = _core_for(system, w)  # type: ignore[arg-type]
+                made[key] = core if w is None else _core_for(system, w)  # type: ignore[arg-type]
             except ParameterError as error:
                 raise ParameterError(f"wind[{i}]: {error}") from None
         out.append(made[key])
