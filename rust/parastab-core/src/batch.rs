@@ -6,7 +6,7 @@
 
 use rayon::prelude::*;
 
-use crate::ensemble::summarise_lanes;
+use crate::ensemble::summarise_lanes_model;
 use crate::error::ParamError;
 use crate::integrate::{
     drive, validate_times, Direction, Event, IntegrateError, Lane, LaneProblem, Options, Output,
@@ -14,9 +14,10 @@ use crate::integrate::{
 };
 use crate::interrupt::Interrupt;
 use crate::linear::{run_on_pool, thread_count, LinearError};
-use crate::model::{Model, State, EULER, LAYOUT, N_STATES};
+use crate::model::{Dynamics, State, N_STATES};
 use crate::params::System;
-use crate::simulate::{payload_position, Trajectory, DEFAULT_EULER_GUARD};
+use crate::runs::{Observe, RunModel, Wolf};
+use crate::simulate::{Trajectory, DEFAULT_EULER_GUARD};
 
 /// Runs per parallel task: one, since a run costs milliseconds and runs differ widely.
 const RUNS_PER_TASK: usize = 1;
@@ -24,9 +25,6 @@ const RUNS_PER_TASK: usize = 1;
 /// Fewest runs per parallel task in SIMD lanes: enough that lanes refill from a queue and
 /// seldom idle at its end.
 const RUNS_PER_LANE_TASK: usize = 32;
-
-const TH1: usize = EULER[0] + 1;
-const TH3: usize = EULER[2] + 1;
 
 /// The status code of a run that [`BatchOptions::interrupt`] stopped, or kept from
 /// starting ([`RunStatus::Interrupted`]).
@@ -224,40 +222,57 @@ impl Default for BatchOptions {
 /// A model a batch integrates, in the lanes of `S`: the right-hand side, whose observed
 /// quantity is the riser force, the system of each lane, and the riser force at a lane's
 /// state where no evaluation gave it.
-pub(crate) trait BatchModel<'a, S: Lane>: LaneProblem<S, N_STATES> {
+pub trait BatchModel<'a, S: Lane, const N: usize>: LaneProblem<S, N> {
     /// Evaluate `system` in `lane` from now on.
     fn load(&mut self, lane: usize, system: &'a System);
     /// The riser force at time `t` and state `y` of the run in `lane`.
-    fn riser_force(&mut self, lane: usize, t: f64, y: &State<f64>) -> f64;
+    fn riser_force(&mut self, lane: usize, t: f64, y: &State<f64, N>) -> f64;
 }
 
-impl<'a> BatchModel<'a, f64> for Trajectory<'a> {
-    fn load(&mut self, _lane: usize, system: &'a System) {
-        self.model = Model::new(system);
+/// The one lane of a scalar batch: model `K` prepared for the system of its run.
+struct ScalarLane<'a, K: RunModel<N>, const N: usize> {
+    kind: K,
+    run: Trajectory<K::Scalar<'a>>,
+}
+
+impl<K: RunModel<N>, const N: usize> LaneProblem<f64, N> for ScalarLane<'_, K, N> {
+    #[inline]
+    fn rhs(&mut self, t: f64, y: &State<f64, N>, dy: &mut State<f64, N>) -> f64 {
+        LaneProblem::rhs(&mut self.run, t, y, dy)
     }
 
-    fn riser_force(&mut self, _lane: usize, t: f64, y: &State<f64>) -> f64 {
-        self.model.rhs_at(t, y).riser_force
+    fn project(&mut self, t: f64, y: &mut State<f64, N>) {
+        LaneProblem::project(&mut self.run, t, y);
+    }
+}
+
+impl<'a, K: RunModel<N>, const N: usize> BatchModel<'a, f64, N> for ScalarLane<'a, K, N> {
+    fn load(&mut self, _lane: usize, system: &'a System) {
+        self.run.model = self.kind.prepare(system);
+    }
+
+    fn riser_force(&mut self, _lane: usize, t: f64, y: &State<f64, N>) -> f64 {
+        self.run.model.rhs(t, y).riser_force
     }
 }
 
 /// A run's summary and its states at the requested output times (those it reached).
-pub type Sampled = (RunSummary, Vec<State<f64>>);
+pub type Sampled<const N: usize = N_STATES> = (RunSummary, Vec<State<f64, N>>);
 
-/// What a run's summary collects as it goes.
-struct Tally<'a> {
+/// What a run's summary collects as it goes, read through the run's model `D`.
+struct Tally<D, const N: usize> {
     index: usize,
-    system: &'a System,
+    model: D,
     max_theta1: f64,
     max_theta3: f64,
     min_force: f64,
-    last: (f64, State<f64>),
+    last: (f64, State<f64, N>),
 }
 
-impl Tally<'_> {
-    fn observe(&mut self, t: f64, y: &State<f64>, force: f64) {
-        self.max_theta1 = self.max_theta1.max(y[TH1].abs());
-        self.max_theta3 = self.max_theta3.max(y[TH3].abs());
+impl<D: Observe<N>, const N: usize> Tally<D, N> {
+    fn observe(&mut self, t: f64, y: &State<f64, N>, force: f64) {
+        self.max_theta1 = self.max_theta1.max(self.model.pitch(y, 0).abs());
+        self.max_theta3 = self.max_theta3.max(self.model.pitch(y, 2).abs());
         self.min_force = self.min_force.min(force);
         self.last = (t, *y);
     }
@@ -266,12 +281,13 @@ impl Tally<'_> {
     /// outputs are the states at output times (else only the final state, not kept).
     fn summary(
         self,
-        y0: &State<f64>,
-        result: Result<Solution<N_STATES>, IntegrateError>,
+        y0: &State<f64, N>,
+        result: Result<Solution<N>, IntegrateError>,
         stats: Stats,
         sampled: bool,
-    ) -> Sampled {
+    ) -> Sampled<N> {
         let nfev = stats.nfev;
+        let ground = ground_event(&self.model);
         let (status, t_divergence, landed) = match &result {
             Err(IntegrateError::Interrupted { .. }) => {
                 return (RunSummary::interrupted(nfev), Vec::new())
@@ -281,30 +297,33 @@ impl Tally<'_> {
                 Status::TerminalEvent { event: DIVERGENCE } => {
                     (RunStatus::Stopped, sol.t_final, false)
                 }
-                Status::TerminalEvent { event: GROUND } => (RunStatus::Completed, f64::NAN, true),
+                Status::TerminalEvent { event } if event == ground => {
+                    (RunStatus::Completed, f64::NAN, true)
+                }
                 Status::TerminalEvent { .. } => (RunStatus::Stopped, f64::NAN, false),
             },
             Err(_) => (RunStatus::Failed, f64::NAN, false),
         };
         let (t_final, y_final) = self.last;
-        let start = payload_position(self.system, y0);
-        let end = payload_position(self.system, &y_final);
-        let (theta3, phi3) = (y_final[TH3], y_final[EULER[2] + 2]);
+        let m = &self.model;
+        let start = m.payload_position(y0);
+        let end = m.payload_position(&y_final);
+        let rates = m.layout().at.rates;
         let summary = RunSummary {
             status,
             diverged: t_divergence.is_finite(),
             t_divergence,
             max_theta1: self.max_theta1,
             max_theta3: self.max_theta3,
-            final_theta: EULER.map(|k| y_final[k + 1]),
+            final_theta: std::array::from_fn(|j| m.pitch(&y_final, j)),
             t_final,
             min_riser_force: self.min_force,
             slack: self.min_force < 0.0,
             landed,
             final_payload: end.into(),
             drift: (end.x - start.x).hypot(end.y - start.y),
-            final_tilt3: (theta3.cos() * phi3.cos()).clamp(-1.0, 1.0).acos(),
-            final_rates: std::array::from_fn(|k| y_final[LAYOUT.at.rates[k / 2] + k % 2]),
+            final_tilt3: m.tilt(&y_final, 2),
+            final_rates: std::array::from_fn(|k| y_final[rates[k / 2] + k % 2]),
             nfev,
         };
         // A failed run keeps no output times.
@@ -318,31 +337,40 @@ impl Tally<'_> {
 
 /// The index of the divergence event among [`batch_events`].
 const DIVERGENCE: usize = 0;
-/// The index of the ground event among [`batch_events`], when there is one: after the
-/// divergence and the three Euler guards.
-const GROUND: usize = 4;
 
-/// The terminal events of a run of `system`: divergence of θ3, the Euler guard on θ1..θ3,
-/// then the ground if asked for.
-fn batch_events<'a>(options: &BatchOptions, system: &'a System) -> Vec<Event<'a, N_STATES>> {
+/// The index of the ground event among [`batch_events`], when there is one: after the
+/// divergence and the Euler guards, if `model` has them.
+fn ground_event<D: Observe<N>, const N: usize>(model: &D) -> usize {
+    1 + if model.guarded() { 3 } else { 0 }
+}
+
+/// The terminal events of a run of `model`: divergence of θ3, the Euler guard on θ1..θ3
+/// where the attitude is singular, then the ground if asked for.
+fn batch_events<'a, D: Observe<N> + Copy + 'a, const N: usize>(
+    options: &BatchOptions,
+    model: D,
+) -> Vec<Event<'a, N>> {
     let (divergence, guard) = (options.divergence, options.euler_guard);
-    let mut events = vec![
-        Event::new(move |_t, y: &State<f64>| y[TH3].abs() - divergence)
-            .direction(Direction::Rising)
-            .terminal(),
-    ];
-    for k in EULER {
-        events.push(
-            Event::new(move |_t, y: &State<f64>| y[k + 1].abs() - guard)
+    let mut events =
+        vec![
+            Event::new(move |_t, y: &State<f64, N>| model.pitch(y, 2).abs() - divergence)
                 .direction(Direction::Rising)
                 .terminal(),
-        );
+        ];
+    if model.guarded() {
+        for j in 0..3 {
+            events.push(
+                Event::new(move |_t, y: &State<f64, N>| model.pitch(y, j).abs() - guard)
+                    .direction(Direction::Rising)
+                    .terminal(),
+            );
+        }
     }
-    debug_assert_eq!(events.len(), GROUND);
+    debug_assert_eq!(events.len(), ground_event(&model));
     if options.ground {
         // z = −h of the payload CG rises through 0.
         events.push(
-            Event::new(move |_t, y: &State<f64>| payload_position(system, y).z)
+            Event::new(move |_t, y: &State<f64, N>| model.payload_position(y).z)
                 .direction(Direction::Rising)
                 .terminal(),
         );
@@ -350,14 +378,20 @@ fn batch_events<'a>(options: &BatchOptions, system: &'a System) -> Vec<Event<'a,
     events
 }
 
-/// Summaries of `runs` in order, integrated in the lanes of `model`, with each run's states
-/// at `t_eval` up to where it stops. `options` and `t_eval` must be valid.
-pub(crate) fn run_batch<'a, S: Lane, M: BatchModel<'a, S>>(
+/// Summaries of `runs` in order, integrated by model `kind` in the lanes of `model`, with
+/// each run's states at `t_eval` up to where it stops. `options` and `t_eval` must be valid.
+pub(crate) fn run_batch<'a, K, S, M, const N: usize>(
+    kind: K,
     model: &mut M,
-    runs: &[(&'a System, State<f64>)],
+    runs: &[(&'a System, State<f64, N>)],
     options: &BatchOptions,
     t_eval: &[f64],
-) -> Vec<Sampled> {
+) -> Vec<Sampled<N>>
+where
+    K: RunModel<N>,
+    S: Lane,
+    M: BatchModel<'a, S, N>,
+{
     let integrator = Options {
         rtol: options.rtol,
         atol: options.atol,
@@ -370,18 +404,20 @@ pub(crate) fn run_batch<'a, S: Lane, M: BatchModel<'a, S>>(
         },
         ..Options::default()
     };
-    let mut out: Vec<Option<Sampled>> = vec![None; runs.len()];
+    let mut out: Vec<Option<Sampled<N>>> = vec![None; runs.len()];
     let mut queue = 0;
     if !options.interrupt.is_set() {
-        drive::<S, M, Tally, _, N_STATES>(
+        drive::<S, M, Tally<K::Scalar<'a>, N>, _, N>(
             model,
             &integrator,
             |model, lane| {
                 let (system, y0) = runs.get(queue)?;
                 model.load(lane, system);
+                // The run's own model, in f64, for its events and summary.
+                let scalar = kind.prepare(system);
                 let tally = Tally {
                     index: queue,
-                    system,
+                    model: scalar,
                     max_theta1: 0.0,
                     max_theta3: 0.0,
                     min_force: f64::INFINITY,
@@ -392,7 +428,7 @@ pub(crate) fn run_batch<'a, S: Lane, M: BatchModel<'a, S>>(
                     tag: tally,
                     t_span: options.t_span,
                     y0: *y0,
-                    events: batch_events(options, system),
+                    events: batch_events(options, scalar),
                 })
             },
             |model, lane, tally, t, y, observed| {
@@ -428,10 +464,24 @@ pub fn summarise_sampled(
     options: &BatchOptions,
     t_eval: &[f64],
 ) -> Sampled {
-    let mut model = Trajectory {
-        model: Model::new(system),
+    summarise_model(Wolf, system, y0, options, t_eval)
+}
+
+/// [`summarise_sampled`] for any model `kind`, with the scalar integrator.
+pub fn summarise_model<K: RunModel<N>, const N: usize>(
+    kind: K,
+    system: &System,
+    y0: &State<f64, N>,
+    options: &BatchOptions,
+    t_eval: &[f64],
+) -> Sampled<N> {
+    let mut model = ScalarLane {
+        kind,
+        run: Trajectory {
+            model: kind.prepare(system),
+        },
     };
-    run_batch::<f64, _>(&mut model, &[(system, *y0)], options, t_eval)
+    run_batch(kind, &mut model, &[(system, *y0)], options, t_eval)
         .pop()
         .expect("one run, one summary")
 }
@@ -472,12 +522,25 @@ pub fn validate_starts(
     runs: &[(&System, State<f64>)],
     options: &BatchOptions,
 ) -> Result<(), ParamError> {
+    validate_starts_model(Wolf, runs, options)
+}
+
+/// [`validate_starts`] for any model `kind`.
+///
+/// # Errors
+///
+/// As [`validate_starts`].
+pub fn validate_starts_model<K: RunModel<N>, const N: usize>(
+    kind: K,
+    runs: &[(&System, State<f64, N>)],
+    options: &BatchOptions,
+) -> Result<(), ParamError> {
     if !options.ground {
         return Ok(());
     }
     match runs
         .iter()
-        .map(|(system, y0)| -payload_position(system, y0).z)
+        .map(|(system, y0)| -kind.prepare(system).payload_position(y0).z)
         .enumerate()
         .find(|(_, h)| h.is_nan() || *h <= 0.0)
     {
@@ -502,15 +565,32 @@ pub fn simulate_batch_sampled(
     t_eval: &[f64],
     n_threads: Option<usize>,
 ) -> Result<Vec<Sampled>, LinearError> {
+    simulate_batch_model(Wolf, runs, options, t_eval, n_threads)
+}
+
+/// [`simulate_batch_sampled`] for any model `kind`.
+///
+/// # Errors
+///
+/// As [`simulate_batch_sampled`].
+pub fn simulate_batch_model<K: RunModel<N>, const N: usize>(
+    kind: K,
+    runs: &[(&System, State<f64, N>)],
+    options: &BatchOptions,
+    t_eval: &[f64],
+    n_threads: Option<usize>,
+) -> Result<Vec<Sampled<N>>, LinearError> {
     validate(options, t_eval)?;
-    validate_starts(runs, options)?;
+    validate_starts_model(kind, runs, options)?;
     let threads = thread_count(n_threads)?;
     let threads = threads.min(runs.len().max(1));
     // One thread runs here, without rayon: parallel iterators outside a pool of our own
     // would run on the global pool, on every core.
-    let lanes = |chunk: &[(&System, State<f64>)]| summarise_lanes(chunk, options, t_eval);
-    let scalar =
-        |(system, y0): &(&System, State<f64>)| summarise_sampled(system, y0, options, t_eval);
+    let lanes =
+        |chunk: &[(&System, State<f64, N>)]| summarise_lanes_model(kind, chunk, options, t_eval);
+    let scalar = |(system, y0): &(&System, State<f64, N>)| {
+        summarise_model(kind, system, y0, options, t_eval)
+    };
     // Each lane task ends with lanes idling on its last runs, so tasks are as long as an
     // even share allows: two per thread. Results do not depend on the split.
     let per_task = RUNS_PER_LANE_TASK.max(runs.len().div_ceil(2 * threads));
@@ -530,6 +610,7 @@ pub fn simulate_batch_sampled(
 mod tests {
     use super::*;
     use crate::model::pitched_state;
+    use crate::simulate::payload_position;
 
     use crate::samples::fig9;
 

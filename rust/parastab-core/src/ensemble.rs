@@ -23,6 +23,7 @@ use crate::model::{
     self as model, evaluate, Aerodynamics, Constants, Euler, Model, State, LAYOUT, N_STATES,
 };
 use crate::params::System;
+use crate::runs::{RunModel, Wolf};
 
 /// The lane type: four f64 (AVX2 registers where the build enables them).
 pub type Lanes = WideF64x4;
@@ -196,9 +197,9 @@ impl Air<Lanes> for LaneFields<'_> {
     }
 }
 
-/// Four systems prepared for evaluation in lanes.
+/// Four systems prepared for evaluation in lanes: Wolf's model ([`Wolf`]) in SIMD lanes.
 #[derive(Debug, Clone)]
-pub(crate) struct LaneModel<'a> {
+pub struct LaneModel<'a> {
     systems: [&'a System; LANES],
     constants: Constants<Lanes>,
     parachute: LaneAero<'a>,
@@ -246,7 +247,7 @@ impl LaneProblem<Lanes, N_STATES> for LaneModel<'_> {
     }
 }
 
-impl<'a> BatchModel<'a, Lanes> for LaneModel<'a> {
+impl<'a> BatchModel<'a, Lanes, N_STATES> for LaneModel<'a> {
     fn load(&mut self, lane: usize, system: &'a System) {
         if std::ptr::eq(self.systems[lane], system) {
             return;
@@ -271,10 +272,20 @@ pub fn summarise_lanes(
     options: &BatchOptions,
     t_eval: &[f64],
 ) -> Vec<Sampled> {
+    summarise_lanes_model(Wolf, runs, options, t_eval)
+}
+
+/// [`summarise_lanes`] for any model `kind`.
+pub fn summarise_lanes_model<K: RunModel<N>, const N: usize>(
+    kind: K,
+    runs: &[(&System, State<f64, N>)],
+    options: &BatchOptions,
+    t_eval: &[f64],
+) -> Vec<Sampled<N>> {
     let Some(first) = runs.first() else {
         return Vec::new();
     };
-    run_batch::<Lanes, _>(&mut LaneModel::new(first.0), runs, options, t_eval)
+    run_batch::<K, Lanes, _, N>(kind, &mut kind.lanes(first.0), runs, options, t_eval)
 }
 
 /// Integrate `runs` (system, initial state) over `t_span`, four at a time in SIMD lanes,
@@ -285,16 +296,27 @@ pub fn solve_lanes<'e>(
     runs: &[(&System, State<f64>)],
     t_span: (f64, f64),
     options: &Options,
-    mut events: impl FnMut(usize) -> Vec<Event<'e, N_STATES>>,
+    events: impl FnMut(usize) -> Vec<Event<'e, N_STATES>>,
 ) -> Vec<Result<Solution<N_STATES>, IntegrateError>> {
+    solve_lanes_model(Wolf, runs, t_span, options, events)
+}
+
+/// [`solve_lanes`] for any model `kind`.
+pub fn solve_lanes_model<'e, K: RunModel<N>, const N: usize>(
+    kind: K,
+    runs: &[(&System, State<f64, N>)],
+    t_span: (f64, f64),
+    options: &Options,
+    mut events: impl FnMut(usize) -> Vec<Event<'e, N>>,
+) -> Vec<Result<Solution<N>, IntegrateError>> {
     let Some(first) = runs.first() else {
         return Vec::new();
     };
-    let mut model = LaneModel::new(first.0);
-    let mut out: Vec<Option<Result<Solution<N_STATES>, IntegrateError>>> =
+    let mut model = kind.lanes(first.0);
+    let mut out: Vec<Option<Result<Solution<N>, IntegrateError>>> =
         (0..runs.len()).map(|_| None).collect();
     let mut queue = 0;
-    drive::<Lanes, _, usize, _, N_STATES>(
+    drive::<Lanes, _, usize, _, N>(
         &mut model,
         options,
         |model, lane| {

@@ -41,6 +41,7 @@ pub mod model;
 pub mod orbit;
 pub mod params;
 pub mod roots;
+pub mod runs;
 #[cfg(any(test, feature = "testing"))]
 pub mod samples;
 pub mod simulate;

@@ -7,38 +7,40 @@ use crate::integrate::{
     solve_with_stats, DenseSolution, Direction, Event, IntegrateError, LaneProblem, OdeProblem,
     Options, Output, Stats, Status,
 };
-use crate::model::{self, direction_cosines, Dynamics, Model, State, EULER, N_STATES};
+use crate::model::{Dynamics, State, N_STATES};
 use crate::params::System;
+use crate::runs::{Observe, RunModel, Wolf};
 
-/// The two-body model as an ODE problem for the integrator.
+/// A model (Wolf's, [`crate::model::Model`], by default) as an ODE problem for the
+/// integrator.
 #[derive(Debug, Clone, Copy)]
-pub struct Trajectory<'a> {
+pub struct Trajectory<D> {
     /// The prepared model.
-    pub model: Model<'a>,
+    pub model: D,
 }
 
-impl OdeProblem<N_STATES> for Trajectory<'_> {
+impl<D: Dynamics<N>, const N: usize> OdeProblem<N> for Trajectory<D> {
     #[inline]
-    fn rhs(&mut self, t: f64, y: &State<f64>, dy: &mut State<f64>) {
+    fn rhs(&mut self, t: f64, y: &State<f64, N>, dy: &mut State<f64, N>) {
         LaneProblem::rhs(self, t, y, dy);
     }
 
-    fn project(&mut self, t: f64, y: &mut State<f64>) {
+    fn project(&mut self, t: f64, y: &mut State<f64, N>) {
         LaneProblem::project(self, t, y);
     }
 }
 
 /// As one lane of the driver, observing the riser force (the batches' summaries use it).
-impl LaneProblem<f64, N_STATES> for Trajectory<'_> {
+impl<D: Dynamics<N>, const N: usize> LaneProblem<f64, N> for Trajectory<D> {
     #[inline]
-    fn rhs(&mut self, t: f64, y: &State<f64>, dy: &mut State<f64>) -> f64 {
-        let d = self.model.rhs_at(t, y);
+    fn rhs(&mut self, t: f64, y: &State<f64, N>, dy: &mut State<f64, N>) -> f64 {
+        let d = self.model.rhs(t, y);
         *dy = d.dy;
         d.riser_force
     }
 
-    fn project(&mut self, _t: f64, y: &mut State<f64>) {
-        Dynamics::project(&self.model, y);
+    fn project(&mut self, _t: f64, y: &mut State<f64, N>) {
+        self.model.project(y);
     }
 }
 
@@ -149,50 +151,64 @@ impl Outcome {
     }
 }
 
-/// A simulated trajectory, in solve_ivp's terms.
+/// A simulated trajectory of model `K` (of N states), in solve_ivp's terms.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SimResult {
+pub struct SimResult<K = Wolf, const N: usize = N_STATES> {
     /// How it ended.
     pub outcome: Outcome,
     /// Output times.
     pub t: Vec<f64>,
     /// States at those times.
-    pub y: Vec<State<f64>>,
+    pub y: Vec<State<f64, N>>,
     /// Riser force f at those times.
     pub riser_force: Vec<f64>,
     /// Largest component of the velocity-constraint residual (Eq. 8) at those times.
     pub constraint_residual: Vec<f64>,
     /// Per event: the times and states of its counted crossings.
-    pub events: Vec<Vec<(f64, State<f64>)>>,
+    pub events: Vec<Vec<(f64, State<f64, N>)>>,
     /// Work counters.
     pub stats: Stats,
     /// The continuous solution, when asked for.
-    pub dense: Option<ContinuousSolution>,
+    pub dense: Option<ContinuousSolution<K, N>>,
 }
 
 /// A simulation's continuous solution: the integrator's interpolant, projected onto the
 /// riser constraint as the steps and the output times are, so that it agrees with them.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ContinuousSolution {
-    dense: DenseSolution<N_STATES>,
+pub struct ContinuousSolution<K = Wolf, const N: usize = N_STATES> {
+    dense: DenseSolution<N>,
     system: System,
+    kind: K,
 }
 
 impl ContinuousSolution {
-    /// `dense`, a simulation of `system`, projected as [`simulate`] projects it.
+    /// `dense`, a simulation of `system` by Wolf's model, projected as [`simulate`]
+    /// projects it.
     pub fn new(dense: DenseSolution<N_STATES>, system: System) -> Self {
-        Self { dense, system }
+        Self::of(Wolf, dense, system)
+    }
+}
+
+impl<K: RunModel<N>, const N: usize> ContinuousSolution<K, N> {
+    /// `dense`, a simulation of `system` by model `kind`, projected as [`simulate_model`]
+    /// projects it.
+    pub fn of(kind: K, dense: DenseSolution<N>, system: System) -> Self {
+        Self {
+            dense,
+            system,
+            kind,
+        }
     }
 
     /// The interpolant before projection.
-    pub fn dense(&self) -> &DenseSolution<N_STATES> {
+    pub fn dense(&self) -> &DenseSolution<N> {
         &self.dense
     }
 
     /// The state at `t`, or `None` outside [t0, t_end] (see [`DenseSolution::eval`]).
-    pub fn eval(&self, t: f64) -> Option<State<f64>> {
+    pub fn eval(&self, t: f64) -> Option<State<f64, N>> {
         let mut y = self.dense.eval(t)?;
-        Dynamics::project(&Model::new(&self.system), &mut y);
+        self.kind.prepare(&self.system).project(&mut y);
         Some(y)
     }
 
@@ -202,43 +218,38 @@ impl ContinuousSolution {
     }
 }
 
-/// The payload CG's position in units of L: the parachute CG plus r1, r2, r3 along the body
-/// axes (Fig. 4).
+/// The payload CG's position in units of L in Wolf's model: the parachute CG plus r1, r2,
+/// r3 along the body axes (Fig. 4); see [`Observe::payload_position`].
 pub fn payload_position(system: &System, y: &State<f64>) -> Vector3<f64> {
-    let d = &system.params;
-    let at = &model::LAYOUT.at;
-    let [a1, a2, a3] = at.attitude.map(|k| {
-        direction_cosines(y[k], y[k + 1], y[k + 2])
-            .column(2)
-            .into_owned()
-    });
-    y.fixed_rows::<3>(at.position) + a1 * d.r1 + a2 * d.r2 + a3 * d.r3
+    Wolf.prepare(system).payload_position(y)
 }
 
-fn event_function<'a>(
-    model: Model<'a>,
+fn event_function<'a, D: Observe<N> + Copy + 'a, const N: usize>(
+    model: D,
     kind: EventKind,
-) -> impl FnMut(f64, &SVector<f64, N_STATES>) -> f64 + 'a {
+) -> impl FnMut(f64, &SVector<f64, N>) -> f64 + 'a {
     move |t, y| match kind {
         EventKind::Angle { state, limit } => y[state].abs() - limit,
         EventKind::Divergence { limit } => {
-            let (theta3, phi3) = (y[EULER[2] + 1], y[EULER[2] + 2]);
-            let total = (theta3.cos() * phi3.cos()).clamp(-1.0, 1.0).acos();
-            EULER.iter().map(|&k| y[k + 1].abs()).fold(total, f64::max) - limit
+            let total = model.tilt(y, 2);
+            (0..3)
+                .map(|j| model.pitch(y, j).abs())
+                .fold(total, f64::max)
+                - limit
         }
-        EventKind::RiserSlack => model.rhs_at(t, y).riser_force,
-        EventKind::Ground { altitude } => payload_position(model.system(), y).z - altitude,
+        EventKind::RiserSlack => model.rhs(t, y).riser_force,
+        EventKind::Ground { altitude } => model.payload_position(y).z - altitude,
     }
 }
 
-fn check_event(spec: &EventSpec) -> Result<(), ParamError> {
+fn check_event<const N: usize>(spec: &EventSpec) -> Result<(), ParamError> {
     match spec.kind {
         EventKind::Angle { state, limit } => {
-            if state >= N_STATES {
+            if state >= N {
                 return Err(range_error(
                     "state",
                     state as f64,
-                    &format!("a state index in [0, {N_STATES})"),
+                    &format!("a state index in [0, {N})"),
                 ));
             }
             positive("limit", limit)?;
@@ -293,27 +304,49 @@ pub fn simulate_with<'a>(
     events: &[EventSpec],
     extra: Vec<Event<'a, N_STATES>>,
 ) -> Result<SimResult, ParamError> {
+    simulate_model(Wolf, system, t_span, y0, options, events, extra)
+}
+
+/// [`simulate_with`] for any model `kind`: the events read its [`Observe`] quantities, and
+/// the Euler guard is on where its attitude is singular ([`Observe::guarded`]).
+///
+/// # Errors
+///
+/// As [`simulate`].
+pub fn simulate_model<'a, K: RunModel<N>, const N: usize>(
+    kind: K,
+    system: &'a System,
+    t_span: (f64, f64),
+    y0: &State<f64, N>,
+    options: &SimOptions,
+    events: &[EventSpec],
+    extra: Vec<Event<'a, N>>,
+) -> Result<SimResult<K, N>, ParamError> {
+    // Prepared once: the events and the outputs evaluate the model too.
+    let prepared = kind.prepare(system);
+    let layout = prepared.layout();
     for (i, v) in y0.iter().enumerate() {
-        finite(&format!("y0[{i}] ({})", model::STATE_NAMES[i]), *v)?;
+        finite(&format!("y0[{i}] ({})", layout.names[i]), *v)?;
     }
     let guard = positive("euler_guard", options.euler_guard)?;
     if guard >= std::f64::consts::FRAC_PI_2 {
         return Err(range_error("euler_guard", guard, "below pi/2 (90 degrees)"));
     }
-    for (j, &k) in EULER.iter().enumerate() {
-        if y0[k + 1].abs() >= guard {
+    let guarded = if prepared.guarded() { 0..3 } else { 0..0 };
+    for j in guarded.clone() {
+        let theta = prepared.pitch(y0, j);
+        if theta.abs() >= guard {
+            let k = layout.pitch[j];
             return Err(range_error(
-                &format!("y0[{}] (th{})", k + 1, j + 1),
-                y0[k + 1],
+                &format!("y0[{k}] ({})", layout.names[k]),
+                theta,
                 "smaller in magnitude than the Euler guard (89 degrees by default)",
             ));
         }
     }
-    events.iter().try_for_each(check_event)?;
+    events.iter().try_for_each(check_event::<N>)?;
 
-    // Prepared once: the riser-slack event and the outputs evaluate the model too.
-    let prepared = Model::new(system);
-    let mut integrator_events: Vec<Event<'_, N_STATES>> = events
+    let mut integrator_events: Vec<Event<'_, N>> = events
         .iter()
         .map(|spec| {
             let e = Event::new(event_function(prepared, spec.kind)).direction(spec.direction);
@@ -326,16 +359,16 @@ pub fn simulate_with<'a>(
         .collect();
     integrator_events.extend(extra);
     let n_user = integrator_events.len();
-    for k in EULER {
+    for j in guarded {
         integrator_events.push(
-            Event::new(move |_t, y: &State<f64>| y[k + 1].abs() - guard)
+            Event::new(move |_t, y: &State<f64, N>| prepared.pitch(y, j).abs() - guard)
                 .direction(Direction::Rising)
                 .terminal(),
         );
     }
 
     let keep_steps = matches!(options.integrator.output, Output::Steps);
-    let mut steps: Vec<(f64, State<f64>)> = Vec::new();
+    let mut steps: Vec<(f64, State<f64, N>)> = Vec::new();
     let mut problem = Trajectory { model: prepared };
     let (result, stats) = solve_with_stats(
         &mut problem,
@@ -343,7 +376,7 @@ pub fn simulate_with<'a>(
         *y0,
         &options.integrator,
         &mut integrator_events,
-        |_: &mut Trajectory<'_>, t: f64, y: &State<f64>| {
+        |_: &mut Trajectory<K::Scalar<'a>>, t: f64, y: &State<f64, N>| {
             if keep_steps {
                 steps.push((t, *y));
             }
@@ -358,13 +391,13 @@ pub fn simulate_with<'a>(
                 }
                 Status::TerminalEvent { event } => Outcome::EulerGuard {
                     body: event - n_user + 1,
-                    theta: sol.y_final[EULER[event - n_user] + 1],
+                    theta: prepared.pitch(&sol.y_final, event - n_user),
                 },
             };
             let hits = sol.events;
             let dense = sol
                 .dense
-                .map(|dense| ContinuousSolution::new(dense, system.clone()));
+                .map(|dense| ContinuousSolution::of(kind, dense, system.clone()));
             (outcome, sol.t, sol.y, hits, sol.stats, dense)
         }
         Err(e) => {
@@ -387,11 +420,9 @@ pub fn simulate_with<'a>(
             (
                 t.iter()
                     .zip(&y)
-                    .map(|(&t, s)| prepared.rhs_at(t, s).riser_force)
+                    .map(|(&t, s)| prepared.rhs(t, s).riser_force)
                     .collect(),
-                y.iter()
-                    .map(|s| model::constraint_residual(system, s).amax())
-                    .collect(),
+                y.iter().map(|s| prepared.constraint_residual(s)).collect(),
             )
         };
     let events = hits
@@ -414,6 +445,7 @@ pub fn simulate_with<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model;
 
     fn cubic() -> System {
         crate::samples::fig9()

@@ -30,8 +30,38 @@ pub(crate) trait Attitude<T: SimdRealField> {
     fn project(_block: &mut [T]) {}
 }
 
+/// What the runs watch of one body's attitude, from its attitude states `block`: the
+/// angles the divergence and guard events and the summaries read, whatever the form.
+pub trait Watch {
+    /// Whether the form is singular at a pitch of ±90°, so that runs stop at the Euler
+    /// guard before it.
+    const GUARDED: bool;
+
+    /// The body's pitch θ, radians.
+    fn pitch(block: &[f64]) -> f64;
+
+    /// The body's angle from the vertical, acos of its axis' downward component, in
+    /// [0, π].
+    fn tilt(block: &[f64]) -> f64;
+}
+
 /// Euler angles ψ, θ, φ (Eqs. 2, 3): singular at θ = ±90°, which the integrator guards.
-pub(crate) struct Euler;
+pub struct Euler;
+
+impl Watch for Euler {
+    const GUARDED: bool = true;
+
+    #[inline(always)]
+    fn pitch(block: &[f64]) -> f64 {
+        block[1]
+    }
+
+    /// acos(B33) = acos(cos θ cos φ).
+    #[inline]
+    fn tilt(block: &[f64]) -> f64 {
+        (block[1].cos() * block[2].cos()).clamp(-1.0, 1.0).acos()
+    }
+}
 
 impl<T> Attitude<T> for Euler
 where

@@ -1,6 +1,7 @@
 //! The core's contract tests, one binary: each module was a test binary of its own, and
 //! every binary links the crate and instantiates its generics again.
 
+mod generic;
 mod integrator;
 mod jacobian;
 mod linear;

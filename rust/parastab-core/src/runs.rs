@@ -1,0 +1,136 @@
+//! The models that the run paths integrate.
+//!
+//! [`crate::simulate`], [`crate::batch`] and [`crate::ensemble`] are written once, generic
+//! over a [`RunModel`] and its state length N, and monomorphised per model. A model says how
+//! to prepare itself for a system, in one lane and in SIMD lanes, and ([`Observe`]) what its
+//! events and summaries read of a state: each body's pitch and angle from the vertical, from
+//! its attitude part, and where the payload is, from the bodies' axes. So no run path writes a
+//! state index. A model chosen at run time is a [`ModelChoice`], dispatched once at the entry
+//! by [`with_model!`](crate::with_model).
+
+use nalgebra::Vector3;
+
+use crate::batch::BatchModel;
+use crate::ensemble::{LaneModel, Lanes};
+use crate::model::attitude::{Attitude, Euler, Watch};
+use crate::model::{self, Dynamics, Model, State, N_STATES};
+use crate::params::System;
+
+/// What the runs read of a model's state besides its derivative: the quantities of the
+/// built-in events and of the batch summaries. Bodies are numbered 0 (parachute), 1 (riser)
+/// and 2 (payload).
+pub trait Observe<const N: usize>: Dynamics<N> {
+    /// Body `body`'s pitch θ, radians.
+    fn pitch(&self, y: &State<f64, N>, body: usize) -> f64;
+
+    /// Body `body`'s angle from the vertical, radians in [0, π].
+    fn tilt(&self, y: &State<f64, N>, body: usize) -> f64;
+
+    /// Whether the attitude is singular at a pitch of ±90°, so that runs stop at the Euler
+    /// guard.
+    fn guarded(&self) -> bool;
+
+    /// The payload CG's position, Earth axes, units of L.
+    fn payload_position(&self, y: &State<f64, N>) -> Vector3<f64>;
+
+    /// The largest component of the riser constraint's residual (zero for a riser that is
+    /// not a constraint).
+    fn constraint_residual(&self, y: &State<f64, N>) -> f64;
+}
+
+/// A model the run paths integrate, of N states: a zero-sized tag, cheap to copy into every
+/// run and thread, that prepares the model for a system.
+pub trait RunModel<const N: usize>: Copy + Send + Sync + 'static {
+    /// The model of one system: what the scalar runs integrate, and what every run's events
+    /// and summary read.
+    type Scalar<'a>: Observe<N> + Copy;
+
+    /// The model of one system per SIMD lane, for the ensembles.
+    type Lanes<'a>: BatchModel<'a, Lanes, N>;
+
+    /// The model of `system`.
+    fn prepare(self, system: &System) -> Self::Scalar<'_>;
+
+    /// The lanes' model, with `system` in every lane.
+    fn lanes(self, system: &System) -> Self::Lanes<'_>;
+}
+
+/// Wolf's model: Euler angles, a rigid riser, the system's air, quasi-steady aerodynamics
+/// ([`Model`], and [`LaneModel`] in lanes).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Wolf;
+
+impl RunModel<N_STATES> for Wolf {
+    type Scalar<'a> = Model<'a>;
+    type Lanes<'a> = LaneModel<'a>;
+
+    #[inline]
+    fn prepare(self, system: &System) -> Model<'_> {
+        Model::new(system)
+    }
+
+    fn lanes(self, system: &System) -> LaneModel<'_> {
+        LaneModel::new(system)
+    }
+}
+
+impl Observe<N_STATES> for Model<'_> {
+    /// The layout's pitch state: what [`Watch::pitch`] of [`Euler`] reads, one lookup
+    /// cheaper (the guard events read it at every step).
+    #[inline]
+    fn pitch(&self, y: &State<f64>, body: usize) -> f64 {
+        y[self.layout().pitch[body]]
+    }
+
+    #[inline]
+    fn tilt(&self, y: &State<f64>, body: usize) -> f64 {
+        Euler::tilt(&y.as_slice()[self.layout().at.attitude[body]..])
+    }
+
+    #[inline]
+    fn guarded(&self) -> bool {
+        Euler::GUARDED
+    }
+
+    /// The parachute CG plus r1, r2, r3 along the bodies' axes (Fig. 4).
+    fn payload_position(&self, y: &State<f64>) -> Vector3<f64> {
+        let d = &self.system().params;
+        let at = &self.layout().at;
+        let [a1, a2, a3] = at.attitude.map(|k| {
+            <Euler as Attitude<f64>>::frame(&y.as_slice()[k..])
+                .as_ref()
+                .column(2)
+                .into_owned()
+        });
+        y.fixed_rows::<3>(at.position) + a1 * d.r1 + a2 * d.r2 + a3 * d.r3
+    }
+
+    fn constraint_residual(&self, y: &State<f64>) -> f64 {
+        model::constraint_residual(self.system(), y).amax()
+    }
+}
+
+/// The models a run can ask for at run time. Each is a [`RunModel`] of its own state length;
+/// [`with_model!`](crate::with_model) dispatches a choice once, at the entry, to code
+/// monomorphised for it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum ModelChoice {
+    /// [`Wolf`]: Euler angles and a rigid riser.
+    #[default]
+    Wolf,
+}
+
+/// Evaluate `$body` with `$kind` bound to the [`RunModel`] that `$choice`, a
+/// [`ModelChoice`], names: one arm per model, each compiled for its own model and state
+/// length, so the choice costs one match per entry.
+#[macro_export]
+macro_rules! with_model {
+    ($choice:expr, $kind:ident => $body:expr) => {
+        match $choice {
+            $crate::runs::ModelChoice::Wolf => {
+                let $kind = $crate::runs::Wolf;
+                $body
+            }
+        }
+    };
+}
