@@ -134,3 +134,35 @@ macro_rules! with_model {
         }
     };
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{direction_cosines, layout::EULER_RIGID, pitched_state};
+
+    /// Wolf's observations read the layout and the Euler part as the equations do.
+    #[test]
+    fn wolfs_observations_are_its_angles_and_geometry() {
+        let s = crate::samples::fig9();
+        let mut y = pitched_state(0.3);
+        for (k, v) in y.iter_mut().enumerate() {
+            *v += 0.05 * (k as f64 + 1.0).sin();
+        }
+        let m = Wolf.prepare(&s);
+        let mut position = y.fixed_rows::<3>(EULER_RIGID.at.position).into_owned();
+        for (j, r) in [s.params.r1, s.params.r2, s.params.r3]
+            .into_iter()
+            .enumerate()
+        {
+            let k = EULER_RIGID.at.attitude[j];
+            let b = direction_cosines(y[k], y[k + 1], y[k + 2]);
+            let pitch = m.pitch(&y, j).to_bits();
+            assert_eq!(pitch, Euler::pitch(&y.as_slice()[k..]).to_bits());
+            assert_eq!(pitch, y[EULER_RIGID.pitch[j]].to_bits());
+            assert!((m.tilt(&y, j) - b[(2, 2)].acos()).abs() < 1e-15);
+            position += b.column(2) * r;
+        }
+        assert!((m.payload_position(&y) - position).amax() < 1e-15);
+        assert!(m.guarded());
+    }
+}

@@ -5,7 +5,9 @@ use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use parastab_core::batch::{self, BatchOptions, RunSummary};
-use parastab_core::model::{State, N_STATES};
+use parastab_core::model::State;
+use parastab_core::runs::RunModel;
+use parastab_core::with_model;
 use parastab_core::System;
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
@@ -14,16 +16,17 @@ use pyo3::types::PyDict;
 use crate::error;
 use crate::error::CoreError;
 use crate::interrupt;
-use crate::CoreSystem;
+use crate::{model_choice, CoreSystem};
 use parastab_core::linear::LinearError;
 
 /// Runs per call into the core: all of them without output times; with them, about
-/// 16 MiB of states in flight, but at least four runs per lane on every thread.
-fn runs_per_chunk(n_times: usize, threads: usize) -> usize {
+/// 16 MiB of states (`n_states` each) in flight, but at least four runs per lane on every
+/// thread.
+fn runs_per_chunk(n_times: usize, n_states: usize, threads: usize) -> usize {
     if n_times == 0 {
         return usize::MAX;
     }
-    let bytes_per_run = n_times * N_STATES * std::mem::size_of::<f64>();
+    let bytes_per_run = n_times * n_states * std::mem::size_of::<f64>();
     ((16 << 20) / bytes_per_run).max(16 * threads)
 }
 
@@ -51,20 +54,6 @@ pub fn simulate_batch<'py>(
         Some(times) => times.as_array().to_vec(),
         None => Vec::new(),
     };
-    let shape = y0.shape().to_vec();
-    if shape[1] != N_STATES || shape[0] != systems.len() {
-        return Err(error::parameter_error(format!(
-            "y0 has shape ({}, {}); it must be (len(systems), {N_STATES}) = ({}, {N_STATES})",
-            shape[0],
-            shape[1],
-            systems.len()
-        )));
-    }
-    let y0 = y0.as_array();
-    let owned: Vec<System> = systems.iter().map(|s| s.inner.clone()).collect();
-    let states: Vec<State<f64>> = (0..owned.len())
-        .map(|i| State::from_fn(|k, _| y0[(i, k)]))
-        .collect();
     let options = BatchOptions {
         t_span: (t0, tf),
         rtol,
@@ -76,45 +65,11 @@ pub fn simulate_batch<'py>(
         ground,
         interrupt: Default::default(),
     };
-    batch::validate(&options, &t_eval).map_err(CoreError::from)?;
-    let runs: Vec<(&System, State<f64>)> = owned.iter().zip(states).collect();
-    batch::validate_starts(&runs, &options).map_err(CoreError::from)?;
-    let threads =
-        n_threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let per_chunk = runs_per_chunk(t_eval.len(), threads).min(runs.len().max(1));
-    let (result, raised) = interrupt::run(py, |stop| {
-        let options = BatchOptions {
-            interrupt: stop.clone(),
-            ..options.clone()
-        };
-        // (run, state, time), as the Python result lays it out, NaN past where a run
-        // stopped. Its zeroed pages are mapped only when written, and the core's states
-        // come a chunk at a time, so the peak stays near one copy of the output.
-        let mut samples = Array3::<f64>::zeros((runs.len(), N_STATES, t_eval.len()));
-        let mut summaries: Vec<RunSummary> = Vec::with_capacity(runs.len());
-        for (c, chunk) in runs.chunks(per_chunk).enumerate() {
-            let sampled = batch::simulate_batch_sampled(chunk, &options, &t_eval, n_threads)?;
-            for (i, (summary, states)) in sampled.into_iter().enumerate() {
-                summaries.push(summary);
-                if t_eval.is_empty() {
-                    continue;
-                }
-                let mut run = samples.index_axis_mut(Axis(0), c * per_chunk + i);
-                run.fill(f64::NAN);
-                for (j, state) in states.iter().enumerate() {
-                    for k in 0..N_STATES {
-                        run[(k, j)] = state[k];
-                    }
-                }
-            }
-        }
-        Ok::<_, LinearError>((summaries, samples))
+    // One model for the whole batch: the first system's (every system's, today).
+    let choice = systems.first().map(|s| model_choice(s)).unwrap_or_default();
+    let (summaries, samples, interrupted) = with_model!(choice, kind => {
+        run_batch(py, kind, &systems, &y0, &options, &t_eval, n_threads)?
     });
-    let interrupted = match raised {
-        Some(e) if !e.is_instance_of::<PyKeyboardInterrupt>(py) => return Err(e),
-        raised => raised.is_some(),
-    };
-    let (summaries, samples) = result.map_err(CoreError::from)?;
     let out = PyDict::new(py);
     let column = |f: &dyn Fn(&RunSummary) -> f64| summaries.iter().map(f).collect::<Vec<f64>>();
     out.set_item(
@@ -175,4 +130,71 @@ pub fn simulate_batch<'py>(
     )?;
     out.set_item("interrupted", interrupted)?;
     Ok(out)
+}
+
+/// The runs of [`simulate_batch`] by model `kind`, monomorphised for its state length: their
+/// summaries, their states at `t_eval` as (run, state, time), and whether Ctrl-C stopped them.
+fn run_batch<K: RunModel<N>, const N: usize>(
+    py: Python<'_>,
+    kind: K,
+    systems: &[PyRef<'_, CoreSystem>],
+    y0: &PyReadonlyArray2<'_, f64>,
+    options: &BatchOptions,
+    t_eval: &[f64],
+    n_threads: Option<usize>,
+) -> PyResult<(Vec<RunSummary>, Array3<f64>, bool)> {
+    let shape = y0.shape().to_vec();
+    if shape[1] != N || shape[0] != systems.len() {
+        return Err(error::parameter_error(format!(
+            "y0 has shape ({}, {}); it must be (len(systems), {N}) = ({}, {N})",
+            shape[0],
+            shape[1],
+            systems.len()
+        )));
+    }
+    let y0 = y0.as_array();
+    let owned: Vec<System> = systems.iter().map(|s| s.inner.clone()).collect();
+    let states: Vec<State<f64, N>> = (0..owned.len())
+        .map(|i| State::from_fn(|k, _| y0[(i, k)]))
+        .collect();
+    batch::validate(options, t_eval).map_err(CoreError::from)?;
+    let runs: Vec<(&System, State<f64, N>)> = owned.iter().zip(states).collect();
+    batch::validate_starts_model(kind, &runs, options).map_err(CoreError::from)?;
+    let threads =
+        n_threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let per_chunk = runs_per_chunk(t_eval.len(), N, threads).min(runs.len().max(1));
+    let (result, raised) = interrupt::run(py, |stop| {
+        let options = BatchOptions {
+            interrupt: stop.clone(),
+            ..options.clone()
+        };
+        // (run, state, time), as the Python result lays it out, NaN past where a run
+        // stopped. Its zeroed pages are mapped only when written, and the core's states
+        // come a chunk at a time, so the peak stays near one copy of the output.
+        let mut samples = Array3::<f64>::zeros((runs.len(), N, t_eval.len()));
+        let mut summaries: Vec<RunSummary> = Vec::with_capacity(runs.len());
+        for (c, chunk) in runs.chunks(per_chunk).enumerate() {
+            let sampled = batch::simulate_batch_model(kind, chunk, &options, t_eval, n_threads)?;
+            for (i, (summary, states)) in sampled.into_iter().enumerate() {
+                summaries.push(summary);
+                if t_eval.is_empty() {
+                    continue;
+                }
+                let mut run = samples.index_axis_mut(Axis(0), c * per_chunk + i);
+                run.fill(f64::NAN);
+                for (j, state) in states.iter().enumerate() {
+                    for k in 0..N {
+                        run[(k, j)] = state[k];
+                    }
+                }
+            }
+        }
+        Ok::<_, LinearError>((summaries, samples))
+    });
+    let interrupted = match raised {
+        Some(e) if !e.is_instance_of::<PyKeyboardInterrupt>(py) => return Err(e),
+        raised => raised.is_some(),
+    };
+    let (summaries, samples) = result.map_err(CoreError::from)?;
+    Ok((summaries, samples, interrupted))
 }

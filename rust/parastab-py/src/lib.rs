@@ -12,8 +12,10 @@ use std::sync::Mutex;
 use parastab_core::integrate::{
     DenseParts, DenseSolution, Direction, Event, IntegrateError, Options, Output,
 };
-use parastab_core::model::{self, State, N_STATES, STATE_NAMES};
-use parastab_core::simulate::{self as sim, Outcome, SimOptions};
+use parastab_core::model::{self, Dynamics, State, N_STATES, STATE_NAMES};
+use parastab_core::runs::{ModelChoice, RunModel};
+use parastab_core::simulate::{self as sim, ContinuousSolution, Outcome, SimOptions};
+use parastab_core::with_model;
 use parastab_core::{Dimensionless, Froude, I1Convention, Physical, Ratios, System};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -287,10 +289,59 @@ fn payload_position<'py>(
     Ok(PyArray1::from_slice(py, r.as_slice()))
 }
 
+/// A simulation's continuous solution, whatever its model and state length.
+trait Continuous: Send + Sync {
+    /// The span it covers.
+    fn t_span(&self) -> (f64, f64);
+    /// The number of states.
+    fn len(&self) -> usize;
+    /// The state at `t` into `out` (of [`Continuous::len`]); false outside the span.
+    fn eval_into(&self, t: f64, out: &mut [f64]) -> bool;
+    /// Its parts: the steps' starts and lengths, and their quartics' coefficients (k, 5, N).
+    fn parts(&self) -> (f64, f64, Vec<f64>, Vec<f64>, Array3<f64>);
+}
+
+impl<K: RunModel<N>, const N: usize> Continuous for ContinuousSolution<K, N> {
+    fn t_span(&self) -> (f64, f64) {
+        ContinuousSolution::t_span(self)
+    }
+
+    fn len(&self) -> usize {
+        N
+    }
+
+    fn eval_into(&self, t: f64, out: &mut [f64]) -> bool {
+        self.eval(t)
+            .map(|y| out.copy_from_slice(y.as_slice()))
+            .is_some()
+    }
+
+    fn parts(&self) -> (f64, f64, Vec<f64>, Vec<f64>, Array3<f64>) {
+        let parts = self.dense().to_parts();
+        let (t0, t_end) = parts.t_span;
+        let starts = parts.steps.iter().map(|s| s.0).collect::<Vec<_>>();
+        let lengths = parts.steps.iter().map(|s| s.1).collect::<Vec<_>>();
+        let mut c = Array3::<f64>::zeros((parts.steps.len(), 5, N));
+        for (i, (_, _, coefficients)) in parts.steps.iter().enumerate() {
+            for (j, v) in coefficients.iter().enumerate() {
+                for k in 0..N {
+                    c[(i, j, k)] = v[k];
+                }
+            }
+        }
+        (t0, t_end, starts, lengths, c)
+    }
+}
+
 /// The continuous solution of a simulation (`res.sol`): call it at times in its span.
 #[pyclass(frozen, module = "parastab._core")]
 struct DenseOutput {
-    inner: sim::ContinuousSolution,
+    inner: Box<dyn Continuous>,
+}
+
+/// The model a run of `system` integrates: Wolf's, the one model today.
+fn model_choice(_system: &CoreSystem) -> ModelChoice {
+    ModelChoice::default()
 }
 
 #[pymethods]
@@ -298,13 +349,15 @@ impl DenseOutput {
     /// The states at `t` (a 1-D array of times), shape (24, len(t)).
     fn __call__<'py>(&self, py: Python<'py>, t: Vec<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (t0, t1) = self.inner.t_span();
-        let mut rows = vec![vec![0.0; t.len()]; N_STATES];
+        let n = self.inner.len();
+        let mut rows = vec![vec![0.0; t.len()]; n];
+        let mut y = vec![0.0; n];
         for (j, &tj) in t.iter().enumerate() {
-            let y = self.inner.eval(tj).ok_or_else(|| {
-                error::parameter_error(format!(
+            if !self.inner.eval_into(tj, &mut y) {
+                return Err(error::parameter_error(format!(
                     "t = {tj:?} is out of range; it must lie in [{t0:?}, {t1:?}]"
-                ))
-            })?;
+                )));
+            }
             for (i, row) in rows.iter_mut().enumerate() {
                 row[j] = y[i];
             }
@@ -331,18 +384,7 @@ impl DenseOutput {
         Bound<'py, PyArray1<f64>>,
         Bound<'py, PyArray3<f64>>,
     )> {
-        let parts = self.inner.dense().to_parts();
-        let (t0, t_end) = parts.t_span;
-        let starts = parts.steps.iter().map(|s| s.0).collect::<Vec<_>>();
-        let lengths = parts.steps.iter().map(|s| s.1).collect::<Vec<_>>();
-        let mut c = Array3::<f64>::zeros((parts.steps.len(), 5, N_STATES));
-        for (i, (_, _, coefficients)) in parts.steps.iter().enumerate() {
-            for (j, v) in coefficients.iter().enumerate() {
-                for k in 0..N_STATES {
-                    c[(i, j, k)] = v[k];
-                }
-            }
-        }
+        let (t0, t_end, starts, lengths, c) = self.inner.parts();
         Ok((
             t0,
             t_end,
@@ -368,28 +410,30 @@ impl DenseOutput {
             coefficients.as_array(),
         );
         let k = starts.len();
-        if lengths.len() != k || c.shape() != [k, 5, N_STATES] {
-            return Err(error::parameter_error(format!(
-                "the parts do not fit: {k} starts, {} lengths and coefficients of shape {:?}; \
-                 they must be (k,), (k,) and (k, 5, {N_STATES})",
-                lengths.len(),
-                c.shape()
-            )));
-        }
-        let steps = (0..k)
-            .map(|i| {
-                let quartic = std::array::from_fn(|j| State::from_fn(|s, _| c[(i, j, s)]));
-                (starts[i], lengths[i], quartic)
+        let inner: Box<dyn Continuous> = with_model!(model_choice(system), kind => {
+            let n = kind.prepare(&system.inner).layout().len();
+            if lengths.len() != k || c.shape() != [k, 5, n] {
+                return Err(error::parameter_error(format!(
+                    "the parts do not fit: {k} starts, {} lengths and coefficients of shape \
+                     {:?}; they must be (k,), (k,) and (k, 5, {n})",
+                    lengths.len(),
+                    c.shape()
+                )));
+            }
+            let steps = (0..k)
+                .map(|i| {
+                    let quartic = std::array::from_fn(|j| State::from_fn(|s, _| c[(i, j, s)]));
+                    (starts[i], lengths[i], quartic)
+                })
+                .collect();
+            let dense = DenseSolution::from_parts(DenseParts {
+                t_span: (t0, t_end),
+                steps,
             })
-            .collect();
-        let dense = DenseSolution::from_parts(DenseParts {
-            t_span: (t0, t_end),
-            steps,
-        })
-        .map_err(CoreError::from)?;
-        Ok(Self {
-            inner: sim::ContinuousSolution::new(dense, system.inner.clone()),
-        })
+            .map_err(CoreError::from)?;
+            Box::new(ContinuousSolution::of(kind, dense, system.inner.clone()))
+        });
+        Ok(Self { inner })
     }
 }
 
@@ -413,20 +457,6 @@ fn simulate<'py>(
     max_steps: usize,
     euler_guard: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let y0 = {
-        let y = y0.as_slice()?;
-        if y.len() != N_STATES {
-            return Err(error::parameter_error(format!(
-                "y0 has length {}; it must have length {N_STATES} (parastab.STATE_NAMES)",
-                y.len()
-            )));
-        }
-        State::from_column_slice(y)
-    };
-    let specs = events
-        .iter()
-        .map(convert::event)
-        .collect::<PyResult<Vec<_>>>()?;
     let options = SimOptions {
         integrator: Options {
             rtol,
@@ -440,6 +470,37 @@ fn simulate<'py>(
         },
         euler_guard,
     };
+    with_model!(model_choice(system), kind => {
+        simulate_by(py, kind, system, (t0, tf), y0, &events, &callables, options)
+    })
+}
+
+/// [`simulate`] by model `kind`, monomorphised for its state length.
+#[allow(clippy::too_many_arguments)]
+fn simulate_by<'py, K: RunModel<N>, const N: usize>(
+    py: Python<'py>,
+    kind: K,
+    system: &CoreSystem,
+    (t0, tf): (f64, f64),
+    y0: PyReadonlyArray1<'py, f64>,
+    events: &[Bound<'py, PyAny>],
+    callables: &[(Py<PyAny>, bool, i32)],
+    options: SimOptions,
+) -> PyResult<Bound<'py, PyDict>> {
+    let y0 = {
+        let y = y0.as_slice()?;
+        if y.len() != N {
+            return Err(error::parameter_error(format!(
+                "y0 has length {}; it must have length {N} (parastab.STATE_NAMES)",
+                y.len()
+            )));
+        }
+        State::<f64, N>::from_column_slice(y)
+    };
+    let specs = events
+        .iter()
+        .map(convert::event)
+        .collect::<PyResult<Vec<_>>>()?;
     let inner = &system.inner;
     // A Python event function runs with the GIL retaken; its first error stops the
     // integration (through the interrupt) and is raised once it returns.
@@ -449,7 +510,7 @@ fn simulate<'py>(
             .iter()
             .map(|(function, terminal, direction)| {
                 let failure = &failure;
-                let event = Event::new(move |t: f64, y: &State<f64>| -> f64 {
+                let event = Event::new(move |t: f64, y: &State<f64, N>| -> f64 {
                     Python::attach(|py| {
                         let Ok(mut first) = failure.lock() else {
                             return f64::NAN;
@@ -478,7 +539,7 @@ fn simulate<'py>(
             .collect();
         let mut options = options.clone();
         options.integrator.interrupt = stop.clone();
-        sim::simulate_with(inner, (t0, tf), &y0, &options, &specs, extra)
+        sim::simulate_model(kind, inner, (t0, tf), &y0, &options, &specs, extra)
     })?;
     if let Some(e) = failure.into_inner().ok().flatten() {
         return Err(e);
@@ -491,7 +552,7 @@ fn simulate<'py>(
     out.set_item("status", result.outcome.status())?;
     out.set_item("message", result.outcome.message())?;
     out.set_item("t", PyArray1::from_slice(py, &result.t))?;
-    let rows: Vec<Vec<f64>> = (0..N_STATES)
+    let rows: Vec<Vec<f64>> = (0..N)
         .map(|i| result.y.iter().map(|y| y[i]).collect())
         .collect();
     out.set_item("y", PyArray2::from_vec2(py, &rows)?)?;
@@ -511,7 +572,7 @@ fn simulate<'py>(
         .map(|list| {
             let rows: Vec<Vec<f64>> = list.iter().map(|(_, y)| y.as_slice().to_vec()).collect();
             if rows.is_empty() {
-                Ok(PyArray2::zeros(py, [0, N_STATES], false))
+                Ok(PyArray2::zeros(py, [0, N], false))
             } else {
                 PyArray2::from_vec2(py, &rows)
             }
@@ -523,7 +584,12 @@ fn simulate<'py>(
     out.set_item("naccept", result.stats.n_accepted)?;
     out.set_item("nreject", result.stats.n_rejected)?;
     match result.dense {
-        Some(inner) => out.set_item("sol", DenseOutput { inner })?,
+        Some(inner) => out.set_item(
+            "sol",
+            DenseOutput {
+                inner: Box::new(inner),
+            },
+        )?,
         None => out.set_item("sol", py.None())?,
     }
     Ok(out)

@@ -271,8 +271,9 @@ fn simulate_gives_wolfs_bits_and_the_exponential_with_equal_steps() {
             assert!((b[EXTRA] - (-t).exp()).abs() < 1e-9, "t = {t}");
         }
         match wolf.outcome {
-            Outcome::EulerGuard { body: 3, .. } => assert_eq!(pitch, 10.0),
-            Outcome::Event { index: 3 } => assert_eq!(pitch, 5.0),
+            // 10° diverges to the guard; 5° holds and lands.
+            Outcome::EulerGuard { body: 3, .. } => assert!(pitch > 7.0),
+            Outcome::Event { index: 3 } => assert!(pitch < 7.0),
             ref other => panic!("{other:?}"),
         }
     }
