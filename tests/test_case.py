@@ -663,3 +663,18 @@ def test_initial_altitude_and_ground_mistakes(tmp_path: Path) -> None:
 
 
 SAMPLE_MC = (ROOT / "examples" / "montecarlo.toml").read_text()
+
+
+def test_lags_in_a_case_file(tmp_path: Path) -> None:
+    text = edited("[system.ratios]\n", '[system.ratios]\ntau1 = 0.6\nlag = "delay"\n')
+    case = ps.load_case(write(tmp_path, text))
+    assert (case.system.tau1, case.system.tau3, case.system.lag) == (0.6, 0.0, "delay")
+    physical = edited(
+        "CNa1 = 0.8\n", 'CNa1 = 0.8\ntau3 = 0.02\ntau_unit = "seconds"\n', PHYSICAL_CASE
+    )
+    system = ps.load_case(write(tmp_path, physical)).system
+    scales = ps.wind.Scales.of(system)
+    assert system.tau3 == pytest.approx(0.02 / scales.time, rel=1e-15)
+    bad = edited("[system.ratios]\n", '[system.ratios]\nlag = "second_order"\n')
+    error = load_error(tmp_path, bad)
+    assert error.key is not None and error.key.endswith(".lag") and "first_order" in str(error)

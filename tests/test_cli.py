@@ -693,3 +693,23 @@ seed = 3
     match = re.search(r"R50 \(CEP\) ([0-9.]+) m", out.stdout)
     assert match and float(match.group(1)) == pytest.approx(scatter["r50"], rel=1e-3)
     assert (tmp_path / "landing.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("lag", ["first_order", "delay"])
+def test_analyze_a_lagged_case(tmp_path: Path, lag: str) -> None:
+    text = (EXAMPLES / "paper_sample.toml").read_text()
+    case = tmp_path / "lag.toml"
+    case.write_text(
+        text.replace("[system.ratios]\n", f'[system.ratios]\ntau1 = 0.6\nlag = "{lag}"\n')
+    )
+    out = run("analyze", str(case))
+    assert out.returncode == 0, out.stderr
+    system = ps.load_case(case).system
+    if lag == "delay":
+        expected = ps.delay_analysis(system).lambda_p
+        assert "quasi-polynomial" in out.stdout
+    else:
+        expected = ps.linear_analysis(system).lambda_p
+        assert "lagged characteristic polynomial (degree 8)" in out.stdout
+    match = re.search(r"lambda_p = ([-+0-9.e]+)", out.stdout)
+    assert match and float(match.group(1)) == pytest.approx(expected, abs=5e-7)

@@ -25,7 +25,7 @@ from ._errors import ParameterError, SimulationError
 from ._text import linear_report, table
 from .case import Case, CaseFileError, _one_line, load_case
 from .landing import LandingScatter
-from .linear import MAX_THREADS, linear_analysis
+from .linear import MAX_THREADS, delay_analysis, linear_analysis
 from .model import STATE_NAMES
 from .montecarlo import MonteCarloResult
 
@@ -100,7 +100,10 @@ def _header(case: Case) -> None:
 def _analyze(args: argparse.Namespace) -> int:
     case = load_case(args.case)
     _header(case)
-    print("\n".join(linear_report(case.system, linear_analysis(case.system), modes=True)))
+    system = case.system
+    delayed = system.lag == "delay" and (system.tau1 != 0.0 or system.tau3 != 0.0)
+    analysis = delay_analysis(system) if delayed else linear_analysis(system)
+    print("\n".join(linear_report(system, analysis, modes=True)))
     return 0
 
 

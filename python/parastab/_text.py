@@ -9,7 +9,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from .linear import LinearAnalysis
+from .linear import DelayAnalysis, LinearAnalysis
 from .system import System
 
 
@@ -32,8 +32,12 @@ def _time(value: float) -> str:
     return "never" if math.isinf(value) else f"{value:.4g}"
 
 
-def linear_report(system: System, lin: LinearAnalysis, *, modes: bool = False) -> list[str]:
-    """The G coefficients, the roots, optionally the modes, and λp of one system."""
+def linear_report(
+    system: System, lin: LinearAnalysis | DelayAnalysis, *, modes: bool = False
+) -> list[str]:
+    """The G coefficients, the roots, optionally the modes, and λp of one system (with a
+    lag: the roots of its lagged characteristic polynomial, or of its quasi-polynomial
+    nearest the imaginary axis for a delay)."""
     lines = [
         f"Fr = {system.Fr:.4g}, Fr/Fr_m = {system.Fr / system.Fr_m:.4g}, "
         f"i1 convention: {system.i1_convention}",
@@ -48,7 +52,26 @@ def linear_report(system: System, lin: LinearAnalysis, *, modes: bool = False) -
         pair = [f"G{right + 1}", f"{lin.G[right]: .6g}"] if right < len(lin.G) else ["", ""]
         rows.append([f"G{i + 1}", f"{lin.G[i]: .6g}", *pair])
     lines += table(["G", "value", "G", "value"], rows)
-    lines += ["", "Roots of the characteristic polynomial (Eq. 29):", ""]
+    lagged = system.tau1 != 0.0 or system.tau3 != 0.0
+    if lagged:
+        kind = "delay" if system.lag == "delay" else "first-order lag"
+        lines += ["", f"{kind}: tau1 = {system.tau1:g}, tau3 = {system.tau3:g} (t*)"]
+    if isinstance(lin, DelayAnalysis):
+        lines += [
+            "",
+            f"Roots of the characteristic quasi-polynomial nearest the imaginary axis "
+            f"({lin.zeros_in_box} zeros right of Re = {lin.box_re[0]:.4g}, counted by the "
+            "argument principle):",
+            "",
+        ]
+    elif lagged:
+        lines += [
+            "",
+            f"Roots of the lagged characteristic polynomial (degree {lin.roots.size}):",
+            "",
+        ]
+    else:
+        lines += ["", "Roots of the characteristic polynomial (Eq. 29):", ""]
     if modes:
         records: list[dict[Any, Any]] = lin.modes.to_dict("records")
         mode_rows = [
@@ -68,9 +91,10 @@ def linear_report(system: System, lin: LinearAnalysis, *, modes: bool = False) -
     else:
         lines += [f"  {format_root(complex(z))}" for z in lin.roots]
     verdict = "stable" if lin.lambda_p < 0 else "unstable"
+    axial = lin.axial_root if isinstance(lin, LinearAnalysis) else -float(lin.G[14])
     lines += [
         "",
-        f"axial root -G15 = {lin.axial_root:.6g}",
+        f"axial root -G15 = {axial:.6g}",
         f"lambda_p = {lin.lambda_p:+.6f}  ({verdict})",
     ]
     return lines

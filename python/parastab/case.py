@@ -473,7 +473,11 @@ _SYSTEM_ENTRIES: dict[str, Callable[..., System]] = {
 }
 #: The aerodynamic models come from [aero.*], not from the system's table.
 _AERO_ARGUMENTS = ("aero_parachute", "aero_payload")
-_STRING_ARGUMENTS = {"i1_convention": ("paper", "consistent")}
+_STRING_ARGUMENTS = {
+    "i1_convention": ("paper", "consistent"),
+    "lag": ("first_order", "delay"),
+    "tau_unit": ("tstar", "seconds", "diameters"),
+}
 _BOOLEAN_ARGUMENTS = {"equilibrium"}
 _SAMPLINGS: tuple[str, ...] = typing.get_args(Sampling)
 _DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("low", "high")}
@@ -505,8 +509,8 @@ def _system(root: _Reader) -> System:
     arguments: dict[str, Any] = {}
     for name, p in parameters.items():
         required = p.default is inspect.Parameter.empty
-        if name in _STRING_ARGUMENTS:  # only i1_convention, which is required
-            value = table.string(name, _STRING_ARGUMENTS[name])
+        if name in _STRING_ARGUMENTS:
+            value = table.string(name, _STRING_ARGUMENTS[name], None if required else p.default)
         elif name in _BOOLEAN_ARGUMENTS:
             value = table.boolean(name, p.default)
         else:
@@ -696,7 +700,8 @@ def _check_finite_motion(root: _Reader, system: System, y: NDArray[np.float64]) 
     """
     # The core's rhs itself: ps.rhs raises where it is not finite, and here the states
     # at fault are listed.
-    derivative, _ = _core.rhs(system._core, _state(y))
+    # The core without the lag's refusal: a lag does not change the rhs's finiteness.
+    derivative, _ = _core.rhs(system._lagged, _state(y))
     bad = [STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(derivative))]
     if bad:
         shown = ", ".join(bad[:4]) + (", ..." if len(bad) > 4 else "")
