@@ -45,6 +45,7 @@ PNGS = {
     "fig8_lambda_p_Fr.png",
     "fig9_response.png",
     "root_locus_CNa1.png",
+    "lag_lambda_p_tau.png",
 }
 
 
@@ -713,3 +714,26 @@ def test_analyze_a_lagged_case(tmp_path: Path, lag: str) -> None:
         assert "lagged characteristic polynomial (degree 8)" in out.stdout
     match = re.search(r"lambda_p = ([-+0-9.e]+)", out.stdout)
     assert match and float(match.group(1)) == pytest.approx(expected, abs=5e-7)
+
+
+def test_paper_summary_has_the_lag_figure(paper: Paper) -> None:
+    _, folder = paper
+    lag = json.loads((folder / "summary.json").read_text())["lag"]
+    for label, cna1 in (("baseline", 0.1), ("modified", 1.0)):
+        for name in ("tau1", "tau3"):
+            for form, analysis in (
+                ("first_order", ps.linear_analysis),
+                ("delay", ps.delay_analysis),
+            ):
+                curve = lag[label][name][form]
+                assert curve["lambda_p"][0] == pytest.approx(
+                    ps.linear_analysis(ps.paper_sample(CNa1=cna1)).lambda_p, abs=1e-15
+                )
+                for tau, value in curve["at"].items():
+                    system = ps.paper_sample(CNa1=cna1, lag=form, **{name: float(tau)})
+                    assert value == pytest.approx(analysis(system).lambda_p, rel=1e-12)  # type: ignore[operator]
+                for b in curve["boundary"]:
+                    system = ps.paper_sample(CNa1=cna1, lag=form, **{name: b})
+                    assert abs(analysis(system).lambda_p) < 1e-9  # type: ignore[operator]
+    # A canopy lag destabilises the modified sample within τ1 < 1 (its 0.21 pair).
+    assert len(lag["modified"]["tau1"]["first_order"]["boundary"]) == 1

@@ -12,7 +12,7 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -153,6 +153,61 @@ def _root_locus(out: Path, files: list[Path]) -> None:
     plot.root_locus(roots_batch(CNa1=cna1), axes[0, 0], values=cna1, parameter="CNa1")
     axes[0, 0].set_title("Roots as $C_{Nα1}$ varies (Eq. 33 otherwise)")
     _save(fig, out, "root_locus_CNa1.png", files)
+
+
+#: The lags of the lag figure: τ1 and τ3 from 0 to this, in t* (Ericsson & Reding's
+#: equivalent time lag, docs/theory.md §5.6).
+LAG_MAX = 1.0
+#: The lags whose λp the summary lists, t*.
+LAG_REPORTED = (0.074, 0.3, 0.6)
+
+
+def _lag_figure(base: System, modified: System, out: Path, files: list[Path]) -> dict[str, Any]:
+    """λp against the canopy lag τ1 and the payload lag τ3, first order and delay, for the
+    baseline and the modified sample, with the stability boundaries in τ."""
+    x = np.linspace(0.0, LAG_MAX, N_SWEEP)
+    fig, axes = _figure(1, 2, (9.6, 3.8))
+    result: dict[str, Any] = {"values": x.tolist()}
+    for ax, (label, system) in zip(
+        axes[0], (("baseline", base), ("modified", modified)), strict=True
+    ):
+        cna1 = system.symbols["CNa1"]
+        result[label] = {}
+        for k, name in enumerate(("tau1", "tau3")):
+            curves: dict[str, Any] = {}
+            forms: tuple[tuple[Literal["first_order", "delay"], str], ...] = (
+                ("first_order", "-"),
+                ("delay", "--"),
+            )
+            for lag, style in forms:
+                swept: dict[str, Any] = {name: x}
+                lp = lambda_p(CNa1=cna1, lag=lag, **swept)
+                boundary = stability_boundary(system.replace(lag=lag), name, (0.0, LAG_MAX))
+                body = "canopy τ1" if name == "tau1" else "payload τ3"
+                plot.lambda_p_sweep(
+                    x,
+                    lp,
+                    ax,
+                    parameter=name,
+                    boundary=boundary,
+                    label=f"{body}, {lag.replace('_', ' ')}",
+                    color=f"C{k}",
+                    linestyle=style,
+                )
+                listed: dict[str, Any] = {name: np.array(LAG_REPORTED)}
+                at = lambda_p(CNa1=cna1, lag=lag, **listed)
+                curves[lag] = {
+                    "lambda_p": lp.tolist(),
+                    "boundary": boundary.tolist(),
+                    "at": dict(zip(map(str, LAG_REPORTED), at.tolist(), strict=True)),
+                }
+            result[label][name] = curves
+        ax.set_xlabel("lag τ, t*")
+        ax.set_title(f"{label}: $C_{{Nα1}}$ = {cna1:g}", fontsize="medium")
+        ax.legend(fontsize="small")
+    fig.suptitle("λp against an equivalent time lag of the canopy or the payload")
+    _save(fig, out, "lag_lambda_p_tau.png", files)
+    return result
 
 
 def _run(system: System, degrees: float, **kwargs: Any) -> SimulationResult:
@@ -296,6 +351,19 @@ def _markdown(summary: dict[str, Any], base: System, modified: System) -> str:
     )
     lines += table(["pitch", "parastab", "paper"], rows)
 
+    lines += ["", "## Past the paper: an equivalent time lag (Ericsson & Reding)", ""]
+    lag_rows: list[list[str]] = []
+    for label in ("baseline", "modified"):
+        for name in ("tau1", "tau3"):
+            for lag, curve in summary["lag"][label][name].items():
+                crossings = ", ".join(f"{v:.4g}" for v in curve["boundary"]) or "none"
+                shown = [f"{v:+.4g}" for v in curve["at"].values()]
+                lag_rows.append([label, name, lag.replace("_", " "), *shown, crossings])
+    taus = [f"λp at {t:g}" for t in LAG_REPORTED]
+    header = ["system", "lag", "form", *taus, f"λp = 0 at τ in [0, {LAG_MAX:g}]"]
+    lines += table(header, lag_rows)
+    lines += ["", "(τ in t* = C0 t / L; the other body without lag)"]
+
     lines += ["", "## Figures", ""]
     lines += [f"![{name}]({name})" for name in summary["files"] if name.endswith(".png")]
     return "\n".join(lines) + "\n"
@@ -373,6 +441,8 @@ def write_paper_report(out: Path, progress: Callable[[str], None] | None = None)
             )
     note("root locus against C_Nα1")
     _root_locus(out, files)
+    note("λp against the lags τ1 and τ3")
+    summary["lag"] = _lag_figure(base, modified, out, files)
     note("Fig. 9: nonlinear responses at 5° and 10°")
     summary["fig9"] = _fig9(out, files)
     summary["sweeps"] = sweeps
