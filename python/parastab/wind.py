@@ -21,9 +21,10 @@ turns it into the core's units (speeds over C0, lengths over L, times over t* = 
 Every part validates its parameters (a :class:`~parastab.ParameterError` names the one at
 fault). ``velocity`` is evaluated by ``parastab.reference.wind``; the runs (``wind=`` of
 :func:`parastab.simulate`, :func:`parastab.simulate_batch`, :func:`parastab.rhs`,
-:func:`parastab.jacobian`, :func:`parastab.linearize`, :func:`parastab.trim`) evaluate every
-part but turbulence in the Rust core, at each body's centre of pressure, with the part's
-numbers in SI for a ``System.from_physical`` and dimensionless for any other system.
+:func:`parastab.jacobian`, :func:`parastab.linearize`, :func:`parastab.trim`,
+:func:`parastab.monte_carlo`) evaluate every part, turbulence included, in the Rust core, at
+each body's centre of pressure, with the part's numbers in SI for a ``System.from_physical``
+and dimensionless for any other system.
 
 >>> import parastab as ps
 >>> air = ps.wind.Uniform(5.0, direction=270.0) + ps.wind.CosineGust(
@@ -204,7 +205,8 @@ def _core_spec(wind: object, system: Any) -> list[dict[str, Any]] | None:
     if not isinstance(wind, WindPart):
         raise ParameterError(
             f"wind = {wind!r} is not a wind; it must be a parastab.wind part (Uniform, "
-            "PowerLaw, Logarithmic, Sounding, CosineGust or a sum of them) or None"
+            "PowerLaw, Logarithmic, Sounding, CosineGust, Dryden, VonKarman or a sum of them) "
+            "or None"
         )
     return wind.nondimensional(_scales(system))._core_spec()
 
@@ -239,15 +241,11 @@ class WindPart(ABC):
         """The same part with its numbers in ``scales``' units (speeds over
         ``scales.speed``, lengths over ``scales.length``, times over ``scales.time``)."""
 
+    @abstractmethod
     def _core_spec(self) -> list[dict[str, Any]]:
         """The part as the core takes it: a list of plain dicts (one per part of a sum),
         each with its ``kind`` and numbers, in the part's own units (call it on the
-        :meth:`nondimensional` part). Turbulence is not run by the core yet."""
-        raise ParameterError(
-            f"wind = {type(self).__name__}(...): turbulence in runs is not available yet; "
-            "the runs take Uniform, PowerLaw, Logarithmic, Sounding and CosineGust parts "
-            "(evaluate turbulence with .velocity or .profile)"
-        )
+        :meth:`nondimensional` part)."""
 
     def profile(self, altitudes: ArrayLike, *, t: float = 0.0, mean: bool = True) -> Array:
         """W at altitudes h (1-D), at north = east = 0 and time ``t`` → (n, 3).
@@ -768,6 +766,20 @@ class _Turbulence(WindPart):
             foot=self.foot / scales.length,
         )
 
+    def _core_spec(self) -> list[dict[str, Any]]:
+        return [
+            {
+                "kind": self.form,
+                "seed": self.seed,
+                "lines": self.lines,
+                "w20": self.w20,
+                "foot": self.foot,
+                "sigma": None if self.sigma is None else list(self.sigma),
+                "scale_length": None if self.scale_length is None else list(self.scale_length),
+                "direction": self.direction,
+            }
+        ]
+
 
 _TURBULENCE_DOC = """Continuous {title} turbulence (docs/theory.md §5.1.6).
 
@@ -779,6 +791,14 @@ _TURBULENCE_DOC = """Continuous {title} turbulence (docs/theory.md §5.1.6).
     unit-scale {title} spectrum over [1e-2, 1e2] rad per scale length, and s_i(h) = ∫ dh/L_i
     counts scale lengths, so the local σ and scale length are σ_i(h) and L_i(h). The same
     ``seed`` gives the same field, bit for bit.
+
+    Runs (``wind=`` of :func:`parastab.simulate`, :func:`parastab.simulate_batch`,
+    :func:`parastab.monte_carlo`, :func:`parastab.rhs`, :func:`parastab.jacobian`,
+    :func:`parastab.trim`, :func:`parastab.linearize`) evaluate it in the Rust core from a
+    table within 2e-9 σ of this sum (``velocity``), the same in every path, at each body's
+    own altitude. ``trim`` and ``linearize`` take the field as it is at the state's altitude
+    (the relative equilibrium in the air there, as in a shear); for the mean-wind trim,
+    pass the mean parts alone.
 
     Parameters
     ----------

@@ -372,10 +372,24 @@ def _wind_parts(wind: object, speed: float, length: float) -> list[WindField]:
             )
         ]
     if kind in ("Dryden", "VonKarman"):
-        raise ParameterError(
-            f"wind = {kind}(...): turbulence in runs is not available yet; the runs take "
-            "Uniform, PowerLaw, Logarithmic, Sounding and CosineGust parts"
-        )
+        # The direct sum over the lines (§5.1.6), at full precision: what the core's table
+        # approximates.
+        return [
+            lambda t, r: _wind.turbulence(
+                t,
+                r,
+                form=p.form,
+                seed=p.seed,
+                lines=p.lines,
+                w20=p.w20 / speed,
+                foot=p.foot / length,
+                sigma=None if p.sigma is None else tuple(s / speed for s in p.sigma),
+                scale_length=(
+                    None if p.scale_length is None else tuple(x / length for x in p.scale_length)
+                ),
+                direction=p.direction,
+            )
+        ]
     raise ParameterError(f"wind = {wind!r} is not a parastab.wind part")
 
 

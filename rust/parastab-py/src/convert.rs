@@ -2,6 +2,7 @@
 //! field, and a malformed one is a ParameterError naming the field.
 
 use parastab_core::model::air::{AirModel, GustTrigger, WindSpec};
+use parastab_core::model::turbulence::TurbulenceForm;
 use parastab_core::simulate::{EventKind, EventSpec};
 use parastab_core::{AeroModel, Dimensionless};
 use pyo3::prelude::*;
@@ -190,6 +191,18 @@ struct CosineGustArg {
     trigger: String,
 }
 
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct TurbulenceArg {
+    seed: u64,
+    lines: usize,
+    w20: f64,
+    foot: f64,
+    sigma: Option<[f64; 3]>,
+    scale_length: Option<[f64; 3]>,
+    direction: Option<f64>,
+}
+
 /// One wind part from the dict of `parastab.wind`'s `_core_spec()`, in the core's units:
 /// its `kind` says which fields it has.
 fn wind_part(i: usize, data: &Bound<'_, PyDict>) -> PyResult<WindSpec> {
@@ -256,10 +269,27 @@ fn wind_part(i: usize, data: &Bound<'_, PyDict>) -> PyResult<WindSpec> {
                 trigger,
             }
         }
+        "dryden" | "von_karman" => {
+            let a: TurbulenceArg = typed(data, &what(&kind))?;
+            WindSpec::Turbulence {
+                form: if kind == "dryden" {
+                    TurbulenceForm::Dryden
+                } else {
+                    TurbulenceForm::VonKarman
+                },
+                seed: a.seed,
+                lines: a.lines,
+                w20: a.w20,
+                foot: a.foot,
+                sigma: a.sigma,
+                scale_length: a.scale_length,
+                direction: a.direction,
+            }
+        }
         other => {
             return Err(parameter_error(format!(
                 "wind[{i}].kind = {other:?} is not a wind part the core runs; expected uniform, \
-                 power_law, logarithmic, sounding or cosine_gust"
+                 power_law, logarithmic, sounding, cosine_gust, dryden or von_karman"
             )))
         }
     })

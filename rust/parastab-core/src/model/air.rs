@@ -6,11 +6,16 @@
 //! The air of a system is an [`AirModel`]: still, a uniform wind (the same everywhere and
 //! always), or a [`WindField`], a sum of parts ([`WindSpec`] names them) that vary with
 //! altitude or time: power-law and logarithmic profiles, a sounding (PCHIP in altitude) and
-//! cosine gusts (§5.1.3–§5.1.5). A field is evaluated in the model's scalar (f64, dual
+//! cosine gusts (§5.1.3–§5.1.5), and continuous turbulence (§5.1.6, a
+//! [`TurbulenceField`] shared by every clone of the system). A field is evaluated in the model's scalar (f64, dual
 //! numbers, SIMD lanes), so its derivatives enter the exact Jacobian.
+
+use std::sync::Arc;
 
 use nalgebra::{convert, RealField, Vector3};
 use simba::simd::SimdBool;
+
+use super::turbulence::{TurbulenceField, TurbulenceForm, TurbulenceSpec, BAND, MAX_LINES};
 
 use super::constants::constants;
 use super::ModelScalar;
@@ -290,6 +295,26 @@ pub enum WindSpec {
         /// Time or altitude.
         trigger: GustTrigger,
     },
+    /// Continuous turbulence, frozen in space, a function of altitude only (§5.1.6): the
+    /// parameters of `parastab.wind.Dryden` / `VonKarman`.
+    Turbulence {
+        /// Dryden or von Kármán.
+        form: TurbulenceForm,
+        /// The SplitMix64 seed.
+        seed: u64,
+        /// M, in [1, 65536].
+        lines: usize,
+        /// MIL-HDBK-1797's W20, ≥ 0 (σ_w = 0.1 W20).
+        w20: f64,
+        /// One foot in L, > 0.
+        foot: f64,
+        /// Fixed σ of u, v, w (≥ 0) in place of the handbook's.
+        sigma: Option<[f64; 3]>,
+        /// Fixed scale lengths of u, v, w (> 0) in place of the handbook's.
+        scale_length: Option<[f64; 3]>,
+        /// Where the mean wind blows from (degrees): the u axis; north when `None`.
+        direction: Option<f64>,
+    },
 }
 
 enum Prepared {
@@ -387,6 +412,58 @@ impl WindSpec {
                     trigger,
                 }))
             }
+            Self::Turbulence {
+                form,
+                seed,
+                lines,
+                w20,
+                foot,
+                sigma,
+                scale_length,
+                direction,
+            } => {
+                if !(1..=MAX_LINES).contains(&lines) {
+                    return Err(range_error(
+                        &name("lines"),
+                        lines as f64,
+                        &format!("an integer in [1, {MAX_LINES}]"),
+                    ));
+                }
+                let w20 = non_negative("w20", w20)?;
+                let foot = positive(&name("foot"), foot)?;
+                if let Some(s) = sigma {
+                    for (k, v) in s.into_iter().enumerate() {
+                        non_negative(&format!("sigma[{k}]"), v)?;
+                    }
+                }
+                if let Some(l) = scale_length {
+                    for (k, v) in l.into_iter().enumerate() {
+                        positive(&name(&format!("scale_length[{k}]")), v)?;
+                    }
+                }
+                if let Some(d) = direction {
+                    finite("direction", d)?;
+                }
+                let spec = TurbulenceSpec {
+                    form,
+                    seed,
+                    lines,
+                    band: BAND,
+                    w20,
+                    foot,
+                    sigma,
+                    scale_length,
+                    direction,
+                    // Unused: a run's table is built as the bodies reach it.
+                    range: (0.0, 1.0),
+                };
+                // Named above, but for a table that would be too large.
+                let field = TurbulenceField::unbuilt(&spec).map_err(|e| match e {
+                    ParamError::Inconsistent(m) => ParamError::Inconsistent(format!("wind[{i}]: {m}")),
+                    other => other,
+                })?;
+                Prepared::Part(WindPart::Turbulence(Arc::new(field)))
+            }
         })
     }
 }
@@ -421,6 +498,8 @@ enum WindPart {
     },
     Sounding(Sounding),
     CosineGust(CosineGust),
+    /// Shared: cloning a system (a Monte Carlo lane's) shares its table.
+    Turbulence(Arc<TurbulenceField>),
 }
 
 /// A profile's argument h/scale where h is above `floor` (1 elsewhere, so its power or
@@ -533,6 +612,7 @@ impl WindPart {
                 let [n, e, z] = g.peak;
                 Vector3::new(shape * convert(n), shape * convert(e), shape * convert(z))
             }
+            Self::Turbulence(f) => Vector3::from(f.velocity_at(h)),
         }
     }
 }

@@ -9,7 +9,7 @@ use simba::simd::WideF64x4;
 /// f64 uses libm's `sincos`, which shares one argument reduction and costs half of
 /// `sin` and `cos` apart (the Euler angles make it the largest cost of [`super::rhs`]), and
 /// libm's `atan2`, about twice as fast as the system library's here.
-pub trait ModelScalar: SimdRealField + Copy
+pub trait ModelScalar: SimdRealField + Copy + super::turbulence::TurbulenceScalar
 where
     Self::Element: RealField + Copy,
 {

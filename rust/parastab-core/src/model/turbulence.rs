@@ -59,7 +59,7 @@ pub const MAX_LINES: usize = 65536;
 pub const VON_KARMAN_A: f64 = 1.338_985_279_065_280_3;
 /// The table's node spacing in phase of the top line: Ω̂_max Δs ≤ 1.5 (see the module
 /// documentation for the error bound it gives).
-pub const STEP_PHASE: f64 = 1.5;
+pub const STEP_PHASE: f64 = 0.75;
 /// The most nodes one grid of a table may have (a fixed scale length far shorter than the
 /// range would need more; about 70 MB of table at this size).
 pub const MAX_NODES: usize = 1 << 20;
@@ -206,7 +206,8 @@ pub struct TurbulenceSpec {
     /// Where the mean wind blows from, degrees clockwise from north (u axis); north when
     /// `None`.
     pub direction: Option<f64>,
-    /// The altitudes the run can reach, [h_lo, h_hi] (h_lo < h_hi): the table covers them.
+    /// Altitudes [h_lo, h_hi] (h_lo < h_hi) whose table [`TurbulenceField::new`] builds at
+    /// once; the rest is built as it is reached, with the same values.
     pub range: (f64, f64),
 }
 
@@ -235,6 +236,17 @@ impl TurbulenceSpec {
     }
 
     fn validate(&self) -> Result<(), ParamError> {
+        self.validate_part()?;
+        finite("range[0]", self.range.0)?;
+        finite("range[1]", self.range.1)?;
+        if self.range.1 <= self.range.0 {
+            return Err(range_error("range[1]", self.range.1, "> range[0]"));
+        }
+        Ok(())
+    }
+
+    /// Every parameter but the range.
+    pub(crate) fn validate_part(&self) -> Result<(), ParamError> {
         if !(1..=MAX_LINES).contains(&self.lines) {
             return Err(range_error(
                 "lines",
@@ -264,11 +276,6 @@ impl TurbulenceSpec {
         }
         if let Some(d) = self.direction {
             finite("direction", d)?;
-        }
-        finite("range[0]", self.range.0)?;
-        finite("range[1]", self.range.1)?;
-        if self.range.1 <= self.range.0 {
-            return Err(range_error("range[1]", self.range.1, "> range[0]"));
         }
         Ok(())
     }
@@ -891,45 +898,82 @@ fn horner_slope(c: &[f64; 8], x: f64) -> f64 {
 
 // --- the field ---------------------------------------------------------------------------
 
-/// The table of the components that share one stretched coordinate.
-#[derive(Debug, Clone)]
-struct Grid {
-    lattice: Lattice,
-    /// The components (0 = u, 1 = v, 2 = w) it holds, in order.
-    components: Vec<usize>,
-    /// Node j is lattice node k_lo + j.
-    k_lo: i64,
-    nodes: Vec<f64>,
-    inv_dh: Vec<f64>,
+/// Intervals per chunk of a grid: the unit in which the table is built.
+const CHUNK: usize = 32;
+/// Chunks per block, and blocks per grid: a grid spans `CHUNK · BLOCK · BLOCKS` = 2²¹
+/// intervals centred on its lattice's node 0, built as the bodies reach them.
+const BLOCK: usize = 256;
+const BLOCKS: usize = 256;
+/// The chunk index of lattice node 0's chunk within a grid's window.
+const HALF: i64 = (BLOCK * BLOCKS / 2) as i64;
+
+/// CHUNK intervals of one grid, lattice nodes k0 … k0 + CHUNK.
+#[derive(Debug)]
+struct Chunk {
+    nodes: [f64; CHUNK + 1],
+    inv_dh: [f64; CHUNK],
     /// Per interval, per component: the degree-7 Hermite polynomial in
     /// x = (h − h_j)/(h_(j+1) − h_j).
     coef: Vec<[f64; 8]>,
 }
 
-impl Grid {
-    #[inline]
-    fn covers(&self, h: f64) -> bool {
-        h >= self.nodes[0] && h <= self.nodes[self.nodes.len() - 1]
-    }
+/// A block of chunk slots, each filled once, on first use.
+type Block = Box<[OnceLock<Box<Chunk>>]>;
 
-    #[inline(always)]
-    fn interval(&self, h: f64, tau: f64) -> usize {
-        let last = self.inv_dh.len() - 1;
-        let guess = self.lattice.guess(h, tau) - self.k_lo;
-        let mut j = guess.clamp(0, last as i64) as usize;
-        while j > 0 && h < self.nodes[j] {
-            j -= 1;
-        }
-        while j < last && h >= self.nodes[j + 1] {
-            j += 1;
-        }
-        j
+/// The table of the components that share one stretched coordinate: chunks of the lattice,
+/// built on first use. A chunk's values depend only on the spec and its index (its node
+/// sums start from a sincos at its own first node), so the field does not depend on the
+/// order in which a run, its lanes or other threads reach the chunks.
+struct Grid {
+    lattice: Lattice,
+    /// The components (0 = u, 1 = v, 2 = w) it holds, in order.
+    components: Vec<usize>,
+    /// (cos, sin)(Ω̂_n Δs) of the lines.
+    rotation: Vec<Rotation>,
+    blocks: Box<[OnceLock<Block>]>,
+}
+
+impl std::fmt::Debug for Grid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Grid")
+            .field("components", &self.components)
+            .field("chunks", &self.chunks())
+            .finish_non_exhaustive()
     }
 }
 
-/// A turbulence part's field over the altitudes of one run: the lines, the altitude
-/// dependence, and the table that evaluates it (see the module documentation).
-#[derive(Debug, Clone)]
+impl Grid {
+    fn new(lattice: Lattice, component: usize, omega: &[f64]) -> Self {
+        let rotation = rotations(omega, lattice.ds);
+        Self {
+            lattice,
+            components: vec![component],
+            rotation,
+            blocks: (0..BLOCKS).map(|_| OnceLock::new()).collect(),
+        }
+    }
+
+    /// The number of chunks built.
+    fn chunks(&self) -> usize {
+        self.blocks
+            .iter()
+            .filter_map(OnceLock::get)
+            .map(|b| b.iter().filter(|c| c.get().is_some()).count())
+            .sum()
+    }
+
+    /// The slot of chunk `c` (lattice intervals c·CHUNK …), None outside the window.
+    #[inline(always)]
+    fn slot(&self, c: i64) -> Option<&OnceLock<Box<Chunk>>> {
+        let index = usize::try_from(c.checked_add(HALF)?).ok()?;
+        let block = self.blocks.get(index / BLOCK)?;
+        let block = block.get_or_init(|| (0..BLOCK).map(|_| OnceLock::new()).collect());
+        Some(&block[index % BLOCK])
+    }
+}
+
+/// A turbulence part's field: the lines, the altitude dependence, and the table that
+/// evaluates it (see the module documentation).
 pub struct TurbulenceField {
     spec: TurbulenceSpec,
     lines: Lines,
@@ -945,15 +989,50 @@ pub struct TurbulenceField {
     tau_b2: f64,
 }
 
+impl std::fmt::Debug for TurbulenceField {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TurbulenceField")
+            .field("spec", &self.spec)
+            .field("grids", &self.grids)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Two fields are equal when their specs are, the range aside: the range only says which
+/// chunks are built at once, and the values do not depend on it.
+impl PartialEq for TurbulenceField {
+    fn eq(&self, other: &Self) -> bool {
+        let (a, b) = (&self.spec, &other.spec);
+        (a.form, a.seed, a.lines, a.band, a.w20, a.foot)
+            == (b.form, b.seed, b.lines, b.band, b.w20, b.foot)
+            && (a.sigma, a.scale_length, a.direction) == (b.sigma, b.scale_length, b.direction)
+    }
+}
+
 impl TurbulenceField {
-    /// The field of `spec`, tabulated over `spec.range`.
+    /// The field of `spec`, its table built at once over `spec.range` (and, elsewhere, as
+    /// it is evaluated).
     ///
     /// # Errors
     ///
-    /// [`ParamError`] naming a parameter out of range, or for a table that would need more
-    /// than [`MAX_NODES`] nodes.
+    /// [`ParamError`] naming a parameter out of range, or for a range that would need
+    /// more than [`MAX_NODES`] nodes.
     pub fn new(spec: &TurbulenceSpec) -> Result<Self, ParamError> {
         spec.validate()?;
+        let field = Self::unbuilt(spec)?;
+        field.build(spec.range)?;
+        Ok(field)
+    }
+
+    /// The field of `spec` with no chunk built yet: each is built the first time a body
+    /// reaches it (`spec.range` is not used). What a run's wind holds: the altitudes it
+    /// will reach are not known in advance.
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError`] naming a parameter out of range (the range aside).
+    pub fn unbuilt(spec: &TurbulenceSpec) -> Result<Self, ParamError> {
+        spec.validate_part()?;
         let lines = Lines::new(spec.seed, spec.lines, spec.band);
         let amplitudes = lines.unit_amplitudes(spec.form);
         let handbook = spec.sigma.is_none() || spec.scale_length.is_none();
@@ -976,6 +1055,7 @@ impl TurbulenceField {
         };
         let ds_max = STEP_PHASE / spec.band.1;
         let mut grids: Vec<Grid> = Vec::new();
+        let mut tau_b1 = None;
         for i in 0..3 {
             if let Some(grid) = grids
                 .iter_mut()
@@ -985,68 +1065,62 @@ impl TurbulenceField {
                 continue;
             }
             let lattice = Lattice::new(&profiles[i], ds_max)?;
-            grids.push(Grid {
-                lattice,
-                components: vec![i],
-                k_lo: 0,
-                nodes: Vec::new(),
-                inv_dh: Vec::new(),
-                coef: Vec::new(),
-            });
+            if lattice.needs_tau() {
+                tau_b1 = Some(lattice.b1);
+            }
+            grids.push(Grid::new(lattice, i, &lines.omega));
         }
-        let mut field = Self {
+        Ok(Self {
             spec: spec.clone(),
             lines,
             amplitudes,
             profiles,
             sigma0,
             axis,
-            grids: Vec::new(),
-            tau_b1: None,
+            grids,
+            tau_b1,
             tau_b2: HIGH_FT * spec.foot,
-        };
-        for grid in &mut grids {
-            field.tabulate(grid)?;
-            if grid.lattice.needs_tau() {
-                field.tau_b1 = Some(grid.lattice.b1);
-            }
-        }
-        field.grids = grids;
-        Ok(field)
+        })
     }
 
-    /// Fill a grid's nodes and polynomials over the spec's range.
-    fn tabulate(&self, grid: &mut Grid) -> Result<(), ParamError> {
+    /// Build the chunks that cover the altitudes [lo, hi].
+    fn build(&self, (lo, hi): (f64, f64)) -> Result<(), ParamError> {
+        for (g, grid) in self.grids.iter().enumerate() {
+            let lat = &grid.lattice;
+            let k_lo = lat.guess(lo, lat.tau(lo)) - 1;
+            let k_hi = lat.guess(hi, lat.tau(hi)) + 1;
+            let count = k_hi.saturating_sub(k_lo);
+            if count > MAX_NODES as i64 {
+                return Err(too_many(count as f64));
+            }
+            let chunk = CHUNK as i64;
+            for c in k_lo.div_euclid(chunk)..=k_hi.div_euclid(chunk) {
+                let _ = self.chunk(g, c);
+            }
+        }
+        Ok(())
+    }
+
+    /// Chunk `c` of grid `g`, built on first use; None outside the grid's window.
+    #[inline(always)]
+    fn chunk(&self, g: usize, c: i64) -> Option<&Chunk> {
+        let slot = self.grids[g].slot(c)?;
+        Some(slot.get_or_init(|| Box::new(self.tabulate(g, c))))
+    }
+
+    /// Chunk `c` of grid `g`: its nodes and polynomials.
+    fn tabulate(&self, g: usize, c: i64) -> Chunk {
+        let grid = &self.grids[g];
         let lat = &grid.lattice;
-        let (lo, hi) = self.spec.range;
-        let mut k_lo = lat.guess(lo, lat.tau(lo));
-        while lat.altitude(k_lo) > lo {
-            k_lo -= 1;
-        }
-        while lat.altitude(k_lo + 1) <= lo {
-            k_lo += 1;
-        }
-        let mut k_hi = lat.guess(hi, lat.tau(hi)).max(k_lo) + 1;
-        while lat.altitude(k_hi - 1) >= hi && k_hi > k_lo + 1 {
-            k_hi -= 1;
-        }
-        while lat.altitude(k_hi) < hi {
-            k_hi += 1;
-        }
-        let count = (k_hi - k_lo + 1) as usize;
-        if count > MAX_NODES {
-            return Err(too_many(count as f64));
-        }
-        let nodes: Vec<f64> = (k_lo..=k_hi).map(|k| lat.altitude(k)).collect();
-        // The geometry at each node, on the side of the interval that starts there (the
+        let k0 = c * CHUNK as i64;
+        let nodes: [f64; CHUNK + 1] = std::array::from_fn(|m| lat.altitude(k0 + m as i64));
+        // The geometry at each node on the side of the interval that starts there (the
         // last node: of the one that ends there); the other side differs only at a kink.
-        let region_of = |j: usize| lat.region(k_lo + j as i64);
+        let region_of = |m: usize| lat.region(k0 + m as i64);
         let profile = &self.profiles[grid.components[0]];
-        let geo: Vec<Geometry> = (0..count)
-            .map(|j| profile.geometry(nodes[j], region_of(j.min(count - 2))))
-            .collect();
-        let rotation = rotations(&self.lines.omega, lat.ds);
-        let s0 = lat.s1 + k_lo as f64 * lat.ds;
+        let geo: [Geometry; CHUNK + 1] =
+            std::array::from_fn(|m| profile.geometry(nodes[m], region_of(m.min(CHUNK - 1))));
+        let s0 = lat.s1 + k0 as f64 * lat.ds;
         let sums: Vec<Vec<[f64; 4]>> = grid
             .components
             .iter()
@@ -1055,15 +1129,15 @@ impl TurbulenceField {
                     &self.lines.omega,
                     &self.amplitudes[i],
                     &self.lines.phase[i],
-                    &rotation,
+                    &grid.rotation,
                     s0,
-                    count,
+                    CHUNK + 1,
                 )
             })
             .collect();
         let n_comp = grid.components.len();
-        let mut inv_dh = Vec::with_capacity(count - 1);
-        let mut coef = Vec::with_capacity((count - 1) * n_comp);
+        let mut inv_dh = [0.0; CHUNK];
+        let mut coef = Vec::with_capacity(CHUNK * n_comp);
         // W and its derivatives at a node, the derivatives times Δh^k for x = (h − h_j)/Δh.
         let scaled = |sigma0: f64, xi: &[f64; 4], geo: &Geometry, dh: f64| {
             let w = geo.field(xi);
@@ -1074,28 +1148,51 @@ impl TurbulenceField {
                 sigma0 * w[3] * dh * dh * dh,
             ]
         };
-        for j in 0..count - 1 {
-            let dh = nodes[j + 1] - nodes[j];
-            inv_dh.push(1.0 / dh);
-            let region = region_of(j);
+        for m in 0..CHUNK {
+            let dh = nodes[m + 1] - nodes[m];
+            inv_dh[m] = 1.0 / dh;
+            let region = region_of(m);
             let kink;
-            let end = if j + 2 < count && region_of(j + 1) != region {
-                kink = profile.geometry(nodes[j + 1], region);
+            let end = if m + 1 < CHUNK && region_of(m + 1) != region {
+                kink = profile.geometry(nodes[m + 1], region);
                 &kink
             } else {
-                &geo[j + 1]
+                &geo[m + 1]
             };
-            for (c, &i) in grid.components.iter().enumerate() {
-                let a = scaled(self.sigma0[i], &sums[c][j], &geo[j], dh);
-                let b = scaled(self.sigma0[i], &sums[c][j + 1], end, dh);
+            for (k, &i) in grid.components.iter().enumerate() {
+                let a = scaled(self.sigma0[i], &sums[k][m], &geo[m], dh);
+                let b = scaled(self.sigma0[i], &sums[k][m + 1], end, dh);
                 coef.push(septic(a, b));
             }
         }
-        grid.k_lo = k_lo;
-        grid.nodes = nodes;
-        grid.inv_dh = inv_dh;
-        grid.coef = coef;
-        Ok(())
+        Chunk {
+            nodes,
+            inv_dh,
+            coef,
+        }
+    }
+
+    /// The chunk and interval of grid `g` that hold `h` (`tau` = ln(h/b1) where a log
+    /// lattice needs it), None outside the window (or where the guess is off by more than
+    /// it can be, which it cannot for a finite h).
+    #[inline(always)]
+    fn locate(&self, g: usize, h: f64, tau: f64) -> Option<(&Chunk, usize)> {
+        let mut k = self.grids[g].lattice.guess(h, tau);
+        // The guess is exact up to one node either way.
+        for _ in 0..4 {
+            let c = k.div_euclid(CHUNK as i64);
+            let chunk = self.chunk(g, c)?;
+            let m = (k - c * CHUNK as i64) as usize;
+            if h < chunk.nodes[m] {
+                k -= 1;
+            } else if h >= chunk.nodes[m + 1] {
+                k += 1;
+            } else {
+                // Also a NaN: every comparison fails, and the polynomial gives NaN.
+                return Some((chunk, m));
+            }
+        }
+        None
     }
 
     /// The spec the field was built from.
@@ -1108,9 +1205,9 @@ impl TurbulenceField {
         &self.lines
     }
 
-    /// The number of table nodes, over all grids.
+    /// The number of table intervals built so far, over all grids.
     pub fn node_count(&self) -> usize {
-        self.grids.iter().map(|g| g.nodes.len()).sum()
+        self.grids.iter().map(|g| g.chunks() * CHUNK).sum()
     }
 
     /// The stretched coordinates s_u, s_v, s_w at altitude `h` (§5.1.6), directly.
@@ -1149,27 +1246,32 @@ impl TurbulenceField {
         (value, slope)
     }
 
+    /// ln(h/b1) where a log lattice locates by it (0 elsewhere).
+    #[inline(always)]
+    fn tau(&self, h: f64) -> f64 {
+        match self.tau_b1 {
+            Some(b1) if h >= b1 && h < self.tau_b2 => (h / b1).ln(),
+            _ => 0.0,
+        }
+    }
+
     /// The components along the turbulence axes and their h-derivatives, from the table
-    /// (from the direct sum outside it).
+    /// (from the direct sum outside its window).
     #[inline]
     pub fn components(&self, h: f64) -> ([f64; 3], [f64; 3]) {
         let mut value = [0.0; 3];
         let mut slope = [0.0; 3];
-        let tau = match self.tau_b1 {
-            Some(b1) if h >= b1 && h < self.tau_b2 => (h / b1).ln(),
-            _ => 0.0,
-        };
-        for grid in &self.grids {
-            if !grid.covers(h) {
+        let tau = self.tau(h);
+        for (g, grid) in self.grids.iter().enumerate() {
+            let Some((chunk, j)) = self.locate(g, h, tau) else {
                 return self.direct(h);
-            }
-            let j = grid.interval(h, tau);
-            let x = (h - grid.nodes[j]) * grid.inv_dh[j];
+            };
+            let x = (h - chunk.nodes[j]) * chunk.inv_dh[j];
             let n = grid.components.len();
             for (c, &i) in grid.components.iter().enumerate() {
-                let p = &grid.coef[j * n + c];
+                let p = &chunk.coef[j * n + c];
                 value[i] = horner(p, x);
-                slope[i] = grid.inv_dh[j] * horner_slope(p, x);
+                slope[i] = chunk.inv_dh[j] * horner_slope(p, x);
             }
         }
         (value, slope)
@@ -1179,19 +1281,15 @@ impl TurbulenceField {
     #[inline]
     pub fn components_value(&self, h: f64) -> [f64; 3] {
         let mut value = [0.0; 3];
-        let tau = match self.tau_b1 {
-            Some(b1) if h >= b1 && h < self.tau_b2 => (h / b1).ln(),
-            _ => 0.0,
-        };
-        for grid in &self.grids {
-            if !grid.covers(h) {
+        let tau = self.tau(h);
+        for (g, grid) in self.grids.iter().enumerate() {
+            let Some((chunk, j)) = self.locate(g, h, tau) else {
                 return self.direct(h).0;
-            }
-            let j = grid.interval(h, tau);
-            let x = (h - grid.nodes[j]) * grid.inv_dh[j];
+            };
+            let x = (h - chunk.nodes[j]) * chunk.inv_dh[j];
             let n = grid.components.len();
             for (c, &i) in grid.components.iter().enumerate() {
-                value[i] = horner(&grid.coef[j * n + c], x);
+                value[i] = horner(&chunk.coef[j * n + c], x);
             }
         }
         value
@@ -1479,12 +1577,12 @@ mod tests {
                     let err = (got[i] - expected[i]).abs() / scale;
                     assert!(err <= 1e-12, "{name} at h = {h}, component {i}: {err:e}");
                 }
-                // The table, to its own accuracy (1e-6 σ, below).
+                // The table, to its own accuracy (2e-9 σ, below).
                 let table = field.velocity(h);
                 for i in 0..3 {
                     let err = (table[i] - expected[i]).abs() / scale;
                     assert!(
-                        err <= 1e-6,
+                        err <= 2e-9,
                         "{name} table at h = {h}, component {i}: {err:e}"
                     );
                 }
@@ -1526,11 +1624,11 @@ mod tests {
     }
 
     /// The table against the direct sum at 4000 spread altitudes per case. Values: the
-    /// degree-7 Hermite bound Δs⁸ Σ|â|Ω̂⁸/(8!·4⁴) is ≤ 4e-7 σ with Ω̂_max Δs = 1.5 (module
-    /// documentation); 1e-6 σ is the requirement. Slopes: to leading order the error of p′
+    /// degree-7 Hermite bound Δs⁸ Σ|â|Ω̂⁸/(8!·4⁴) is ≤ 1.6e-9 σ with Ω̂_max Δs = 0.75
+    /// (module documentation); 2e-9 σ is asserted. Slopes: to leading order the error of p′
     /// is Δs⁷ max|ξ⁽⁸⁾| max|ω′|/8! per unit s, with max|ω′| = 0.01488 for ω = x⁴(x − 1)⁴
-    /// against max|ω| = 4⁻⁴: 3.81/Δs = 254 times the value's bound per scale length,
-    /// ≤ 1e-4 σ/L.
+    /// against max|ω| = 4⁻⁴: 3.81/Δs = 508 times the value's bound per scale length,
+    /// ≤ 1e-6 σ/L.
     #[test]
     fn the_table_matches_the_direct_sum() {
         for (name, spec) in table_cases() {
@@ -1551,8 +1649,8 @@ mod tests {
                     worst_slope = worst_slope.max((slope[i] - ds[i]).abs() / unit);
                 }
             }
-            assert!(worst <= 1e-6, "{name}: {worst:e}");
-            assert!(worst_slope <= 1e-4, "{name}: slope {worst_slope:e}");
+            assert!(worst <= 2e-9, "{name}: {worst:e}");
+            assert!(worst_slope <= 1e-6, "{name}: slope {worst_slope:e}");
             println!(
                 "{name}: value {worst:.2e} σ, slope {worst_slope:.2e} σ/L, {} nodes",
                 field.node_count()
@@ -1568,7 +1666,9 @@ mod tests {
         let field = TurbulenceField::new(&dryden_handbook((0.0, 500.0))).unwrap();
         for edge in [10.0 * FT, 1000.0 * FT] {
             for grid in &field.grids {
-                assert!(grid.nodes.iter().any(|&h| (h - edge).abs() <= 1e-12 * edge));
+                let lat = &grid.lattice;
+                let on = |k: i64| (lat.altitude(k) - edge).abs() <= 1e-12 * edge;
+                assert!(on(0) || on(lat.n_mid));
             }
             let eps = 1e-9 * edge;
             let (below, slope_below) = field.components(edge - eps);
@@ -1647,17 +1747,40 @@ mod tests {
         let grid = &field.grids[0];
         assert_eq!(grid.components, vec![0, 1]);
         let profile = &field.profiles[0];
-        for (j, &h) in grid.nodes.iter().enumerate() {
-            let s = grid.lattice.s1 + (grid.k_lo + j as i64) as f64 * grid.lattice.ds;
-            assert!((profile.stretched(h) - s).abs() <= 1e-13, "node {j}");
-        }
-        let tau = |h: f64| grid.lattice.tau(h);
-        for (j, pair) in grid.nodes.windows(2).enumerate() {
+        let lat = &grid.lattice;
+        for k in -40..lat.n_mid + 40 {
+            let h = lat.altitude(k);
+            let s = lat.s1 + k as f64 * lat.ds;
+            assert!((profile.stretched(h) - s).abs() <= 1e-13, "node {k}");
+            let next = lat.altitude(k + 1);
             for x in [0.0, 0.3, 0.999_999] {
-                let h = pair[0] + x * (pair[1] - pair[0]);
-                assert_eq!(grid.interval(h, tau(h)), j);
+                let at = h + x * (next - h);
+                let (chunk, m) = field.locate(0, at, field.tau(at)).unwrap();
+                assert_eq!(chunk.nodes[m].to_bits(), h.to_bits(), "node {k}");
             }
         }
+    }
+
+    /// The table is the same whatever range it is built for and in whatever order its
+    /// chunks are reached: each chunk depends on the spec and its index only.
+    #[test]
+    fn the_table_does_not_depend_on_its_range() {
+        let wide = TurbulenceField::new(&dryden_handbook((0.0, 1000.0))).unwrap();
+        let narrow = TurbulenceField::new(&dryden_handbook((400.0, 401.0))).unwrap();
+        let lazy = TurbulenceField::unbuilt(&dryden_handbook((0.0, 1.0))).unwrap();
+        assert_eq!(lazy.node_count(), 0);
+        for x in spread(300).collect::<Vec<_>>().into_iter().rev() {
+            let h = -3.0 + 1010.0 * x;
+            let (v, d) = wide.components(h);
+            for other in [&narrow, &lazy] {
+                let (w, e) = other.components(h);
+                for i in 0..3 {
+                    assert_eq!(v[i].to_bits(), w[i].to_bits(), "h = {h}");
+                    assert_eq!(d[i].to_bits(), e[i].to_bits(), "h = {h}");
+                }
+            }
+        }
+        assert!(lazy.node_count() > 0 && lazy == wide);
     }
 
     #[test]
@@ -1705,11 +1828,17 @@ mod tests {
         assert!(differ > 1.0);
     }
 
-    /// A range that a run leaves is no silent clamp: the direct sum takes over.
+    /// Beyond a grid's window (2²¹ intervals, here a fixed scale length far below the
+    /// altitudes) the direct sum is used: no silent clamp.
     #[test]
-    fn outside_the_table_the_direct_sum_is_used() {
-        let field = TurbulenceField::new(&dryden_handbook((100.0, 200.0))).unwrap();
-        for h in [50.0, 99.0, 250.0] {
+    fn outside_the_window_the_direct_sum_is_used() {
+        let spec = TurbulenceSpec {
+            sigma: Some([1.0; 3]),
+            scale_length: Some([1e-3; 3]),
+            ..dryden_handbook((0.0, 1.0))
+        };
+        let field = TurbulenceField::unbuilt(&spec).unwrap();
+        for h in [-50.0, 50.0, 1e9] {
             let (v, d) = field.components(h);
             let (dv, dd) = field.direct(h);
             for i in 0..3 {
@@ -1717,6 +1846,10 @@ mod tests {
                 assert_eq!(d[i].to_bits(), dd[i].to_bits());
             }
         }
+        assert_eq!(field.node_count(), 0);
+        // Inside it, the table.
+        let (v, _) = field.components(1e-3);
+        assert_ne!(v[0].to_bits(), field.direct(1e-3).0[0].to_bits());
     }
 
     #[test]
