@@ -291,11 +291,9 @@ def test_lanes_match_scalar_runs_with_a_wind_per_run() -> None:
     ],
 )
 def test_bad_winds_are_parameter_errors(call: Any, match: str) -> None:
-    for bad in ("west", 3.0, ps.wind.Dryden("light"), ps.wind.Uniform(1.0) + ps.wind.VonKarman()):
-        with pytest.raises(ps.ParameterError, match=match) as info:
+    for bad in ("west", 3.0, ps.wind.Uniform):
+        with pytest.raises(ps.ParameterError, match=match):
             call(bad)
-        if isinstance(bad, ps.wind.WindPart):
-            assert "turbulence in runs is not available yet" in str(info.value)
 
 
 def test_bad_inputs_name_the_parameter() -> None:
@@ -305,7 +303,7 @@ def test_bad_inputs_name_the_parameter() -> None:
     with pytest.raises(ps.ParameterError, match="wind has 2 entries for 3 runs"):
         ps.simulate_batch(CUBIC, (0.0, 1.0), np.array([y, y, y]), wind=[None, None])
     with pytest.raises(ps.ParameterError, match=r"wind\[1\]"):
-        ps.simulate_batch(CUBIC, (0.0, 1.0), y, wind=[None, ps.wind.Dryden()])
+        ps.simulate_batch(CUBIC, (0.0, 1.0), y, wind=[None, "west"])
     with pytest.raises(ps.ParameterError, match="full"):
         ps.jacobian(CUBIC, y, full="yes")  # type: ignore[arg-type]
     # The core validates on its own too, naming the part and the field.
@@ -326,7 +324,8 @@ def test_bad_inputs_name_the_parameter() -> None:
          r"wind\[0\]\.trigger = \"distance\""),
         ({"kind": "logarithmic", "w20": 1.0, "roughness": 2.0, "direction": 0.0,
           "reference_height": 1.0}, r"wind\[0\]\.roughness = 2\.0 is out of range"),
-        ({"kind": "dryden"}, r"wind\[0\]\.kind = \"dryden\""),
+        ({"kind": "gale"}, r"wind\[0\]\.kind = \"gale\""),
+        ({"kind": "dryden"}, "wind part 0 \\(dryden\\) is malformed"),
         ({"kind": "power_law", "speed_ref": 1.0}, "wind part 0 \\(power_law\\) is malformed"),
     ]  # fmt: skip
     for spec, message in bad:
@@ -377,5 +376,3 @@ def test_monte_carlo_takes_a_wind() -> None:
     windy = ps.monte_carlo(CUBIC, 8, dispersions, wind=wind, **kw)
     calm = ps.monte_carlo(CUBIC, 8, dispersions, **kw)
     assert not windy.summary["max_abs_th3"].equals(calm.summary["max_abs_th3"])
-    with pytest.raises(ps.ParameterError, match="turbulence in runs is not available yet"):
-        ps.monte_carlo(CUBIC, 8, dispersions, wind=ps.wind.Dryden(), **kw)
