@@ -459,7 +459,9 @@ impl WindSpec {
                 };
                 // Named above, but for a table that would be too large.
                 let field = TurbulenceField::unbuilt(&spec).map_err(|e| match e {
-                    ParamError::Inconsistent(m) => ParamError::Inconsistent(format!("wind[{i}]: {m}")),
+                    ParamError::Inconsistent(m) => {
+                        ParamError::Inconsistent(format!("wind[{i}]: {m}"))
+                    }
                     other => other,
                 })?;
                 Prepared::Part(WindPart::Turbulence(Arc::new(field)))

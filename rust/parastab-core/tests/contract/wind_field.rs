@@ -1,7 +1,7 @@
 //! Winds that vary with altitude or time (docs/theory.md §5.1.3–§5.1.5), each body at its
 //! own centre of pressure: the exact Jacobian over all 24 states, lanes against scalar runs
 //! with a wind per run, a gust that changes nothing before its onset, a shear that changes
-//! the motion.
+//! the motion; and continuous turbulence (§5.1.6) in the same runs.
 
 use nalgebra::Vector3;
 use parastab_core::batch::{summarise, BatchOptions};
@@ -9,6 +9,7 @@ use parastab_core::ensemble::summarise_lanes;
 use parastab_core::integrate::{solve, Options, Output};
 use parastab_core::model::air::{AirModel, GustTrigger, WindSpec};
 use parastab_core::model::layout::at;
+use parastab_core::model::turbulence::{TurbulenceField, TurbulenceForm, TurbulenceSpec, BAND};
 use parastab_core::model::{
     jacobian, jacobian_at, jacobian_full, pitched_state, Model, State, N_DYNAMIC, N_STATES,
 };
@@ -308,4 +309,258 @@ fn uniform_parts_are_the_uniform_path() {
     let d = 120f64.to_radians();
     let expected = [-0.3 * d.cos(), -0.3 * d.sin(), -0.05];
     assert_eq!(w.map(f64::to_bits), expected.map(f64::to_bits));
+}
+
+// --- continuous turbulence (docs/theory.md §5.1.6) ----------------------------------------
+
+/// One foot in L for a 3.9 m system.
+const FOOT_L: f64 = 0.3048 / 3.9;
+
+fn dryden(seed: u64, w20: f64) -> WindSpec {
+    WindSpec::Turbulence {
+        form: TurbulenceForm::Dryden,
+        seed,
+        lines: 128,
+        w20,
+        foot: FOOT_L,
+        sigma: None,
+        scale_length: None,
+        direction: Some(200.0),
+    }
+}
+
+fn von_karman_fixed(seed: u64) -> WindSpec {
+    WindSpec::Turbulence {
+        form: TurbulenceForm::VonKarman,
+        seed,
+        lines: 64,
+        w20: 0.0,
+        foot: FOOT_L,
+        sigma: Some([0.03, 0.025, 0.02]),
+        scale_length: Some([30.0, 30.0, 12.0]),
+        direction: None,
+    }
+}
+
+/// The same field as a stand-alone [`TurbulenceField`] built eagerly over the altitudes,
+/// to compare the run's (lazily built) table and the definition's direct sum.
+fn standalone(spec: &WindSpec) -> TurbulenceField {
+    let WindSpec::Turbulence {
+        form,
+        seed,
+        lines,
+        w20,
+        foot,
+        sigma,
+        scale_length,
+        direction,
+    } = spec.clone()
+    else {
+        unreachable!()
+    };
+    TurbulenceField::new(&TurbulenceSpec {
+        form,
+        seed,
+        lines,
+        band: BAND,
+        w20,
+        foot,
+        sigma,
+        scale_length,
+        direction,
+        range: (-5.0, 200.0),
+    })
+    .unwrap()
+}
+
+/// The wind a system's air gives at altitude h equals a stand-alone field's table bit for
+/// bit (the table does not depend on its range or on the order its chunks are built), and
+/// the definition's direct sum to the table's accuracy: the degree-7 Hermite bound is
+/// 1.6e-9 σ (src/model/turbulence.rs), 2e-9 σ is asserted.
+#[test]
+fn the_run_sees_the_defined_field() {
+    for spec in [dryden(5, 0.3), von_karman_fixed(u64::MAX - 4)] {
+        let air = AirModel::from_parts(std::slice::from_ref(&spec)).unwrap();
+        assert!(air.varies_in_space());
+        let field = standalone(&spec);
+        for k in 0..2000 {
+            // Descending and climbing back: chunks are reached in no particular order.
+            let x = (0.5 + f64::from(k) * 0.618_033_988_749_894_9).fract();
+            let h = -2.0 + 150.0 * x;
+            let w = air.velocity(7.0, &Vector3::new(1.0, -2.0, -h));
+            let table = field.velocity(h);
+            let (direct, _) = field.components(h);
+            let sigma = field.sigma(h).into_iter().fold(0.0, f64::max);
+            let exact = field.direct(h).0;
+            for i in 0..3 {
+                assert_eq!(w[i].to_bits(), table[i].to_bits(), "h = {h}");
+                assert!((direct[i] - exact[i]).abs() <= 2e-9 * sigma, "h = {h}");
+            }
+        }
+    }
+}
+
+/// Many threads reaching the same unbuilt chunks at once see the same values: each chunk
+/// is built once, whoever gets there first.
+#[test]
+fn threads_share_the_table() {
+    let air = AirModel::from_parts(&[dryden(9, 0.3)]).unwrap();
+    let heights: Vec<f64> = (0..500).map(|k| 0.3 * f64::from(k)).collect();
+    let results: Vec<Vec<u64>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..4)
+            .map(|_| {
+                scope.spawn(|| {
+                    heights
+                        .iter()
+                        .flat_map(|&h| {
+                            let w = air.velocity(0.0, &Vector3::new(0.0, 0.0, -h));
+                            [w.x.to_bits(), w.y.to_bits(), w.z.to_bits()]
+                        })
+                        .collect()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert!(results.windows(2).all(|p| p[0] == p[1]));
+    // A clone of the system shares its table: the same values.
+    let clone = with(&[dryden(9, 0.3)]).clone();
+    let w = clone.air.velocity(0.0, &Vector3::new(0.0, 0.0, -12.3));
+    assert_eq!(
+        w.x.to_bits(),
+        air.velocity(0.0, &Vector3::new(0.0, 0.0, -12.3))
+            .x
+            .to_bits()
+    );
+}
+
+/// The dual-number Jacobian over all 24 states differentiates the table's polynomial, as
+/// the right-hand side evaluates it: central differences agree (the scale lengths are
+/// 12–40 L here, so f''' is small; the tolerance is the other parts' test's).
+#[test]
+fn the_jacobian_with_turbulence_matches_central_differences() {
+    for parts in [vec![dryden(5, 0.3)], vec![von_karman_fixed(3), power_law()]] {
+        let s = with(&parts);
+        let y = state();
+        let t = 3.0;
+        let jac = jacobian_full(&s, t, &y);
+        let model = Model::new(&s);
+        for j in 0..N_STATES {
+            let h = 1e-6 * y[j].abs().max(1.0);
+            let (mut up, mut down) = (y, y);
+            up[j] += h;
+            down[j] -= h;
+            let fd = (model.rhs_at(t, &up).dy - model.rhs_at(t, &down).dy) / (up[j] - down[j]);
+            for i in 0..N_STATES {
+                assert!(
+                    (jac[(i, j)] - fd[i]).abs() < 1e-7,
+                    "({i}, {j}): {} vs {}",
+                    jac[(i, j)],
+                    fd[i]
+                );
+            }
+        }
+        let altitude = jac.column(at::POSITION + 2).amax();
+        assert!(altitude > 1e-6, "the altitude feeds back: {altitude}");
+    }
+}
+
+/// Zero intensity (W20 = 0 with the handbook's σ, or σ = 0) is still air, bit for bit: the
+/// field is 0·ξ = ±0.
+#[test]
+fn zero_turbulence_is_still_air() {
+    let mut y0 = pitched_state(3f64.to_radians());
+    y0[at::POSITION + 2] = -60.0;
+    let (ta, ya) = trajectory(&fig9(), y0, 30.0);
+    let zero_sigma = WindSpec::Turbulence {
+        form: TurbulenceForm::VonKarman,
+        seed: 1,
+        lines: 128,
+        w20: 0.3,
+        foot: FOOT_L,
+        sigma: Some([0.0; 3]),
+        scale_length: None,
+        direction: None,
+    };
+    for spec in [dryden(5, 0.0), zero_sigma] {
+        let (tb, yb) = trajectory(&with(&[spec]), y0, 30.0);
+        assert_eq!(ta.len(), tb.len());
+        for ((t, a), (u, b)) in ta.iter().zip(&ya).zip(tb.iter().zip(&yb)) {
+            assert_eq!(t.to_bits(), u.to_bits());
+            assert!(a == b, "t = {t}");
+        }
+    }
+}
+
+/// The same seed gives the same run bit for bit (a new table, the same field); another
+/// seed another run.
+#[test]
+fn a_seed_repeats_its_run() {
+    let mut y0 = pitched_state(3f64.to_radians());
+    y0[at::POSITION + 2] = -60.0;
+    let (ta, ya) = trajectory(&with(&[dryden(5, 0.3)]), y0, 30.0);
+    let (tb, yb) = trajectory(&with(&[dryden(5, 0.3)]), y0, 30.0);
+    let (_, yc) = trajectory(&with(&[dryden(6, 0.3)]), y0, 30.0);
+    assert_eq!(ta, tb);
+    assert!(ya == yb);
+    let th3 = at::ATTITUDE[2] + 1;
+    assert!((ya.last().unwrap()[th3] - yc.last().unwrap()[th3]).abs() > 1e-3);
+}
+
+/// Lanes with light turbulence (a seed per run, one shared, with a mean wind) agree with
+/// their scalar runs to the lanes' rounding, and a run does not depend on its companions.
+#[test]
+fn lanes_with_turbulence_agree_with_the_scalar_runs() {
+    let systems = [
+        fig9(),
+        with(&[dryden(5, 0.1)]),
+        with(&[dryden(6, 0.1)]),
+        with(&[power_law(), von_karman_fixed(3)]),
+        with(&[dryden(5, 0.1)]),
+    ];
+    let mut y0 = pitched_state(4f64.to_radians());
+    y0[at::POSITION + 2] = -50.0;
+    let runs: Vec<(&System, State<f64>)> = systems.iter().map(|s| (s, in_wind(s, &y0))).collect();
+    let options = BatchOptions {
+        t_span: (0.0, 30.0),
+        rtol: 1e-10,
+        atol: 1e-13,
+        ..BatchOptions::default()
+    };
+    let lanes = summarise_lanes(&runs, &options, &[]);
+    for ((system, y0), (lane, _)) in runs.iter().zip(&lanes) {
+        let scalar = summarise(system, y0, &options);
+        assert_eq!(lane.status, scalar.status);
+        // Runs that end normally (a run driven into slack is chaotic: lanes and scalar
+        // then part ways, as any two roundings would).
+        assert!(!scalar.slack && scalar.t_final == 30.0, "{scalar:?}");
+        // As the other winds' test: ~1e-9 at rtol 1e-10 over t* = 40.
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-7 * (1.0 + b.abs());
+        assert!(
+            close(lane.max_theta3, scalar.max_theta3),
+            "{lane:?}\n{scalar:?}"
+        );
+        for k in 0..3 {
+            assert!(
+                close(lane.final_theta[k], scalar.final_theta[k]),
+                "{k}: {lane:?}\n{scalar:?}"
+            );
+        }
+    }
+    // Alone, or four of a kind, a run gives the bits it gives among others.
+    for i in [1, 3] {
+        let alone = summarise_lanes(&runs[i..=i], &options, &[]);
+        assert_eq!(
+            alone[0].0.max_theta3.to_bits(),
+            lanes[i].0.max_theta3.to_bits()
+        );
+        let four = summarise_lanes(&vec![runs[i]; 4], &options, &[]);
+        assert!(four
+            .iter()
+            .all(|(s, _)| s.final_theta[2].to_bits() == lanes[i].0.final_theta[2].to_bits()));
+    }
+    assert_eq!(
+        lanes[4].0.final_theta[2].to_bits(),
+        lanes[1].0.final_theta[2].to_bits()
+    );
 }
