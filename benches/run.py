@@ -81,6 +81,13 @@ PITCH_DEG = 5.0
 # integrator covers the whole t* 0–800: no early stops to compare.
 MC_DISPERSIONS = {"CNa1": dist.Uniform(0.9, 1.1), "initial_pitch_deg": dist.Uniform(4.0, 5.5)}
 SEED = 1971
+# Dryden turbulence for the wind cases, dimensionless (the paper's sample): W20 = 0.1 C0
+# (σ_w = 0.01 C0) for a 3.9 m system, blowing in the plane of the swing. Gentle: the sample
+# at these pitches is near its divergence boundary (~6°), and stronger turbulence drives
+# runs over it into a tumble (W20 = 0.2 C0 does for 21 of the 128 quick Monte Carlo runs),
+# whose cost is the tumble's, not the wind's.
+TURBULENCE = ps.wind.Dryden(0.1, seed=2024, foot=0.3048 / 3.9, direction=180.0)
+TURBULENT = ("Dryden turbulence",)
 
 # Agreement. DOPRI5 codes with different step controllers, each at rtol 1e-6, end t* = 800
 # with pitches up to ~1e-5 rad apart: the parachute's fast mode (λ = −0.00004 ± 1.74i) is
@@ -507,11 +514,13 @@ def case_wind(report: Report, sizes: Sizes) -> None:
     back), a time gust and an altitude gust, blowing in the plane of the swing (from the
     south), so that the motion is the calm one's kind and the rows measure what the wind
     costs. Issue 15's target: the wind adds at most 25% for profiles and gusts, so
-    calm/windy >= 0.8. The crosswind row (from the west) is for information: the wind then
-    turns the swing out of its plane, and the headings' and rolls' sines and cosines
-    (libm's argument reduction past π/4) cost more, which is the motion's cost, not the
-    wind's."""
-    print("\n== wind: the Fig. 9 trajectory in a profile and in gusts, against calm")
+    calm/windy >= 0.8, and at most 60% with turbulence (a Dryden part, every body at its
+    own altitude), calm/windy >= 0.625; the turbulent run is first checked against
+    ``reference.simulate`` (its direct sum over the lines) on t* 0-100. The crosswind row
+    (from the west) is for information: the wind then turns the swing out of its plane,
+    and the headings' and rolls' sines and cosines (libm's argument reduction past π/4)
+    cost more, which is the motion's cost, not the wind's."""
+    print("\n== wind: the Fig. 9 trajectory in a profile, in gusts and in turbulence, against calm")
     system = ps.paper_sample(aero="cubic")
     z, u1, u3 = (ps.STATE_NAMES.index(n) for n in ("z", "u1", "u3"))
     y0 = ps.pitched_state(system, PITCH_DEG)
@@ -527,6 +536,7 @@ def case_wind(report: Report, sizes: Sizes) -> None:
             0.05, 180.0, onset=600.0, rise=10.0, hold=20.0, fall=10.0, trigger="altitude"
         ),
         "power law, crosswind": ps.wind.PowerLaw(0.1, h_ref=10.0, exponent=1 / 7, direction=270.0),
+        "Dryden turbulence": TURBULENCE,
     }
 
     def start(wind: ps.wind.WindPart | None) -> FloatArray:
@@ -547,6 +557,18 @@ def case_wind(report: Report, sizes: Sizes) -> None:
 
         return five
 
+    short, th3 = (0.0, 100.0), ps.STATE_NAMES.index("th3")
+    check_grid = np.linspace(*short, 101)
+    ours_t, theirs_t = (
+        f(system, short, start(TURBULENCE), rtol=RTOL, atol=ATOL, t_eval=check_grid, wind=wind)
+        for f, wind in ((ps.simulate, TURBULENCE), (ref.simulate, TURBULENCE))
+    )
+    report.check(
+        "trajectory in turbulence, reference",
+        float(np.max(np.abs(ours_t.y[th3] - theirs_t.y[th3]))),
+        AGREE_PITCH_RAD,
+        "max |theta3 gap| on 101 times of t* 0-100, rad",
+    )
     nfev = {
         name: int(
             ps.simulate(system, T_SPAN, start(w), rtol=RTOL, atol=ATOL, t_eval=grid, wind=w).nfev
@@ -569,11 +591,73 @@ def case_wind(report: Report, sizes: Sizes) -> None:
                 "simulate, calm",
                 times["calm"],
                 per=5.0,
-                target=None if "crosswind" in name else 0.8,
+                target=None if "crosswind" in name else (0.625 if name in TURBULENT else 0.8),
                 note=(
                     f"calm/windy time; nfev {nfev[name]} vs {nfev['calm']}; per evaluation "
                     f"the wind costs {100 * (per_eval - 1):+.0f}%"
                 ),
+            )
+        )
+
+    case_wind_monte_carlo(report, sizes)
+
+
+def case_wind_monte_carlo(report: Report, sizes: Sizes) -> None:
+    """The Monte Carlo of case_monte_carlo (fewer runs, the same dispersions drawn here) in
+    SIMD lanes through ``ps.simulate_batch``, in turbulence against calm, paired: one Dryden
+    field for every run, and a seed per run (each lane then has its own field, as
+    per-sample seeds make it). The runs start 900 L up, as case_wind's: ``ps.monte_carlo``
+    starts its samples at altitude 0, so they would descend below the ground, where the
+    handbook's turbulence keeps its 10 ft scale lengths (0.8 L) and drives most runs of
+    this sample over its divergence boundary. Issue 15's target: >= 60% of the calm
+    throughput. The lanes' answers are first checked against the scalar integrator's."""
+    n = min(sizes.mc_runs, 2000)
+    print(f"\n== wind: {n} Monte Carlo runs in Dryden turbulence, against calm")
+    system = ps.paper_sample(aero="cubic")
+    z = ps.STATE_NAMES.index("z")
+    rng = np.random.default_rng(SEED)
+    systems = [system.replace(CNa1=float(c)) for c in rng.uniform(0.9, 1.1, n)]
+    y0 = np.array([ps.pitched_state(system, float(p)) for p in rng.uniform(4.0, 5.5, n)])
+    y0[:, z] = -900.0
+    seeded = [
+        ps.wind.Dryden(TURBULENCE.w20, seed=k, foot=TURBULENCE.foot, direction=180.0)
+        for k in range(n)
+    ]
+
+    def batch(wind: Any, simd: bool = True) -> Any:
+        return ps.simulate_batch(systems, T_SPAN, y0, rtol=RTOL, atol=ATOL, wind=wind, simd=simd)
+
+    finals = ["final_th1", "final_th2", "final_th3"]
+    for name, wind in (("one field", TURBULENCE), ("a seed per run", seeded)):
+        lanes, scalar = batch(wind), batch(wind, simd=False)
+        if not (lanes["status"] == 0).all():
+            raise DisagreementError(f"a turbulent Monte Carlo run ({name}) did not complete")
+        report.check(
+            f"monte carlo in turbulence ({name}), scalar vs SIMD lanes",
+            float(np.max(np.abs(scalar[finals].to_numpy() - lanes[finals].to_numpy()))),
+            AGREE_PITCH_RAD,
+            f"max |final theta1..3 gap| over {n} runs, rad",
+        )
+    times = paired(
+        {
+            "calm": lambda: batch(None),
+            "one": lambda: batch(TURBULENCE),
+            "seeded": lambda: batch(seeded),
+        },
+        max(sizes.mc_repeat, 3),
+    )
+    for name, label in (("one", "one Dryden field"), ("seeded", "a Dryden seed per run")):
+        report.add(
+            ratio_row(
+                f"monte carlo {n} in turbulence",
+                f"simulate_batch, {label}",
+                times[name],
+                "simulate_batch, calm",
+                times["calm"],
+                per=float(n),
+                unit=" per run",
+                target=0.6,
+                note="turbulent/calm throughput, all cores, SIMD lanes",
             )
         )
 

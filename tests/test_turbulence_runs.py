@@ -227,7 +227,7 @@ def test_the_jacobian_with_turbulence(name: str) -> None:
     # tests/test_wind_runs.py's, 1e-7.
     assert np.max(np.abs(jac - fd)) < 1e-7
     assert np.max(np.abs(jac[:, Z])) > 1e-6, "the altitude feeds back"
-    assert np.array_equal(ps.jacobian(CUBIC, y, t=t, wind=wind, full=False), jac[:Z - 2, :Z - 2])
+    assert np.array_equal(ps.jacobian(CUBIC, y, t=t, wind=wind, full=False), jac[: Z - 2, : Z - 2])
 
 
 def test_trim_and_linearize_take_the_field_as_it_is() -> None:
