@@ -628,15 +628,22 @@ def case_wind_monte_carlo(report: Report, sizes: Sizes) -> None:
         return ps.simulate_batch(systems, T_SPAN, y0, rtol=RTOL, atol=ATOL, wind=wind, simd=simd)
 
     finals = ["final_th1", "final_th2", "final_th3"]
-    for name, wind in (("one field", TURBULENCE), ("a seed per run", seeded)):
+    stopped: dict[str, int] = {}
+    for name, wind in (("one", TURBULENCE), ("seeded", seeded)):
         lanes, scalar = batch(wind), batch(wind, simd=False)
-        if not (lanes["status"] == 0).all():
-            raise DisagreementError(f"a turbulent Monte Carlo run ({name}) did not complete")
+        if not (lanes["status"] == scalar["status"]).all():
+            raise DisagreementError(f"turbulent Monte Carlo ({name}): the runs' statuses differ")
+        # A few seeds drive a run over the divergence boundary (it then stops there, as
+        # in both integrators); the others must complete.
+        done = (lanes["status"] == 0).to_numpy()
+        stopped[name] = int((~done).sum())
+        if stopped[name] > n // 20:
+            raise DisagreementError(f"turbulent Monte Carlo ({name}): {stopped[name]} runs stopped")
         report.check(
             f"monte carlo in turbulence ({name}), scalar vs SIMD lanes",
-            float(np.max(np.abs(scalar[finals].to_numpy() - lanes[finals].to_numpy()))),
+            float(np.max(np.abs(scalar[finals].to_numpy()[done] - lanes[finals].to_numpy()[done]))),
             AGREE_PITCH_RAD,
-            f"max |final theta1..3 gap| over {n} runs, rad",
+            f"max |final theta1..3 gap| over its {int(done.sum())} completed runs of {n}, rad",
         )
     times = paired(
         {
@@ -657,7 +664,10 @@ def case_wind_monte_carlo(report: Report, sizes: Sizes) -> None:
                 per=float(n),
                 unit=" per run",
                 target=0.6,
-                note="turbulent/calm throughput, all cores, SIMD lanes",
+                note=(
+                    "turbulent/calm throughput, all cores, SIMD lanes; "
+                    f"{stopped[name]} of the turbulent runs stopped at the divergence threshold"
+                ),
             )
         )
 

@@ -155,14 +155,17 @@ struct LaneFields<'a> {
 }
 
 impl LaneFields<'_> {
+    /// An air's velocity in lanes; a field's turbulence only in the lanes `wanted` (those
+    /// that take this air's values: the others' are discarded).
     #[inline]
-    fn one(air: &AirModel, t: Lanes, r: &Vector3<Lanes>) -> Vector3<Lanes> {
+    fn one(air: &AirModel, t: Lanes, r: &Vector3<Lanes>, wanted: [bool; LANES]) -> Vector3<Lanes> {
         match air {
             AirModel::Still => Vector3::zeros(),
             AirModel::Uniform(w) => {
                 Vector3::new(Lanes::splat(w[0]), Lanes::splat(w[1]), Lanes::splat(w[2]))
             }
-            AirModel::Field(f) => FieldAir(f).velocity(t, r),
+            AirModel::Field(f) if wanted == [true; LANES] => FieldAir(f).velocity(t, r),
+            AirModel::Field(f) => f.velocity_lanes(t, r, wanted),
         }
     }
 }
@@ -178,21 +181,23 @@ impl Air<Lanes> for LaneFields<'_> {
     #[inline]
     fn velocity(&self, t: Lanes, r: &Vector3<Lanes>) -> Vector3<Lanes> {
         if self.first == [0; LANES] {
-            return Self::one(self.airs[0], t, r);
+            return Self::one(self.airs[0], t, r, [true; LANES]);
         }
-        let mut w = Vector3::<Lanes>::zeros();
+        // Merged through plain arrays: a lane's replace and extract each go through one.
+        let mut w = [[0.0; LANES]; 3];
         for i in 0..LANES {
             if self.first[i] != i {
                 continue;
             }
-            let v = Self::one(self.airs[i], t, r);
+            let v = Self::one(self.airs[i], t, r, self.first.map(|f| f == i));
+            let v = [v.x.0.to_array(), v.y.0.to_array(), v.z.0.to_array()];
             for l in (i..LANES).filter(|&l| self.first[l] == i) {
                 for k in 0..3 {
-                    w[k].replace(l, v[k].extract(l));
+                    w[k][l] = v[k][l];
                 }
             }
         }
-        w
+        Vector3::from(w.map(Lanes::from))
     }
 }
 

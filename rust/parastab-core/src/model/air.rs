@@ -13,7 +13,7 @@
 use std::sync::Arc;
 
 use nalgebra::{convert, RealField, Vector3};
-use simba::simd::SimdBool;
+use simba::simd::{SimdBool, WideF64x4};
 
 use super::turbulence::{TurbulenceField, TurbulenceForm, TurbulenceSpec, BAND, MAX_LINES};
 
@@ -458,13 +458,13 @@ impl WindSpec {
                     range: (0.0, 1.0),
                 };
                 // Named above, but for a table that would be too large.
-                let field = TurbulenceField::unbuilt(&spec).map_err(|e| match e {
+                let field = TurbulenceField::shared(&spec).map_err(|e| match e {
                     ParamError::Inconsistent(m) => {
                         ParamError::Inconsistent(format!("wind[{i}]: {m}"))
                     }
                     other => other,
                 })?;
-                Prepared::Part(WindPart::Turbulence(Arc::new(field)))
+                Prepared::Part(WindPart::Turbulence(field))
             }
         })
     }
@@ -639,6 +639,39 @@ impl WindField {
         let mut w = Vector3::new(convert(x), convert(y), convert(z));
         for part in &self.parts {
             w += part.velocity(t, h);
+        }
+        w
+    }
+
+    /// [`WindField::velocity`] in lanes with the turbulence evaluated only in the lanes
+    /// `wanted` (zero in the others): the wanted lanes' values are `velocity`'s, bit for
+    /// bit (the turbulence goes lane by lane in f64 either way). Lanes that each have their
+    /// own field (a seed per run) then cost one turbulence evaluation per lane, not four.
+    #[inline]
+    pub(crate) fn velocity_lanes(
+        &self,
+        t: WideF64x4,
+        r: &Vector3<WideF64x4>,
+        wanted: [bool; 4],
+    ) -> Vector3<WideF64x4> {
+        let h = -r.z;
+        let [x, y, z] = self.uniform;
+        let mut w = Vector3::new(convert(x), convert(y), convert(z));
+        for part in &self.parts {
+            w += match part {
+                WindPart::Turbulence(f) => {
+                    let hs = h.0.to_array();
+                    let lanes: [[f64; 3]; 4] = std::array::from_fn(|l| {
+                        if wanted[l] {
+                            f.velocity_at(hs[l])
+                        } else {
+                            [0.0; 3]
+                        }
+                    });
+                    Vector3::from_fn(|i, _| WideF64x4(wide::f64x4::from(lanes.map(|v| v[i]))))
+                }
+                other => other.velocity(t, h),
+            };
         }
         w
     }

@@ -46,6 +46,8 @@ use wide::f64x4;
 
 use crate::error::{finite, non_negative, positive, range_error, ParamError};
 
+/// How many recently used fields [`TurbulenceField::shared`] keeps.
+pub const SHARED: usize = 16;
 /// One foot in metres (exact).
 pub const FOOT: f64 = 0.3048;
 /// The band of the lines, [Ω̂_min, Ω̂_max], in rad per scale length: two decades either side
@@ -710,12 +712,12 @@ impl Lattice {
     #[inline(always)]
     fn guess(&self, h: f64, tau: f64) -> i64 {
         if !self.kinks {
-            return (h / self.dh_middle).floor() as i64;
+            return floor(h / self.dh_middle);
         }
         if h < self.b1 {
-            ((h - self.b1) / self.dh_below).floor() as i64
+            floor((h - self.b1) / self.dh_below)
         } else if h >= self.b2 {
-            self.n_mid + ((h - self.b2) / self.dh_above).floor() as i64
+            self.n_mid + ((h - self.b2) / self.dh_above) as i64
         } else {
             match &self.middle {
                 Middle::Linear => ((h - self.b1) / self.dh_middle).floor() as i64,
@@ -740,6 +742,14 @@ impl Lattice {
             0.0
         }
     }
+}
+
+/// ⌊x⌋ as an integer (saturating, NaN to 0, as `as`): a truncation and a compare, where
+/// `f64::floor` is a library call on the baseline x86-64 the wheels are built for.
+#[inline(always)]
+fn floor(x: f64) -> i64 {
+    let t = x as i64;
+    t - i64::from(x < t as f64)
 }
 
 fn too_many(n: f64) -> ParamError {
@@ -876,8 +886,9 @@ fn septic(a: [f64; 4], b: [f64; 4]) -> [f64; 8] {
 }
 
 /// The polynomial's value at x, by Estrin's scheme: a dependency chain of three levels
-/// instead of Horner's seven (the evaluation is latency-bound).
-#[inline(always)]
+/// instead of Horner's seven (the evaluation is latency-bound). The table evaluates four
+/// at once ([`estrin`]); this is the one-lane form for the tests.
+#[cfg(test)]
 fn horner(c: &[f64; 8], x: f64) -> f64 {
     let x2 = x * x;
     let x4 = x2 * x2;
@@ -886,13 +897,38 @@ fn horner(c: &[f64; 8], x: f64) -> f64 {
     low + high * x4
 }
 
-/// The polynomial's derivative in x (Estrin's scheme).
-#[inline(always)]
+/// The polynomial's derivative in x (Estrin's scheme), the one-lane form of
+/// [`estrin_slope`].
+#[cfg(test)]
 fn horner_slope(c: &[f64; 8], x: f64) -> f64 {
     let x2 = x * x;
     let x4 = x2 * x2;
     let low = (c[1] + 2.0 * c[2] * x) + (3.0 * c[3] + 4.0 * c[4] * x) * x2;
     let high = (5.0 * c[5] + 6.0 * c[6] * x) + 7.0 * c[7] * x2;
+    low + high * x4
+}
+
+/// The value at x of four degree-7 polynomials at once, by Estrin's scheme: a dependency
+/// chain of three levels instead of Horner's seven (the evaluation is latency-bound).
+#[inline(always)]
+fn estrin(c: &[f64x4; 8], x: f64) -> f64x4 {
+    let x = f64x4::splat(x);
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let low = (c[0] + c[1] * x) + (c[2] + c[3] * x) * x2;
+    let high = (c[4] + c[5] * x) + (c[6] + c[7] * x) * x2;
+    low + high * x4
+}
+
+/// The derivatives in x of four polynomials at once (Estrin's scheme).
+#[inline(always)]
+fn estrin_slope(c: &[f64x4; 8], x: f64) -> f64x4 {
+    let x = f64x4::splat(x);
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let k = |v: f64| f64x4::splat(v);
+    let low = (c[1] + k(2.0) * c[2] * x) + (k(3.0) * c[3] + k(4.0) * c[4] * x) * x2;
+    let high = (k(5.0) * c[5] + k(6.0) * c[6] * x) + k(7.0) * c[7] * x2;
     low + high * x4
 }
 
@@ -912,9 +948,11 @@ const HALF: i64 = (BLOCK * BLOCKS / 2) as i64;
 struct Chunk {
     nodes: [f64; CHUNK + 1],
     inv_dh: [f64; CHUNK],
-    /// Per interval, per component: the degree-7 Hermite polynomial in
-    /// x = (h − h_j)/(h_(j+1) − h_j).
-    coef: Vec<[f64; 8]>,
+    /// Per interval: the degree-7 Hermite polynomials in x = (h − h_j)/(h_(j+1) − h_j) of
+    /// the grid's components, coefficient by coefficient, lane i = component i (zero for a
+    /// component the grid does not hold): one SIMD evaluation gives them all, and the
+    /// grids' results add up to (u, v, w).
+    coef: Box<[[f64x4; 8]]>,
 }
 
 /// A block of chunk slots, each filled once, on first use.
@@ -1083,6 +1121,33 @@ impl TurbulenceField {
         })
     }
 
+    /// [`Self::unbuilt`], shared: the field of a spec equal to one of the last
+    /// [`SHARED`] asked for is that one (with the chunks it has built), so repeated runs
+    /// in the same turbulence build its table once. The values do not depend on which
+    /// chunks are built, so sharing changes no result.
+    ///
+    /// # Errors
+    ///
+    /// As [`Self::unbuilt`].
+    pub fn shared(spec: &TurbulenceSpec) -> Result<Arc<Self>, ParamError> {
+        static RECENT: Mutex<Vec<Arc<TurbulenceField>>> = Mutex::new(Vec::new());
+        let probe = Self::unbuilt(spec)?;
+        let mut recent = RECENT
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(k) = recent.iter().position(|f| **f == probe) {
+            let found = recent.remove(k);
+            recent.push(Arc::clone(&found));
+            return Ok(found);
+        }
+        let made = Arc::new(probe);
+        if recent.len() == SHARED {
+            recent.remove(0);
+        }
+        recent.push(Arc::clone(&made));
+        Ok(made)
+    }
+
     /// Build the chunks that cover the altitudes [lo, hi].
     fn build(&self, (lo, hi): (f64, f64)) -> Result<(), ParamError> {
         for (g, grid) in self.grids.iter().enumerate() {
@@ -1135,9 +1200,8 @@ impl TurbulenceField {
                 )
             })
             .collect();
-        let n_comp = grid.components.len();
         let mut inv_dh = [0.0; CHUNK];
-        let mut coef = Vec::with_capacity(CHUNK * n_comp);
+        let mut coef = Vec::with_capacity(CHUNK);
         // W and its derivatives at a node, the derivatives times Δh^k for x = (h − h_j)/Δh.
         let scaled = |sigma0: f64, xi: &[f64; 4], geo: &Geometry, dh: f64| {
             let w = geo.field(xi);
@@ -1159,16 +1223,20 @@ impl TurbulenceField {
             } else {
                 &geo[m + 1]
             };
+            let mut lanes = [[0.0; 4]; 8];
             for (k, &i) in grid.components.iter().enumerate() {
                 let a = scaled(self.sigma0[i], &sums[k][m], &geo[m], dh);
                 let b = scaled(self.sigma0[i], &sums[k][m + 1], end, dh);
-                coef.push(septic(a, b));
+                for (d, c) in septic(a, b).into_iter().enumerate() {
+                    lanes[d][i] = c;
+                }
             }
+            coef.push(lanes.map(f64x4::from));
         }
         Chunk {
             nodes,
             inv_dh,
-            coef,
+            coef: coef.into_boxed_slice(),
         }
     }
 
@@ -1259,40 +1327,35 @@ impl TurbulenceField {
     /// (from the direct sum outside its window).
     #[inline]
     pub fn components(&self, h: f64) -> ([f64; 3], [f64; 3]) {
-        let mut value = [0.0; 3];
-        let mut slope = [0.0; 3];
         let tau = self.tau(h);
-        for (g, grid) in self.grids.iter().enumerate() {
+        let (mut value, mut slope) = (f64x4::ZERO, f64x4::ZERO);
+        for g in 0..self.grids.len() {
             let Some((chunk, j)) = self.locate(g, h, tau) else {
                 return self.direct(h);
             };
             let x = (h - chunk.nodes[j]) * chunk.inv_dh[j];
-            let n = grid.components.len();
-            for (c, &i) in grid.components.iter().enumerate() {
-                let p = &chunk.coef[j * n + c];
-                value[i] = horner(p, x);
-                slope[i] = chunk.inv_dh[j] * horner_slope(p, x);
-            }
+            let p = &chunk.coef[j];
+            value += estrin(p, x);
+            slope += f64x4::splat(chunk.inv_dh[j]) * estrin_slope(p, x);
         }
-        (value, slope)
+        let (v, d) = (value.to_array(), slope.to_array());
+        ([v[0], v[1], v[2]], [d[0], d[1], d[2]])
     }
 
     /// The components along the turbulence axes, from the table: the value only.
     #[inline]
     pub fn components_value(&self, h: f64) -> [f64; 3] {
-        let mut value = [0.0; 3];
         let tau = self.tau(h);
-        for (g, grid) in self.grids.iter().enumerate() {
+        let mut value = f64x4::ZERO;
+        for g in 0..self.grids.len() {
             let Some((chunk, j)) = self.locate(g, h, tau) else {
                 return self.direct(h).0;
             };
             let x = (h - chunk.nodes[j]) * chunk.inv_dh[j];
-            let n = grid.components.len();
-            for (c, &i) in grid.components.iter().enumerate() {
-                value[i] = horner(&chunk.coef[j * n + c], x);
-            }
+            value += estrin(&chunk.coef[j], x);
         }
-        value
+        let v = value.to_array();
+        [v[0], v[1], v[2]]
     }
 
     /// Turbulence-axes components to Earth axes (north, east, down).
