@@ -1,6 +1,6 @@
 //! Continuous turbulence (docs/theory.md §5.1.6, §5.1.7): the field of a `Dryden` or
-//! `VonKarman` part, built once per run into a table that evaluates in a few tens of
-//! nanoseconds. Not wired into the right-hand side yet.
+//! `VonKarman` part, a table that evaluates in a few tens of nanoseconds, built lazily as
+//! the bodies reach its altitudes. A run's wind holds it as `air::WindPart::Turbulence`.
 //!
 //! **The field.** Per component i ∈ {u, v, w} (u along the mean wind, v to its right, w
 //! down), at altitude h,
@@ -17,26 +17,32 @@
 //! the independent implementation it is checked against (golden values in the tests).
 //!
 //! **The table.** For each distinct s_i(h) (one grid for u and v, one for w with the
-//! handbook's scale lengths), nodes are uniform in s over the altitudes the run can reach,
-//! so their spacing in h follows the local scale: s_k = S_1 + k Δs. At each node the direct
-//! sum gives ξ, ξ', ξ'' and ξ''' (the angles advance by the angle-addition recurrence from
-//! node to node, not a sincos per line per node), hence W and its first three h-derivatives
-//! exactly, and each interval holds the degree-7 Hermite polynomial through them. Its error
-//! is at most Δs⁸ max|ξ⁽⁸⁾|/(8!·4⁴) ≤ Δs⁸ Σ_n |â_n| Ω̂_n⁸/10 321 920: with Ω̂_max Δs ≤
-//! [`STEP_PHASE`] = 1.5 that is below 4e-7 σ for every form and component at M = 128 (the
-//! top line alone: |â| 1.5⁸/10 321 920 ≈ 1.5e-7 σ for its amplitude ≈ 0.06). The brief's
-//! cubic Hermite would need Ω̂_max Δs ≤ 0.2 for the same bound (Δs⁴ Σ|â|Ω̂⁴/384 ≤ 1e-6),
-//! 7.5 times the nodes and the build time; a quintic, 0.75 and twice. The handbook's σ_i(h)
-//! and L_i(h) have kinks at 10 ft and 1000 ft; nodes sit exactly there and each interval
-//! uses its own side's derivatives, so the table keeps the kinks. Locating the interval is
-//! O(1): the index is closed-form in h where s is linear (below 10 ft, above 1000 ft, fixed
-//! scale lengths) and in ln h for L_w = h; for the handbook's L_u between 10 ft and 1000 ft
-//! a bucket table in ln h gives it to within one node. Outside the table (a body that leaves
-//! the range given) the direct sum is used.
+//! handbook's scale lengths), a lattice of nodes uniform in s, s_k = S_1 + k Δs for every
+//! integer k, so their spacing in h follows the local scale. At each node the direct sum
+//! gives ξ and its first three derivatives (the angles advance by the angle-addition
+//! recurrence from node to node, not a sincos per line per node), hence W and its first
+//! three h-derivatives exactly, and each interval holds the degree-7 Hermite polynomial
+//! through them. Its error is at most Δs⁸ max|ξ⁽⁸⁾|/(8!·4⁴) ≤ Δs⁸ Σ_n |â_n| Ω̂_n⁸/10 321 920:
+//! with Ω̂_max Δs ≤ [`STEP_PHASE`] = 0.75 that is below 1.6e-9 σ for every form and
+//! component at M = 128. A cubic Hermite would need Ω̂_max Δs ≤ 0.04 for the same bound, 19
+//! times the nodes. The handbook's σ_i(h) and L_i(h) have kinks at 10 ft and 1000 ft; nodes
+//! sit exactly there and each interval uses its own side's derivatives, so the table keeps
+//! the kinks.
 //!
-//! Costs (criterion, `benches/core.rs`, group `turbulence`): the table of a 1000 m release
-//! of moderate handbook turbulence builds in ~0.1 ms (≈ 800 nodes, 128 lines); one body's
-//! velocity costs ~25 ns.
+//! The lattice is built in chunks of [`CHUNK`] intervals aligned on k, each the first time
+//! it is reached (a `OnceLock` per chunk, so threads and lanes share it): a chunk's sums
+//! start from a sincos at its own first node, so its values depend on the spec and its
+//! index only, and the field is one fixed function of h whatever the order or range the
+//! chunks are built in. Locating the interval is O(1): the index is closed-form in h where
+//! s is linear (below 10 ft, above 1000 ft, fixed scale lengths) and in ln h for L_w = h;
+//! for the handbook's L_u between 10 ft and 1000 ft a bucket table in ln h gives it to
+//! within one node. A grid's components are evaluated together, one per SIMD lane. Beyond
+//! a grid's window of 2²¹ intervals the direct sum is used.
+//!
+//! Costs (criterion, `benches/core.rs`, group `turbulence`, measured at Ω̂_max Δs = 1.5,
+//! with half the nodes): the table of a 1000 m release of moderate handbook turbulence
+//! builds in ~0.1 ms per 800 nodes (≈ 1900 intervals now, 128 lines); one body's velocity
+//! costs ~25 ns.
 
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -935,7 +941,7 @@ fn estrin_slope(c: &[f64x4; 8], x: f64) -> f64x4 {
 // --- the field ---------------------------------------------------------------------------
 
 /// Intervals per chunk of a grid: the unit in which the table is built.
-const CHUNK: usize = 32;
+pub const CHUNK: usize = 32;
 /// Chunks per block, and blocks per grid: a grid spans `CHUNK · BLOCK · BLOCKS` = 2²¹
 /// intervals centred on its lattice's node 0, built as the bodies reach them.
 const BLOCK: usize = 256;
