@@ -137,7 +137,17 @@ impl<'a> LaneAir<'a> {
                     .find(|&j| std::ptr::eq(airs[j], airs[l]) || airs[j] == airs[l])
                     .unwrap_or(l)
             });
-            Self::Fields(LaneFields { airs, first })
+            // Fields of uniform parts and turbulence only are evaluated lane by lane in f64
+            // in lanes too (the same operations), so each lane can take its own directly.
+            let by_lane = airs.iter().all(|a| match a {
+                AirModel::Field(f) => f.lane_by_lane(),
+                _ => true,
+            });
+            Self::Fields(LaneFields {
+                airs,
+                first,
+                by_lane,
+            })
         }
     }
 }
@@ -152,6 +162,9 @@ struct LaneFields<'a> {
     airs: [&'a AirModel; LANES],
     /// The first lane whose air equals lane l's.
     first: [usize; LANES],
+    /// Whether every air's lanes are its f64 values (still, uniform, or fields of uniform
+    /// parts and turbulence): distinct airs then cost one f64 evaluation per lane.
+    by_lane: bool,
 }
 
 impl LaneFields<'_> {
@@ -182,6 +195,18 @@ impl Air<Lanes> for LaneFields<'_> {
     fn velocity(&self, t: Lanes, r: &Vector3<Lanes>) -> Vector3<Lanes> {
         if self.first == [0; LANES] {
             return Self::one(self.airs[0], t, r, [true; LANES]);
+        }
+        if self.by_lane {
+            let (t, x, y, z) = (
+                t.0.to_array(),
+                r.x.0.to_array(),
+                r.y.0.to_array(),
+                r.z.0.to_array(),
+            );
+            let v: [Vector3<f64>; LANES] = std::array::from_fn(|l| {
+                self.airs[l].velocity(t[l], &Vector3::new(x[l], y[l], z[l]))
+            });
+            return Vector3::from_fn(|k, _| Lanes::from(v.map(|w| w[k])));
         }
         // Merged through plain arrays: a lane's replace and extract each go through one.
         let mut w = [[0.0; LANES]; 3];

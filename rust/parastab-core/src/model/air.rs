@@ -643,6 +643,14 @@ impl WindField {
         w
     }
 
+    /// Whether the field's only parts besides the uniform ones are turbulence, which lanes
+    /// evaluate lane by lane in f64: its lanes are then its f64 values, bit for bit.
+    pub(crate) fn lane_by_lane(&self) -> bool {
+        self.parts
+            .iter()
+            .all(|p| matches!(p, WindPart::Turbulence(_)))
+    }
+
     /// [`WindField::velocity`] in lanes with the turbulence evaluated only in the lanes
     /// `wanted` (zero in the others): the wanted lanes' values are `velocity`'s, bit for
     /// bit (the turbulence goes lane by lane in f64 either way). Lanes that each have their

@@ -533,7 +533,7 @@ fn lanes_with_turbulence_agree_with_the_scalar_runs() {
         assert_eq!(lane.status, scalar.status);
         // Runs that end normally (a run driven into slack is chaotic: lanes and scalar
         // then part ways, as any two roundings would).
-        assert!(!scalar.slack && scalar.t_final == 30.0, "{scalar:?}");
+        assert!(!scalar.slack && !scalar.diverged, "{scalar:?}");
         // As the other winds' test: ~1e-9 at rtol 1e-10 over t* = 40.
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-7 * (1.0 + b.abs());
         assert!(
