@@ -48,7 +48,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use num_dual::Dual64;
 use simba::simd::WideF64x4;
-use wide::f64x4;
+use wide::{f64x2, f64x4};
 
 use crate::error::{finite, non_negative, positive, range_error, ParamError};
 
@@ -914,11 +914,12 @@ fn horner_slope(c: &[f64; 8], x: f64) -> f64 {
     low + high * x4
 }
 
-/// The value at x of four degree-7 polynomials at once, by Estrin's scheme: a dependency
-/// chain of three levels instead of Horner's seven (the evaluation is latency-bound).
+/// The value at x of degree-7 polynomials, one per lane of `T` (f64, f64x2, f64x4), by
+/// Estrin's scheme: a dependency chain of three levels instead of Horner's seven (the
+/// evaluation is latency-bound). The same operations in every lane width.
 #[inline(always)]
-fn estrin(c: &[f64x4; 8], x: f64) -> f64x4 {
-    let x = f64x4::splat(x);
+fn estrin<T: Lane>(c: &[T; 8], x: f64) -> T {
+    let x = T::splat(x);
     let x2 = x * x;
     let x4 = x2 * x2;
     let low = (c[0] + c[1] * x) + (c[2] + c[3] * x) * x2;
@@ -926,16 +927,58 @@ fn estrin(c: &[f64x4; 8], x: f64) -> f64x4 {
     low + high * x4
 }
 
-/// The derivatives in x of four polynomials at once (Estrin's scheme).
+/// Their derivatives in x (Estrin's scheme).
 #[inline(always)]
-fn estrin_slope(c: &[f64x4; 8], x: f64) -> f64x4 {
-    let x = f64x4::splat(x);
+fn estrin_slope<T: Lane>(c: &[T; 8], x: f64) -> T {
+    let x = T::splat(x);
     let x2 = x * x;
     let x4 = x2 * x2;
-    let k = |v: f64| f64x4::splat(v);
+    let k = T::splat;
     let low = (c[1] + k(2.0) * c[2] * x) + (k(3.0) * c[3] + k(4.0) * c[4] * x) * x2;
     let high = (k(5.0) * c[5] + k(6.0) * c[6] * x) + k(7.0) * c[7] * x2;
     low + high * x4
+}
+
+/// A lane width the table's polynomials are stored and evaluated in: as many lanes as the
+/// grid has components, so that no storage goes to padding.
+trait Lane: Copy + std::ops::Add<Output = Self> + std::ops::Mul<Output = Self> {
+    fn splat(x: f64) -> Self;
+}
+
+impl Lane for f64 {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        x
+    }
+}
+
+impl Lane for f64x2 {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        f64x2::splat(x)
+    }
+}
+
+impl Lane for f64x4 {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        f64x4::splat(x)
+    }
+}
+
+/// A chunk's polynomials, per interval, coefficient by coefficient, lane l = the grid's
+/// l-th component.
+enum Coef {
+    One(Box<[[f64; 8]]>),
+    Two(Box<[[f64x2; 8]]>),
+    /// Three components (a last lane of zeros).
+    Four(Box<[[f64x4; 8]]>),
+}
+
+impl std::fmt::Debug for Coef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Coef")
+    }
 }
 
 // --- the field ---------------------------------------------------------------------------
@@ -955,10 +998,8 @@ struct Chunk {
     nodes: [f64; CHUNK + 1],
     inv_dh: [f64; CHUNK],
     /// Per interval: the degree-7 Hermite polynomials in x = (h − h_j)/(h_(j+1) − h_j) of
-    /// the grid's components, coefficient by coefficient, lane i = component i (zero for a
-    /// component the grid does not hold): one SIMD evaluation gives them all, and the
-    /// grids' results add up to (u, v, w).
-    coef: Box<[[f64x4; 8]]>,
+    /// the grid's components, one per lane: one evaluation gives them all.
+    coef: Coef,
 }
 
 /// A block of chunk slots, each filled once, on first use.
@@ -972,6 +1013,9 @@ struct Grid {
     lattice: Lattice,
     /// The components (0 = u, 1 = v, 2 = w) it holds, in order.
     components: Vec<usize>,
+    /// The same, as a fixed array (the first `components.len()` entries): the evaluation's
+    /// lane-to-component map, without bounds checks.
+    slots: [usize; 3],
     /// (cos, sin)(Ω̂_n Δs) of the lines.
     rotation: Vec<Rotation>,
     blocks: Box<[OnceLock<Block>]>,
@@ -992,6 +1036,7 @@ impl Grid {
         Self {
             lattice,
             components: vec![component],
+            slots: [component; 3],
             rotation,
             blocks: (0..BLOCKS).map(|_| OnceLock::new()).collect(),
         }
@@ -1114,6 +1159,11 @@ impl TurbulenceField {
             }
             grids.push(Grid::new(lattice, i, &lines.omega));
         }
+        for grid in &mut grids {
+            for (l, &i) in grid.components.iter().enumerate() {
+                grid.slots[l] = i;
+            }
+        }
         Ok(Self {
             spec: spec.clone(),
             lines,
@@ -1207,7 +1257,7 @@ impl TurbulenceField {
             })
             .collect();
         let mut inv_dh = [0.0; CHUNK];
-        let mut coef = Vec::with_capacity(CHUNK);
+        let mut coef: Vec<[[f64; 4]; 8]> = Vec::with_capacity(CHUNK);
         // W and its derivatives at a node, the derivatives times Δh^k for x = (h − h_j)/Δh.
         let scaled = |sigma0: f64, xi: &[f64; 4], geo: &Geometry, dh: f64| {
             let w = geo.field(xi);
@@ -1234,15 +1284,24 @@ impl TurbulenceField {
                 let a = scaled(self.sigma0[i], &sums[k][m], &geo[m], dh);
                 let b = scaled(self.sigma0[i], &sums[k][m + 1], end, dh);
                 for (d, c) in septic(a, b).into_iter().enumerate() {
-                    lanes[d][i] = c;
+                    lanes[d][k] = c;
                 }
             }
-            coef.push(lanes.map(f64x4::from));
+            coef.push(lanes);
         }
+        let coef = match grid.components.len() {
+            1 => Coef::One(coef.iter().map(|p| p.map(|c| c[0])).collect()),
+            2 => Coef::Two(
+                coef.iter()
+                    .map(|p| p.map(|c| f64x2::from([c[0], c[1]])))
+                    .collect(),
+            ),
+            _ => Coef::Four(coef.iter().map(|p| p.map(f64x4::from)).collect()),
+        };
         Chunk {
             nodes,
             inv_dh,
-            coef: coef.into_boxed_slice(),
+            coef,
         }
     }
 
@@ -1334,34 +1393,71 @@ impl TurbulenceField {
     #[inline]
     pub fn components(&self, h: f64) -> ([f64; 3], [f64; 3]) {
         let tau = self.tau(h);
-        let (mut value, mut slope) = (f64x4::ZERO, f64x4::ZERO);
-        for g in 0..self.grids.len() {
+        let (mut value, mut slope) = ([0.0; 3], [0.0; 3]);
+        for (g, grid) in self.grids.iter().enumerate() {
             let Some((chunk, j)) = self.locate(g, h, tau) else {
                 return self.direct(h);
             };
             let x = (h - chunk.nodes[j]) * chunk.inv_dh[j];
-            let p = &chunk.coef[j];
-            value += estrin(p, x);
-            slope += f64x4::splat(chunk.inv_dh[j]) * estrin_slope(p, x);
+            let scale = chunk.inv_dh[j];
+            let c = &grid.slots;
+            match &chunk.coef {
+                Coef::One(p) => {
+                    value[c[0]] = estrin(&p[j], x);
+                    slope[c[0]] = scale * estrin_slope(&p[j], x);
+                }
+                Coef::Two(p) => {
+                    let (v, d) = (
+                        estrin(&p[j], x).to_array(),
+                        estrin_slope(&p[j], x).to_array(),
+                    );
+                    for l in 0..2 {
+                        value[c[l]] = v[l];
+                        slope[c[l]] = scale * d[l];
+                    }
+                }
+                Coef::Four(p) => {
+                    let (v, d) = (
+                        estrin(&p[j], x).to_array(),
+                        estrin_slope(&p[j], x).to_array(),
+                    );
+                    for l in 0..3 {
+                        value[c[l]] = v[l];
+                        slope[c[l]] = scale * d[l];
+                    }
+                }
+            }
         }
-        let (v, d) = (value.to_array(), slope.to_array());
-        ([v[0], v[1], v[2]], [d[0], d[1], d[2]])
+        (value, slope)
     }
 
     /// The components along the turbulence axes, from the table: the value only.
     #[inline]
     pub fn components_value(&self, h: f64) -> [f64; 3] {
         let tau = self.tau(h);
-        let mut value = f64x4::ZERO;
-        for g in 0..self.grids.len() {
+        let mut value = [0.0; 3];
+        for (g, grid) in self.grids.iter().enumerate() {
             let Some((chunk, j)) = self.locate(g, h, tau) else {
                 return self.direct(h).0;
             };
             let x = (h - chunk.nodes[j]) * chunk.inv_dh[j];
-            value += estrin(&chunk.coef[j], x);
+            let c = &grid.slots;
+            match &chunk.coef {
+                Coef::One(p) => value[c[0]] = estrin(&p[j], x),
+                Coef::Two(p) => {
+                    let v = estrin(&p[j], x).to_array();
+                    value[c[0]] = v[0];
+                    value[c[1]] = v[1];
+                }
+                Coef::Four(p) => {
+                    let v = estrin(&p[j], x).to_array();
+                    value[c[0]] = v[0];
+                    value[c[1]] = v[1];
+                    value[c[2]] = v[2];
+                }
+            }
         }
-        let v = value.to_array();
-        [v[0], v[1], v[2]]
+        value
     }
 
     /// Turbulence-axes components to Earth axes (north, east, down).
