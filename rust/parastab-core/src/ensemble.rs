@@ -138,7 +138,17 @@ impl<'a> LaneAir<'a> {
                     .find(|&j| std::ptr::eq(airs[j], airs[l]) || airs[j] == airs[l])
                     .unwrap_or(l)
             });
-            Self::Fields(LaneFields { airs, first })
+            // Fields of uniform parts and turbulence only are evaluated lane by lane in f64
+            // in lanes too (the same operations), so each lane can take its own directly.
+            let by_lane = airs.iter().all(|a| match a {
+                AirModel::Field(f) => f.lane_by_lane(),
+                _ => true,
+            });
+            Self::Fields(LaneFields {
+                airs,
+                first,
+                by_lane,
+            })
         }
     }
 }
@@ -153,17 +163,23 @@ struct LaneFields<'a> {
     airs: [&'a AirModel; LANES],
     /// The first lane whose air equals lane l's.
     first: [usize; LANES],
+    /// Whether every air's lanes are its f64 values (still, uniform, or fields of uniform
+    /// parts and turbulence): distinct airs then cost one f64 evaluation per lane.
+    by_lane: bool,
 }
 
 impl LaneFields<'_> {
+    /// An air's velocity in lanes; a field's turbulence only in the lanes `wanted` (those
+    /// that take this air's values: the others' are discarded).
     #[inline]
-    fn one(air: &AirModel, t: Lanes, r: &Vector3<Lanes>) -> Vector3<Lanes> {
+    fn one(air: &AirModel, t: Lanes, r: &Vector3<Lanes>, wanted: [bool; LANES]) -> Vector3<Lanes> {
         match air {
             AirModel::Still => Vector3::zeros(),
             AirModel::Uniform(w) => {
                 Vector3::new(Lanes::splat(w[0]), Lanes::splat(w[1]), Lanes::splat(w[2]))
             }
-            AirModel::Field(f) => FieldAir(f).velocity(t, r),
+            AirModel::Field(f) if wanted == [true; LANES] => FieldAir(f).velocity(t, r),
+            AirModel::Field(f) => f.velocity_lanes(t, r, wanted),
         }
     }
 }
@@ -179,21 +195,35 @@ impl Air<Lanes> for LaneFields<'_> {
     #[inline]
     fn velocity(&self, t: Lanes, r: &Vector3<Lanes>) -> Vector3<Lanes> {
         if self.first == [0; LANES] {
-            return Self::one(self.airs[0], t, r);
+            return Self::one(self.airs[0], t, r, [true; LANES]);
         }
-        let mut w = Vector3::<Lanes>::zeros();
+        if self.by_lane {
+            let (t, x, y, z) = (
+                t.0.to_array(),
+                r.x.0.to_array(),
+                r.y.0.to_array(),
+                r.z.0.to_array(),
+            );
+            let v: [Vector3<f64>; LANES] = std::array::from_fn(|l| {
+                self.airs[l].velocity(t[l], &Vector3::new(x[l], y[l], z[l]))
+            });
+            return Vector3::from_fn(|k, _| Lanes::from(v.map(|w| w[k])));
+        }
+        // Merged through plain arrays: a lane's replace and extract each go through one.
+        let mut w = [[0.0; LANES]; 3];
         for i in 0..LANES {
             if self.first[i] != i {
                 continue;
             }
-            let v = Self::one(self.airs[i], t, r);
+            let v = Self::one(self.airs[i], t, r, self.first.map(|f| f == i));
+            let v = [v.x.0.to_array(), v.y.0.to_array(), v.z.0.to_array()];
             for l in (i..LANES).filter(|&l| self.first[l] == i) {
                 for k in 0..3 {
-                    w[k].replace(l, v[k].extract(l));
+                    w[k][l] = v[k][l];
                 }
             }
         }
-        w
+        Vector3::from(w.map(Lanes::from))
     }
 }
 
