@@ -247,3 +247,26 @@ def test_ground_refuses_a_start_on_the_ground() -> None:
             [_released(FIG9, 0.0, 10.0), ps.pitched_state(FIG9, 0.0)],
             ground=True,
         )
+
+
+def test_a_tumble_out_of_the_pitch_plane_diverges() -> None:
+    # The whole system rolled by φ = 10° instead of pitched by θ = 10°: the same motion
+    # turned a quarter about the vertical, so it diverges at the same time, by the
+    # payload's angle from the vertical (|θ3| stays 0).
+    pitched = ps.pitched_state(FIG9, 10.0)
+    rolled = ps.reference_state(FIG9)
+    phi = math.radians(10.0)
+    names = ps.STATE_NAMES
+    for body in "13":
+        rolled[names.index("v" + body)] = math.sin(phi)
+        rolled[names.index("w" + body)] = math.cos(phi)
+    for body in "123":
+        rolled[names.index("phi" + body)] = phi
+    assert np.max(np.abs(ps.constraint_residual(FIG9, rolled))) < 1e-15
+    for simd in (True, False):
+        df = ps.simulate_batch(
+            FIG9, (0.0, 100.0), [pitched, rolled], rtol=1e-10, atol=1e-12, simd=simd
+        )
+        assert df.diverged.all() and (df.status == 1).all()
+        assert df.t_divergence[1] == pytest.approx(df.t_divergence[0], abs=1e-6)
+        assert df.max_abs_th3[1] < 1e-9  # the pitch never moved

@@ -196,7 +196,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
     settings = case.montecarlo
     print(
         f"{n} samples ({settings.sampling}, seed {settings.seed}), "
-        f"divergence at |θ3| >= {settings.divergence_deg:g}°"
+        f"divergence at a payload tilt >= {settings.divergence_deg:g}°"
     )
     print(f"P(divergence) = {p:.4f}  (95% Wilson interval {lo:.4f} to {hi:.4f}; {diverged} of {n})")
     print()

@@ -158,7 +158,8 @@ def simulate_batch(
     rtol, atol, max_steps
         Integrator settings, as in :func:`parastab.simulate` (rtol and atol > 0).
     divergence_deg : float, default 60
-        A run whose payload pitch |θ3| reaches this has diverged, and stops there.
+        A run whose payload's angle from the vertical (|θ3| in the pitch plane) reaches
+        this has diverged, and stops there.
     euler_guard_deg : float, default 89
         Any |θj| reaching this stops the run before the Euler singularity.
     n_threads : int, optional

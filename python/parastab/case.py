@@ -143,7 +143,7 @@ class MonteCarloSettings:
         Number of samples and the study's seed.
     sampling : {"random", "lhs", "sobol"}
     divergence_deg : float
-        A sample whose payload pitch reaches this has diverged.
+        A sample whose payload's angle from the vertical reaches this has diverged.
     dispersions : mapping of str to distribution
         The dispersed inputs, as ``parastab.dist`` distributions.
     """

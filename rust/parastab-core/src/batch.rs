@@ -60,7 +60,8 @@ impl RunStatus {
 pub struct RunSummary {
     /// How it ended.
     pub status: RunStatus,
-    /// Whether the payload pitch |θ3| passed the divergence threshold.
+    /// Whether the payload's angle from the vertical (|θ3| in the pitch plane) passed the
+    /// divergence threshold.
     pub diverged: bool,
     /// When it did; NaN if it did not.
     pub t_divergence: f64,
@@ -125,7 +126,8 @@ pub struct BatchOptions {
     pub atol: f64,
     /// Most steps per run.
     pub max_steps: usize,
-    /// |θ3| at which a run counts as diverged and stops, radians.
+    /// The payload's angle from the vertical (|θ3| in the pitch plane) at which a run
+    /// counts as diverged and stops, radians.
     pub divergence: f64,
     /// |θj| at which a run stops before the Euler singularity, radians.
     pub euler_guard: f64,
@@ -344,19 +346,19 @@ fn ground_event<D: Observe<N>, const N: usize>(model: &D) -> usize {
     1 + if model.guarded() { 3 } else { 0 }
 }
 
-/// The terminal events of a run of `model`: divergence of θ3, the Euler guard on θ1..θ3
+/// The terminal events of a run of `model`: divergence of the payload's tilt, the Euler guard on θ1..θ3
 /// where the attitude is singular, then the ground if asked for.
 fn batch_events<'a, D: Observe<N> + Copy + 'a, const N: usize>(
     options: &BatchOptions,
     model: D,
 ) -> Vec<Event<'a, N>> {
     let (divergence, guard) = (options.divergence, options.euler_guard);
-    let mut events =
-        vec![
-            Event::new(move |_t, y: &State<f64, N>| model.pitch(y, 2).abs() - divergence)
-                .direction(Direction::Rising)
-                .terminal(),
-        ];
+    let mut events = vec![
+        // The payload's angle from the vertical, so a tumble in any plane counts.
+        Event::new(move |_t, y: &State<f64, N>| model.tilt(y, 2) - divergence)
+            .direction(Direction::Rising)
+            .terminal(),
+    ];
     if model.guarded() {
         for j in 0..3 {
             events.push(
