@@ -737,3 +737,29 @@ def test_paper_summary_has_the_lag_figure(paper: Paper) -> None:
                     assert abs(analysis(system).lambda_p) < 1e-9  # type: ignore[operator]
     # A canopy lag destabilises the modified sample within τ1 < 1 (its 0.21 pair).
     assert len(lag["modified"]["tau1"]["first_order"]["boundary"]) == 1
+
+
+def test_the_landing_example(tmp_path: Path) -> None:
+    # The example: SI units, a sounding, a gust and moderate turbulence.
+    case = ps.load_case(EXAMPLES / "landing.toml")
+    kinds = {type(p).__name__ for p in case.wind.parts}  # type: ignore[union-attr]
+    assert {"Sounding", "CosineGust", "Dryden"} <= kinds and case.system.C0 is not None
+    csv = tmp_path / "landing.csv"
+    out = run("montecarlo", str(EXAMPLES / "landing.toml"), "--out", str(csv), "--plot")
+    assert out.returncode == 0, out.stderr
+    match = re.search(
+        r"P\(divergence\) = ([0-9.]+) +\(95% Wilson interval ([0-9.]+) to ([0-9.]+)", out.stdout
+    )
+    assert match, out.stdout
+    p, lo, hi = (float(v) for v in match.groups())
+    summary = pd.read_csv(csv)
+    assert p == pytest.approx(summary["diverged"].mean(), abs=5e-5) and lo < p < hi
+    # The landing ellipse, from the samples that landed.
+    report = json.loads((tmp_path / "landing-report.json").read_text())
+    landed = summary[summary["landed"]]
+    assert report["landed"] == len(landed) > 0.9 * len(summary)
+    scatter = ps.landing_scatter(landed[["landing_north_m", "landing_east_m"]].to_numpy())
+    assert report["landing_scatter"]["ellipse2_semi_major"] == pytest.approx(
+        scatter.ellipses[1].semi_major, rel=1e-12
+    )
+    assert "| 2σ | 86.47% |" in out.stdout and (tmp_path / "landing.png").exists()
