@@ -199,3 +199,19 @@ def test_the_landing_matches_the_reference(wind: ps.wind.WindPart | None) -> Non
     assert ours.final_north == pytest.approx(landing[0], abs=1e-7)
     assert ours.final_east == pytest.approx(landing[1], abs=1e-7)
     assert ours.final_q3 == pytest.approx(y_ref[ps.STATE_NAMES.index("q3")], abs=1e-7)
+
+
+def test_each_sample_meets_its_own_reproducible_turbulence() -> None:
+    turbulence = ps.wind.Dryden(0.05, seed=9, sigma=0.02, scale_length=20.0)
+    mc = study(n=6, wind=turbulence, dispersions={})
+    s = mc.summary
+    # Identical inputs, different turbulence: every sample lands somewhere else.
+    assert s["landed"].all() and s["landing_east_L"].nunique() == 6
+    # Sample 4 is a batch run in the turbulence seeded from (study seed, 4, part seed).
+    seed = int(np.random.SeedSequence([11, 4, 9]).generate_state(1, np.uint64)[0])
+    own = ps.wind.Dryden(0.05, seed=seed, sigma=0.02, scale_length=20.0)
+    y0 = ps.released_state(FIG9, 60.0, wind=own)
+    one = ps.simulate_batch(FIG9, (0.0, 120.0), y0, wind=own, ground=True).iloc[0]
+    pd.testing.assert_series_equal(one, s.iloc[4][one.index], check_names=False)
+    # And the study repeats itself.
+    assert study(n=6, wind=turbulence, dispersions={}, chunk_size=4) == mc
