@@ -53,8 +53,8 @@ def sigma_max(part: Any, h: np.ndarray) -> np.ndarray:
 def test_the_core_field_is_the_reference_sum(name: str) -> None:
     """The core's table against the reference's direct sum at 600 altitudes from below
     the ground to above 1000 ft, both kinks included. The table's degree-7 Hermite error
-    is at most 1.6e-9 σ (docs/theory.md §5.1.6; 1e-9 σ measured in the Rust tests), the
-    two direct sums agree to ~1e-12 σ (cos of ~1e3 rad by two libraries): 2e-9 σ."""
+    is at most 4.1e-7 σ (docs/theory.md §5.1.6; 2.6e-7 σ measured in the Rust tests), the
+    two direct sums agree to ~1e-12 σ (cos of ~1e3 rad by two libraries): 5e-7 σ."""
     part = PARTS[name]
     core = CUBIC._core.with_wind(part._core_spec())
     rng = np.random.default_rng(len(name))
@@ -67,7 +67,7 @@ def test_the_core_field_is_the_reference_sum(name: str) -> None:
         r = [0.7, -1.1, -float(h)]
         ours = np.array(core.wind_velocity(0.0, r))
         theirs = part.velocity(0.0, r)
-        assert np.max(np.abs(ours - theirs)) <= 2e-9 * s, (name, h)
+        assert np.max(np.abs(ours - theirs)) <= 5e-7 * s, (name, h)
     # It is a field of altitude alone, the same at any time and horizontal position.
     r = [0.0, 0.0, -37.0]
     assert core.wind_velocity(0.0, r) == core.wind_velocity(55.0, [9.0, -4.0, -37.0])
@@ -80,13 +80,12 @@ def test_rhs_and_riser_force_match_the_reference(name: str) -> None:
         for t in (0.0, 2.6):
             ours = ps.rhs(CUBIC, y, t=t, wind=wind)
             theirs = ref_model.rhs(CUBIC, y, t=t, wind=wind)
-            # The field differs by ≤ 2e-9 σ (σ ≤ 0.1 C0 here) and the loads are O(1) in
-            # the relative velocity: ~1e-10 of the largest derivative (2e-11 measured);
-            # 1e-9 leaves room.
+            # The field differs by ≤ 5e-7 σ (σ ≤ 0.1 C0 here) and the loads are O(1) in
+            # the relative velocity: ~5e-8 of the largest derivative; 2e-7 leaves room.
             scale = np.max(np.abs(theirs))
-            assert np.max(np.abs(ours - theirs)) <= 1e-9 * scale, (name, t)
+            assert np.max(np.abs(ours - theirs)) <= 2e-7 * scale, (name, t)
             assert ps.riser_force(CUBIC, y, t=t, wind=wind) == pytest.approx(
-                ref_model.riser_force(CUBIC, y, t=t, wind=wind), rel=1e-9, abs=1e-9
+                ref_model.riser_force(CUBIC, y, t=t, wind=wind), rel=2e-7, abs=2e-7
             )
     # The turbulence matters at these states.
     y = random_states(1, seed=0)[0]
@@ -123,8 +122,9 @@ def test_simulate_matches_the_reference_within_the_tolerance() -> None:
     theirs = ref_simulate(CUBIC, (0.0, 12.0), y0, **kw)
     assert ours.status == 0 and theirs.status == 0
     # As tests/test_wind_runs.py's: both within ~1e-9 of the exact solution; the table's
-    # ≤ 2e-9 σ adds ~1e-10 (a bounded forcing error over t* = 12); 1e-7 bounds the gap.
-    assert np.max(np.abs(ours.y - theirs.y)) < 1e-7
+    # ≤ 5e-7 σ (σ ≤ 0.1 C0) adds ≤ ~5e-8 (a bounded forcing error over t* = 12); 2e-7
+    # bounds the gap.
+    assert np.max(np.abs(ours.y - theirs.y)) < 2e-7
     # And the turbulence moved the run: the mean wind's alone differs by far more.
     mean = sum(p for p in wind.parts if not p.turbulent)  # type: ignore[attr-defined]
     calm = ps.simulate(CUBIC, (0.0, 12.0), y0, **{**kw, "wind": mean})

@@ -795,7 +795,7 @@ _TURBULENCE_DOC = """Continuous {title} turbulence (docs/theory.md §5.1.6).
     Runs (``wind=`` of :func:`parastab.simulate`, :func:`parastab.simulate_batch`,
     :func:`parastab.monte_carlo`, :func:`parastab.rhs`, :func:`parastab.jacobian`,
     :func:`parastab.trim`, :func:`parastab.linearize`) evaluate it in the Rust core from a
-    table within 2e-9 σ of this sum (``velocity``), the same in every path, at each body's
+    table within 5e-7 σ of this sum (``velocity``), the same in every path, at each body's
     own altitude. ``trim`` and ``linearize`` take the field as it is at the state's altitude
     (the relative equilibrium in the air there, as in a shear); for the mean-wind trim,
     pass the mean parts alone.

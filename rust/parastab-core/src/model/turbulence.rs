@@ -23,9 +23,11 @@
 //! recurrence from node to node, not a sincos per line per node), hence W and its first
 //! three h-derivatives exactly, and each interval holds the degree-7 Hermite polynomial
 //! through them. Its error is at most Δs⁸ max|ξ⁽⁸⁾|/(8!·4⁴) ≤ Δs⁸ Σ_n |â_n| Ω̂_n⁸/10 321 920:
-//! with Ω̂_max Δs ≤ [`STEP_PHASE`] = 0.75 that is below 1.6e-9 σ for every form and
-//! component at M = 128. A cubic Hermite would need Ω̂_max Δs ≤ 0.04 for the same bound, 19
-//! times the nodes. The handbook's σ_i(h) and L_i(h) have kinks at 10 ft and 1000 ft; nodes
+//! with Ω̂_max Δs ≤ [`STEP_PHASE`] = 1.5 that is below 4.1e-7 σ for every form and
+//! component at M = 128: far below the integrator's own tolerance, and a statistical field
+//! known to ±20 % needs no more (the step 0.75 gave 1.6e-9 σ for twice the nodes, twice the
+//! build and twice the memory per seed). A cubic Hermite would need Ω̂_max Δs ≤ 0.14 for the
+//! same bound, 11 times the nodes. The handbook's σ_i(h) and L_i(h) have kinks at 10 ft and 1000 ft; nodes
 //! sit exactly there and each interval uses its own side's derivatives, so the table keeps
 //! the kinks.
 //!
@@ -67,7 +69,7 @@ pub const MAX_LINES: usize = 65536;
 pub const VON_KARMAN_A: f64 = 1.338_985_279_065_280_3;
 /// The table's node spacing in phase of the top line: Ω̂_max Δs ≤ 1.5 (see the module
 /// documentation for the error bound it gives).
-pub const STEP_PHASE: f64 = 0.75;
+pub const STEP_PHASE: f64 = 1.5;
 /// The most nodes one grid of a table may have (a fixed scale length far shorter than the
 /// range would need more; about 70 MB of table at this size).
 pub const MAX_NODES: usize = 1 << 20;
@@ -1742,12 +1744,12 @@ mod tests {
                     let err = (got[i] - expected[i]).abs() / scale;
                     assert!(err <= 1e-12, "{name} at h = {h}, component {i}: {err:e}");
                 }
-                // The table, to its own accuracy (2e-9 σ, below).
+                // The table, to its own accuracy (5e-7 σ, below).
                 let table = field.velocity(h);
                 for i in 0..3 {
                     let err = (table[i] - expected[i]).abs() / scale;
                     assert!(
-                        err <= 2e-9,
+                        err <= 5e-7,
                         "{name} table at h = {h}, component {i}: {err:e}"
                     );
                 }
@@ -1789,11 +1791,11 @@ mod tests {
     }
 
     /// The table against the direct sum at 4000 spread altitudes per case. Values: the
-    /// degree-7 Hermite bound Δs⁸ Σ|â|Ω̂⁸/(8!·4⁴) is ≤ 1.6e-9 σ with Ω̂_max Δs = 0.75
-    /// (module documentation); 2e-9 σ is asserted. Slopes: to leading order the error of p′
+    /// degree-7 Hermite bound Δs⁸ Σ|â|Ω̂⁸/(8!·4⁴) is ≤ 4.1e-7 σ with Ω̂_max Δs = 1.5
+    /// (module documentation); 5e-7 σ is asserted. Slopes: to leading order the error of p′
     /// is Δs⁷ max|ξ⁽⁸⁾| max|ω′|/8! per unit s, with max|ω′| = 0.01488 for ω = x⁴(x − 1)⁴
-    /// against max|ω| = 4⁻⁴: 3.81/Δs = 508 times the value's bound per scale length,
-    /// ≤ 1e-6 σ/L.
+    /// against max|ω| = 4⁻⁴: 3.81/Δs = 254 times the value's bound per scale length,
+    /// ≤ 1.1e-4 σ/L; 2e-4 σ/L is asserted.
     #[test]
     fn the_table_matches_the_direct_sum() {
         for (name, spec) in table_cases() {
@@ -1814,8 +1816,8 @@ mod tests {
                     worst_slope = worst_slope.max((slope[i] - ds[i]).abs() / unit);
                 }
             }
-            assert!(worst <= 2e-9, "{name}: {worst:e}");
-            assert!(worst_slope <= 1e-6, "{name}: slope {worst_slope:e}");
+            assert!(worst <= 5e-7, "{name}: {worst:e}");
+            assert!(worst_slope <= 2e-4, "{name}: slope {worst_slope:e}");
             println!(
                 "{name}: value {worst:.2e} σ, slope {worst_slope:.2e} σ/L, {} nodes",
                 field.node_count()

@@ -376,7 +376,7 @@ fn standalone(spec: &WindSpec) -> TurbulenceField {
 /// The wind a system's air gives at altitude h equals a stand-alone field's table bit for
 /// bit (the table does not depend on its range or on the order its chunks are built), and
 /// the definition's direct sum to the table's accuracy: the degree-7 Hermite bound is
-/// 1.6e-9 σ (src/model/turbulence.rs), 2e-9 σ is asserted.
+/// 4.1e-7 σ (src/model/turbulence.rs), 5e-7 σ is asserted.
 #[test]
 fn the_run_sees_the_defined_field() {
     for spec in [dryden(5, 0.3), von_karman_fixed(u64::MAX - 4)] {
@@ -394,7 +394,7 @@ fn the_run_sees_the_defined_field() {
             let exact = field.direct(h).0;
             for i in 0..3 {
                 assert_eq!(w[i].to_bits(), table[i].to_bits(), "h = {h}");
-                assert!((direct[i] - exact[i]).abs() <= 2e-9 * sigma, "h = {h}");
+                assert!((direct[i] - exact[i]).abs() <= 5e-7 * sigma, "h = {h}");
             }
         }
     }
