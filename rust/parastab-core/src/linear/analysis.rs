@@ -155,25 +155,7 @@ impl LinearAnalysis {
         x0: &[f64; N_STATES],
     ) -> Result<Vec<[f64; N_STATES]>, LinearError> {
         check_x0(x0)?;
-        let norm1 = self
-            .state_matrix
-            .column_iter()
-            .map(|c| c.lp_norm(1))
-            .fold(0.0, f64::max);
-        for (i, &t) in times.iter().enumerate() {
-            finite(&format!("t[{i}]"), t)?;
-            if t.abs() * norm1 > MAX_RESPONSE_SCALE {
-                return Err(ParamError::OutOfRange {
-                    name: format!("t[{i}]"),
-                    value: t,
-                    range: format!(
-                        "at most {:.3e} in magnitude (|t|·‖A‖₁ ≤ {MAX_RESPONSE_SCALE:.0e})",
-                        MAX_RESPONSE_SCALE / norm1
-                    ),
-                }
-                .into());
-            }
-        }
+        check_response_times(times, self.state_matrix.column_iter().map(|c| c.lp_norm(1)))?;
         let x = SVector::<f64, N_STATES>::from_column_slice(x0);
         Ok(times
             .iter()
@@ -185,6 +167,31 @@ impl LinearAnalysis {
             })
             .collect())
     }
+}
+
+/// Check that every time of a response is finite, with |t*|·‖A‖₁ ≤ [`MAX_RESPONSE_SCALE`]
+/// (‖A‖₁ the largest of `column_norms1`, the state matrix's columns' 1-norms), where the
+/// matrix exponential stays accurate.
+pub(super) fn check_response_times(
+    times: &[f64],
+    column_norms1: impl Iterator<Item = f64>,
+) -> Result<(), LinearError> {
+    let norm1 = column_norms1.fold(0.0, f64::max);
+    for (i, &t) in times.iter().enumerate() {
+        finite(&format!("t[{i}]"), t)?;
+        if t.abs() * norm1 > MAX_RESPONSE_SCALE {
+            return Err(ParamError::OutOfRange {
+                name: format!("t[{i}]"),
+                value: t,
+                range: format!(
+                    "at most {:.3e} in magnitude (|t|·‖A‖₁ ≤ {MAX_RESPONSE_SCALE:.0e})",
+                    MAX_RESPONSE_SCALE / norm1
+                ),
+            }
+            .into());
+        }
+    }
+    Ok(())
 }
 
 /// The linear analysis of `system` about steady vertical descent; the same as

@@ -1,25 +1,28 @@
 //! Eigenvectors of the state matrix.
 
+use nalgebra::{DMatrix, DVector};
+
 use super::*;
 
 /// A unit eigenvector of `a` for the (approximate) eigenvalue `lambda`, by inverse iteration
 /// with a complex LU factorisation of A − λI, its phase fixed so that the largest component
-/// is real and positive.
+/// is real and positive. Any size: the 7 states of Eq. 29 and the 7 + n of the lags.
 ///
 /// # References
 ///
 /// G. H. Golub, C. F. Van Loan, Matrix Computations, 4th ed., 2013, §7.6 (inverse
 /// iteration).
-pub(super) fn eigenvector(a: &StateMatrix, lambda: C64) -> SVector<C64, N_STATES> {
-    let ac: ComplexMatrix = a.map(|x| C64::new(x, 0.0));
+fn eigenvector(a: &DMatrix<f64>, lambda: C64) -> DVector<C64> {
+    let n = a.nrows();
+    let ac: DMatrix<C64> = a.map(|x| C64::new(x, 0.0));
     let scale = a.norm().max(f64::MIN_POSITIVE);
     let mut shift = lambda;
     // A start vector unlikely to be orthogonal to any eigenvector.
-    let start = SVector::<C64, N_STATES>::from_fn(|i, _| C64::new(1.0 + 0.1 * i as f64, 0.05));
+    let start = DVector::<C64>::from_fn(n, |i, _| C64::new(1.0 + 0.1 * i as f64, 0.05));
     let mut best = start.normalize();
     for attempt in 0..6 {
-        let lu = (ac - ComplexMatrix::identity() * shift).lu();
-        let mut x = start;
+        let lu = (&ac - DMatrix::<C64>::identity(n, n) * shift).lu();
+        let mut x = start.clone();
         let mut ok = true;
         for _ in 0..3 {
             if !lu.solve_mut(&mut x) || !x.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
@@ -52,12 +55,13 @@ pub(super) fn eigenvector(a: &StateMatrix, lambda: C64) -> SVector<C64, N_STATES
     best * phase
 }
 
-/// The eigenvector matrix for sorted, conjugate-closed roots: the −Im member of a pair gets
-/// the conjugate vector, and a real root a real vector.
-pub(super) fn eigenvectors(a: &StateMatrix, roots: &[C64; N_STATES]) -> ComplexMatrix {
-    let mut v = ComplexMatrix::zeros();
+/// The eigenvector matrix of `a` for sorted, conjugate-closed `roots`: the −Im member of a
+/// pair gets the conjugate vector, and a real root a real vector. Any size.
+pub(super) fn eigenvectors_of(a: &DMatrix<f64>, roots: &[C64]) -> DMatrix<C64> {
+    let n = roots.len();
+    let mut v = DMatrix::<C64>::zeros(n, n);
     let mut k = 0;
-    while k < N_STATES {
+    while k < n {
         let lam = roots[k];
         let mut x = eigenvector(a, lam);
         if lam.im == 0.0 {
@@ -72,11 +76,20 @@ pub(super) fn eigenvectors(a: &StateMatrix, roots: &[C64; N_STATES]) -> ComplexM
             k += 1;
         } else {
             v.set_column(k, &x);
-            if k + 1 < N_STATES {
+            if k + 1 < n {
                 v.set_column(k + 1, &x.map(|z| z.conj()));
             }
             k += 2;
         }
     }
     v
+}
+
+/// [`eigenvectors_of`] the 7×7 state matrix of Eq. 29.
+pub(super) fn eigenvectors(a: &StateMatrix, roots: &[C64; N_STATES]) -> ComplexMatrix {
+    let v = eigenvectors_of(
+        &DMatrix::from_column_slice(N_STATES, N_STATES, a.as_slice()),
+        roots,
+    );
+    ComplexMatrix::from_column_slice(v.as_slice())
 }

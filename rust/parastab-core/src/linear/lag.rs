@@ -304,7 +304,7 @@ impl LaggedAnalysis {
             .coefficients()
             .to_vec();
         let a = lagged_state_matrix(&g, r4, &lag);
-        let eigenvectors = dyn_eigenvectors(&a, &roots);
+        let eigenvectors = eigenvectors_of(&a, &roots);
         Ok(Self {
             g,
             r4,
@@ -434,25 +434,7 @@ impl LaggedAnalysis {
     /// As [`LinearAnalysis::response`].
     pub fn response(&self, times: &[f64], x0: &[f64]) -> Result<Vec<Vec<f64>>, LinearError> {
         let x = DVector::from_vec(self.full_state(x0)?);
-        let norm1 = self
-            .state_matrix
-            .column_iter()
-            .map(|c| c.lp_norm(1))
-            .fold(0.0, f64::max);
-        for (i, &t) in times.iter().enumerate() {
-            finite(&format!("t[{i}]"), t)?;
-            if t.abs() * norm1 > MAX_RESPONSE_SCALE {
-                return Err(ParamError::OutOfRange {
-                    name: format!("t[{i}]"),
-                    value: t,
-                    range: format!(
-                        "at most {:.3e} in magnitude (|t|·‖A‖₁ ≤ {MAX_RESPONSE_SCALE:.0e})",
-                        MAX_RESPONSE_SCALE / norm1
-                    ),
-                }
-                .into());
-            }
-        }
+        check_response_times(times, self.state_matrix.column_iter().map(|c| c.lp_norm(1)))?;
         Ok(times
             .iter()
             .map(|&t| ((&self.state_matrix * t).exp() * &x).as_slice().to_vec())
@@ -487,26 +469,7 @@ impl LaggedSolution {
             }
             .into());
         }
-        let mut out = Vec::with_capacity(n);
-        for (k, lam) in self.roots.iter().enumerate() {
-            let a = self.amplitudes[(state, k)];
-            if lam.im > 0.0 {
-                out.push(ModeTerm {
-                    sigma: lam.re,
-                    omega: lam.im,
-                    a: 2.0 * a.re,
-                    b: -2.0 * a.im,
-                });
-            } else if lam.im == 0.0 {
-                out.push(ModeTerm {
-                    sigma: lam.re,
-                    omega: 0.0,
-                    a: a.re,
-                    b: 0.0,
-                });
-            }
-        }
-        Ok(out)
+        Ok(mode_terms(&self.roots, |k| self.amplitudes[(state, k)]))
     }
 
     /// The response at time t*, 7 + n values.
@@ -528,76 +491,6 @@ impl LaggedSolution {
     pub fn evaluate_many(&self, times: &[f64]) -> Vec<Vec<f64>> {
         times.iter().map(|&t| self.evaluate(t)).collect()
     }
-}
-
-/// A unit eigenvector by inverse iteration, as [`eigenvector`] for any size.
-fn dyn_eigenvector(a: &DMatrix<f64>, lambda: C64) -> DVector<C64> {
-    let n = a.nrows();
-    let ac: DMatrix<C64> = a.map(|x| C64::new(x, 0.0));
-    let scale = a.norm().max(f64::MIN_POSITIVE);
-    let mut shift = lambda;
-    let start = DVector::<C64>::from_fn(n, |i, _| C64::new(1.0 + 0.1 * i as f64, 0.05));
-    let mut best = start.normalize();
-    for attempt in 0..6 {
-        let lu = (&ac - DMatrix::<C64>::identity(n, n) * shift).lu();
-        let mut x = start.clone();
-        let mut ok = true;
-        for _ in 0..3 {
-            if !lu.solve_mut(&mut x) || !x.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
-                ok = false;
-                break;
-            }
-            let norm = x.norm();
-            if norm.is_nan() || norm <= 0.0 {
-                ok = false;
-                break;
-            }
-            x /= C64::new(norm, 0.0);
-        }
-        if ok {
-            best = x;
-            break;
-        }
-        shift = lambda + C64::new(1.0, 1.0) * (scale * f64::EPSILON * 4f64.powi(attempt));
-    }
-    let (mut imax, mut vmax) = (0, 0.0);
-    for (i, v) in best.iter().enumerate() {
-        if v.norm_sqr() > vmax {
-            vmax = v.norm_sqr();
-            imax = i;
-        }
-    }
-    let phase = best[imax].conj() / best[imax].norm();
-    best * phase
-}
-
-/// The eigenvector matrix for sorted, conjugate-closed roots, as [`eigenvectors`].
-fn dyn_eigenvectors(a: &DMatrix<f64>, roots: &[C64]) -> DMatrix<C64> {
-    let n = roots.len();
-    let mut v = DMatrix::<C64>::zeros(n, n);
-    let mut k = 0;
-    while k < n {
-        let lam = roots[k];
-        let mut x = dyn_eigenvector(a, lam);
-        if lam.im == 0.0 {
-            for xi in x.iter_mut() {
-                xi.im = 0.0;
-            }
-            let norm = x.norm();
-            if norm > 0.0 {
-                x /= C64::new(norm, 0.0);
-            }
-            v.set_column(k, &x);
-            k += 1;
-        } else {
-            v.set_column(k, &x);
-            if k + 1 < n {
-                v.set_column(k + 1, &x.map(|z| z.conj()));
-            }
-            k += 2;
-        }
-    }
-    v
 }
 
 /// Either analysis: the quasi-steady one (no lag) or the lagged one.

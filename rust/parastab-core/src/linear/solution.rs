@@ -50,26 +50,7 @@ impl GeneralSolution {
     /// [`LinearError::Param`] if `state` is not in 0..7.
     pub fn terms(&self, state: usize) -> Result<Vec<ModeTerm>, LinearError> {
         check_state(state)?;
-        let mut out = Vec::with_capacity(N_STATES);
-        for (k, lam) in self.roots.iter().enumerate() {
-            let a = self.amplitudes[(state, k)];
-            if lam.im > 0.0 {
-                out.push(ModeTerm {
-                    sigma: lam.re,
-                    omega: lam.im,
-                    a: 2.0 * a.re,
-                    b: -2.0 * a.im,
-                });
-            } else if lam.im == 0.0 {
-                out.push(ModeTerm {
-                    sigma: lam.re,
-                    omega: 0.0,
-                    a: a.re,
-                    b: 0.0,
-                });
-            }
-        }
-        Ok(out)
+        Ok(mode_terms(&self.roots, |k| self.amplitudes[(state, k)]))
     }
 
     /// The response x(t*) at one time, ordered as [`LINEAR_STATE_NAMES`].
@@ -119,4 +100,30 @@ pub(super) fn check_x0(x0: &[f64; N_STATES]) -> Result<(), ParamError> {
         finite(&format!("x0[{i}] ({})", LINEAR_STATE_NAMES[i]), x)?;
     }
     Ok(())
+}
+
+/// The Eq. 35 terms of one state from its amplitudes a_k = c_k v_k[state] on `roots`: a
+/// pair σ ± iω (its +Im member) gives e^{σt}(A cos ωt + B sin ωt) with A = 2 Re a,
+/// B = −2 Im a, a real root σ gives A e^{σt}; the −Im members add nothing more.
+pub(super) fn mode_terms(roots: &[C64], amplitude: impl Fn(usize) -> C64) -> Vec<ModeTerm> {
+    let mut out = Vec::with_capacity(roots.len());
+    for (k, lam) in roots.iter().enumerate() {
+        let a = amplitude(k);
+        if lam.im > 0.0 {
+            out.push(ModeTerm {
+                sigma: lam.re,
+                omega: lam.im,
+                a: 2.0 * a.re,
+                b: -2.0 * a.im,
+            });
+        } else if lam.im == 0.0 {
+            out.push(ModeTerm {
+                sigma: lam.re,
+                omega: 0.0,
+                a: a.re,
+                b: 0.0,
+            });
+        }
+    }
+    out
 }
