@@ -61,7 +61,7 @@ one.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -214,6 +214,19 @@ def _generators(
     for k, name in enumerate(horizontal, start=1 + len(_BODIES)):
         out[index[name], k] = 1.0
     return out[:, 1:] if horizontal else out
+
+
+def _moved_by_wind(
+    state: FloatArray, winds: Mapping[str, FloatArray], sign: float = 1.0
+) -> FloatArray:
+    """A copy of ``state`` with each body's velocity over the ground moved by ``sign``
+    times the wind ``winds[body]`` (Earth axes) in its own axes, B_jᵀ W: +1 carries a
+    motion relative to the air into it, −1 takes it back out."""
+    out: FloatArray = state.copy()
+    for body, w in winds.items():
+        k = [STATE_NAMES.index(a + body) for a in "uvw"]
+        out[k] += sign * (_body_axes(state, body).T @ w)
+    return out
 
 
 def _body_axes(state: FloatArray, body: str) -> FloatArray:

@@ -129,7 +129,7 @@ def released_state(
     >>> round(float(res.t_events[0][0]))  # 40 L at the descent speed C0
     40
     """
-    from .linearization import _body_axes
+    from .linearization import _moved_by_wind
     from .wind import _scales
 
     system = _system(system)
@@ -142,10 +142,7 @@ def released_state(
     if wind is None:
         return y
     w = wind.nondimensional(scales).velocity(0.0, y[list(layout.POSITION)])
-    for body in ("1", "3"):
-        k = [layout.index(a + body) for a in "uvw"]
-        y[k] += _body_axes(y, body).T @ w
-    return y
+    return _moved_by_wind(y, {"1": w, "3": w})
 
 
 def rhs(

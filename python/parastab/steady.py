@@ -41,8 +41,8 @@ from .linearization import (
     _GAUGE_PREFERENCE,
     DYNAMIC_NAMES,
     Linearization,
-    _body_axes,
     _dynamic,
+    _moved_by_wind,
     _orthonormal_columns,
     _pick,
     _winds_at,
@@ -242,13 +242,7 @@ def _trim_again(
 def _relative(core: CoreSystem, system: System, y: FloatArray) -> FloatArray:
     """``y`` with each body's velocity made relative to the air where it meets it."""
     winds = _winds_at(core, system, y, 0.0)
-    if winds is None:
-        return y
-    out: FloatArray = y.copy()
-    for body, w in winds.items():
-        k = [STATE_NAMES.index(a + body) for a in "uvw"]
-        out[k] -= _body_axes(y, body).T @ w
-    return out
+    return y if winds is None else _moved_by_wind(y, winds, -1.0)
 
 
 def _trim_from(
@@ -456,13 +450,7 @@ def _in_wind(core: CoreSystem, system: System, y: FloatArray) -> FloatArray:
     """``y`` with each body's velocity over the ground moved by the wind where it meets
     it, so that its velocity relative to the air is ``y``'s."""
     winds = _winds_at(core, system, y, 0.0)
-    if winds is None:
-        return y
-    out: FloatArray = y.copy()
-    for body, w in winds.items():
-        k = [STATE_NAMES.index(a + body) for a in "uvw"]
-        out[k] += _body_axes(y, body).T @ w
-    return out
+    return y if winds is None else _moved_by_wind(y, winds)
 
 
 def _not_converged(norm: float, iterations: int, tol: float, y: FloatArray, why: str) -> TrimError:
