@@ -30,7 +30,7 @@ from . import _layout as layout
 from ._errors import ParameterError, _short, check_finite, check_positive, check_real_array
 from .linear import LINEAR_STATE_NAMES, LinearAnalysis
 from .linearization import WIND_INPUT_NAMES, Linearization, _body_axes
-from .model import _core_for, _state, _system, reference_state, rhs
+from .model import _core_for, _finite_state, _system, reference_state, rhs
 from .system import System
 from .wind import WindPart, _scales
 
@@ -102,11 +102,7 @@ def wind_jacobian(
     True
     """
     system = _system(system)
-    state = _state(y)
-    if not np.all(np.isfinite(state)):
-        raise ParameterError(
-            f"y = {_short(state.tolist())} is not finite; every state must be a finite real"
-        )
+    state = _finite_state(y)
     t = check_finite("t", t)
     out: FloatArray = np.asarray(_core.wind_jacobian(_core_for(system, wind), state, t))
     if not np.all(np.isfinite(out)):

@@ -72,7 +72,7 @@ from . import _core
 from . import _layout as layout
 from ._errors import ParameterError, _short, check_finite
 from .linear import _damp, _mode_rows, _modes_frame, _sort_roots
-from .model import STATE_NAMES, _core_for, _state, _system
+from .model import STATE_NAMES, _core_for, _finite_state, _state, _system
 from .system import System
 
 if TYPE_CHECKING:
@@ -532,11 +532,7 @@ def linearize(
     True
     """
     system = _system(system)
-    state = _state(y)
-    if not np.all(np.isfinite(state)):
-        raise ParameterError(
-            f"y = {_short(state.tolist())} is not finite; every state must be a finite real"
-        )
+    state = _finite_state(y)
     t = check_finite("t", t)
     core = _core_for(system, wind)
     full = core.wind_varies_in_space

@@ -51,6 +51,16 @@ def _state(y: ArrayLike, name: str = "y") -> NDArray[np.float64]:
     return arr
 
 
+def _finite_state(y: ArrayLike, name: str = "y") -> NDArray[np.float64]:
+    """:func:`_state`, every value finite."""
+    arr = _state(y, name)
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(
+            f"{name} = {_short(arr.tolist())} is not finite; every state must be a finite real"
+        )
+    return arr
+
+
 def _system(system: object) -> System:
     if not isinstance(system, System):
         raise ParameterError(f"system must be a parastab.System, got {type(system).__name__}")

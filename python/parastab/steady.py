@@ -50,7 +50,14 @@ from .linearization import (
     gauge_generators,
     linearize,
 )
-from .model import STATE_NAMES, _core_for, _state, _system, pitched_state, reference_state
+from .model import (
+    STATE_NAMES,
+    _core_for,
+    _finite_state,
+    _system,
+    pitched_state,
+    reference_state,
+)
 from .system import System
 
 if TYPE_CHECKING:
@@ -376,11 +383,7 @@ def trim(
     """
     system = _system(system)
     core = _core_for(system, wind)
-    y = reference_state(system) if guess is None else _state(guess, "guess").copy()
-    if not np.all(np.isfinite(y)):
-        raise ParameterError(
-            f"guess = {_short(y.tolist())} is not finite; every state must be a finite real"
-        )
+    y = reference_state(system) if guess is None else _finite_state(guess, "guess").copy()
     if guess is None:
         y = _in_wind(core, system, y)
     tol = check_positive("tol", tol)
