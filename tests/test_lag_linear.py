@@ -7,7 +7,7 @@ import pickle
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
 
@@ -305,6 +305,27 @@ def hadamard_residual(system: ps.System, z: complex, tau1: float, tau3: float) -
 
 @settings(max_examples=60, deadline=None)
 @given(systems(), st.floats(1e-3, 20.0), st.sampled_from([0.0, 0.3, 5.0]))
+@example(  # the lag's polynomial leaves double precision (found by hypothesis)
+    ps.System.from_ratios(
+        rA=1.0,
+        Bm=0.0,
+        Bi=0.0,
+        r1g=0.375,
+        rD1=0.5,
+        r21=1.0,
+        CI1=0.375,
+        r4T=0.0,
+        r3T=0.5,
+        rD3=1.0,
+        CI3=0.25,
+        Fr=14.0,
+        i1_convention="paper",
+        aero_parachute=ps.aero.Linear(cn_alpha=0.0, ct=1.0),
+        aero_payload=ps.aero.Linear(cn_alpha=6.2974793239710655e-298, ct=1.0),
+    ),
+    1.0,
+    0.0,
+)
 def test_delay_roots_of_random_systems_are_certified_or_refused(
     system: ps.System, tau1: float, tau3: float
 ) -> None:
@@ -312,8 +333,14 @@ def test_delay_roots_of_random_systems_are_certified_or_refused(
         ps.linear_analysis(system)
     except ps.ParameterError:
         return  # out of range without the delay already
+    delayed = system.replace(tau1=tau1, tau3=tau3, lag="delay")
     try:
-        d = ps.delay_analysis(system.replace(tau1=tau1, tau3=tau3, lag="delay"))
+        d = ps.delay_analysis(delayed)
+    except ps.ParameterError:
+        # Out of range with the lag, as the first-order analysis that seeds it says.
+        with pytest.raises(ps.ParameterError, match="out of range"):
+            ps.linear_analysis(delayed.replace(lag="first_order"))
+        return
     except ps.SimulationError as exc:
         # A long delay brings roots the seeds do not reach, and roots on the imaginary axis
         # (zero slopes) defeat the contour: refused, never a wrong λp.

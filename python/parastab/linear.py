@@ -381,14 +381,18 @@ def linear_analysis(system: System) -> LinearAnalysis:
     try:
         core = _core.linear_analysis(system._lagged)
     except SimulationError as exc:
-        # Finite inputs whose G coefficients or polynomial leave double precision's range:
-        # the inputs are out of range for the analysis, not a failure of it.
-        symbols = ", ".join(f"{k} = {v!r}" for k, v in system.symbols.items())
-        raise ParameterError(
-            f"system is out of range for the linear analysis ({symbols}, Fr = {system.Fr!r}): "
-            f"{exc}; its coefficients are too large or too small for double precision"
-        ) from None
+        raise _out_of_range(system, exc) from None
     return LinearAnalysis(core, system)
+
+
+def _out_of_range(system: System, exc: SimulationError) -> ParameterError:
+    """Finite inputs whose G coefficients or polynomial leave double precision's range:
+    the inputs are out of range for the analysis, not a failure of it."""
+    symbols = ", ".join(f"{k} = {v!r}" for k, v in system.symbols.items())
+    return ParameterError(
+        f"system is out of range for the linear analysis ({symbols}, Fr = {system.Fr!r}): "
+        f"{exc}; its coefficients are too large or too small for double precision"
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -440,6 +444,11 @@ class DelayAnalysis:
         return _damp(_mode_rows(self.roots), self.roots)
 
 
+#: What the core's message says when the argument principle's count disagrees (the
+#: error ``LinearError::DelayUncertified``).
+_UNCERTIFIED = "λp is not certified"
+
+
 def delay_analysis(system: System) -> DelayAnalysis:
     """The roots nearest the imaginary axis and λp of ``system`` with pure delays of its
     ``tau1`` and ``tau3`` (in t*), whatever its ``lag``: see :class:`DelayAnalysis`.
@@ -456,7 +465,13 @@ def delay_analysis(system: System) -> DelayAnalysis:
     core = system._lagged
     if system.lag != "delay":
         core = core.with_lag(system.tau1, system.tau3, "delay")
-    g, roots, lp, box_re, box_im, zeros = _core.delay_analysis(core)
+    try:
+        g, roots, lp, box_re, box_im, zeros = _core.delay_analysis(core)
+    except SimulationError as exc:
+        if _UNCERTIFIED in str(exc):
+            raise
+        # The seeds' polynomial roots failed: out of range, as for linear_analysis.
+        raise _out_of_range(system, exc) from None
     return DelayAnalysis(
         G=_readonly(g),
         roots=_readonly(roots),
