@@ -373,8 +373,9 @@ def test_delay_agrees_with_pade_to_its_order() -> None:
     assert 16.0 < gap(0.3) / gap(0.15) < 64.0
 
 
-def test_nonlinear_paths_refuse_a_lag() -> None:
-    system = ps.paper_sample(CNa1=1.0, tau3=0.3)
+def test_nonlinear_paths_refuse_a_delay() -> None:
+    # First-order lags run (tests/test_lag_runs.py); a pure delay is linear only so far.
+    system = ps.paper_sample(CNa1=1.0, tau3=0.3, lag="delay")
     y = ps.reference_state(system)
     calls = {
         "rhs": lambda: ps.rhs(system, y),
@@ -388,7 +389,7 @@ def test_nonlinear_paths_refuse_a_lag() -> None:
         ),
     }
     for name, call in calls.items():
-        with pytest.raises(ps.ParameterError, match=r"tau3 = 0\.3.*does not support a time lag"):
+        with pytest.raises(ps.ParameterError, match=r"tau3 = 0\.3 with lag = 'delay'.*first_order"):
             call()
         assert name  # each path checked
 

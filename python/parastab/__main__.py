@@ -26,7 +26,6 @@ from ._text import linear_report, table
 from .case import Case, CaseFileError, _one_line, load_case
 from .landing import LandingScatter
 from .linear import MAX_THREADS, delay_analysis, linear_analysis
-from .model import STATE_NAMES
 from .montecarlo import MonteCarloResult
 
 #: Output formats by file extension, and the modules each needs beyond pandas.
@@ -140,11 +139,12 @@ def _simulate(args: argparse.Namespace) -> int:
         f"smallest riser force {res.riser_force.min():.6g}; "
         f"largest constraint residual {res.constraint_residual.max():.3g}"
     )
-    columns = {"t": res.t, **dict(zip(STATE_NAMES, res.y, strict=True))}
+    names = case.system.state_names  # with first-order lags, the lag states last
+    columns = {"t": res.t, **dict(zip(names, res.y, strict=True))}
     columns.update(riser_force=res.riser_force, constraint_residual=res.constraint_residual)
     _write_table(pd.DataFrame(columns), out)
     print(
-        f"wrote {out} ({res.t.size} rows: t, the {layout.N_STATES} states, riser_force, "
+        f"wrote {out} ({res.t.size} rows: t, the {len(names)} states, riser_force, "
         "constraint_residual)"
     )
     if args.plot:

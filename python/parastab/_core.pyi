@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "LAGGED_LAYOUT",
     "LAYOUT",
     "SWEEP_SYMBOLS",
     "CoreSystem",
@@ -34,12 +35,14 @@ __all__ = [
     "polynomial_roots",
     "rhs",
     "roots_batch",
+    "settled_lags",
     "simulate",
     "simulate_batch",
     "wind_jacobian",
 ]
 __version__: str
 LAYOUT: dict[str, Any]
+LAGGED_LAYOUT: dict[str, Any]
 
 @final
 class CoreSystem:
@@ -66,6 +69,9 @@ def dimensionless_from_physical(params: Mapping[str, float]) -> tuple[dict[str, 
 def rhs(
     system: CoreSystem, y: NDArray[np.float64], t: float = 0.0
 ) -> tuple[NDArray[np.float64], float]: ...
+def settled_lags(
+    system: CoreSystem, y: NDArray[np.float64], t: float = 0.0
+) -> NDArray[np.float64]: ...
 def constraint_residual(system: CoreSystem, y: NDArray[np.float64]) -> NDArray[np.float64]: ...
 def payload_position(system: CoreSystem, y: NDArray[np.float64]) -> NDArray[np.float64]: ...
 def wind_jacobian(

@@ -36,6 +36,14 @@ POSITION: Final[tuple[int, ...]] = tuple(
 )
 
 
+#: The layout with first-order lags (docs/theory.md §5.2): these states, then each body's
+#: lagged crossflow.
+LAGGED_NAMES: Final[tuple[str, ...]] = tuple(_core.LAGGED_LAYOUT["names"])
+#: Indices of the lag states (a1x, a1y, a3x, a3y).
+LAG_STATES: Final[tuple[int, ...]] = tuple(range(N_STATES, len(LAGGED_NAMES)))
+assert LAGGED_NAMES[:N_STATES] == NAMES, "the lag states come after Wolf's"
+
+
 def index(name: str) -> int:
     """The index of the state called ``name``."""
     return NAMES.index(name)

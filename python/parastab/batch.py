@@ -40,7 +40,8 @@ class BatchResult(NamedTuple):
     t : ndarray, shape (m,)
         The output times.
     y : ndarray, shape (n, len(STATE_NAMES), m)
-        Each run's states at ``t``, laid out as :func:`parastab.simulate`'s ``y``; NaN
+        Each run's states at ``t``, laid out as :func:`parastab.simulate`'s ``y`` (with
+        first-order lags in any system, its ``state_names``: 28 states); NaN
         after the time where a run stopped (divergence, the guard), and all NaN for a run
         that failed (status −1) or was interrupted (−2).
     """
@@ -221,9 +222,13 @@ def simulate_batch(
     for i, s in enumerate(chosen):
         if not isinstance(s, System):
             raise ParameterError(f"systems[{i}] is a {type(s).__name__}, not a parastab.System")
-    shapes = f"({layout.N_STATES},) or (n, {layout.N_STATES})"
+    # With first-order lags in any system the batch runs the lagged model (28 states; a
+    # system without lags is quasi-steady in it); Wolf's states alone then start settled.
+    width = max(len(s.state_names) for s in chosen) if chosen else layout.N_STATES
+    widths = sorted({layout.N_STATES, width})
+    shapes = " or ".join(f"({w},) or (n, {w})" for w in widths)
     states = np.array(check_real_array("y0", y0, what=f"an array of shape {shapes}"), ndmin=2)
-    if states.ndim != 2 or states.shape[1] != layout.N_STATES:
+    if states.ndim != 2 or states.shape[1] not in widths:
         raise ParameterError(f"y0 has shape {np.shape(y0)}; it must be {shapes}")
     n = states.shape[0] if len(chosen) == 1 else len(chosen)
     if states.shape[0] not in (1, n):
@@ -256,7 +261,9 @@ def simulate_batch(
     t0, t1 = _span(t_span)
     times = None if t_eval is None else _times(t_eval, t0, t1)
     cores = _cores(chosen, n, [wind] * n if winds is None else winds)
-    y = np.ascontiguousarray(np.broadcast_to(states, (n, layout.N_STATES)))
+    y = np.ascontiguousarray(np.broadcast_to(states, (n, states.shape[1])))
+    if y.shape[1] != width:
+        y = np.array([_core.settled_lags(c, row, t0) for c, row in zip(cores, y, strict=True)])
     out = _core.simulate_batch(
         cores,
         y,

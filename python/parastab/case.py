@@ -699,9 +699,9 @@ def _check_finite_motion(root: _Reader, system: System, y: NDArray[np.float64]) 
     mistake, named here rather than as an integration that fails at t = 0.
     """
     # The core's rhs itself: ps.rhs raises where it is not finite, and here the states
-    # at fault are listed.
-    # The core without the lag's refusal: a lag does not change the rhs's finiteness.
-    derivative, _ = _core.rhs(system._lagged, _state(y))
+    # at fault are listed. Wolf's model of it (a lag does not change the finiteness: the
+    # lags start settled) also checks a case whose delays the runs refuse.
+    derivative, _ = _core.rhs(system._quasi_steady()._lagged, _state(y))
     bad = [STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(derivative))]
     if bad:
         shown = ", ".join(bad[:4]) + (", ..." if len(bad) > 4 else "")

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _core, _sample
+from . import _core, _layout, _sample
 from ._errors import (
     ParameterError,
     SimulationError,
@@ -25,7 +25,7 @@ from ._errors import (
     check_int,
     check_real_array,
 )
-from .model import _core_for, _finite_model, _state, _system
+from .model import STATE_NAMES, _core_for, _finite_model, _run_state, _system
 from .system import I1Convention, LagForm, System
 
 if TYPE_CHECKING:
@@ -502,7 +502,9 @@ def jacobian(
     altitude (a profile, a sounding, a gust triggered by altitude) each body's load depends
     on where it is, so the position feeds back and the default is the Jacobian over every
     state of ``STATE_NAMES``. ``full=True`` or ``False`` asks for one of the two whatever the
-    wind (the smaller is then the derivative with the position held).
+    wind (the smaller is then the derivative with the position held). With first-order lags
+    (docs/theory.md §5.2) the states are ``system.state_names``, the lag states last, and
+    ``y`` may be Wolf's states alone (``STATE_NAMES``), each lag then settled.
 
     ``wind`` and ``t`` as in :func:`parastab.rhs` (SI parts for a physical system,
     dimensionless ones otherwise).
@@ -518,12 +520,16 @@ def jacobian(
     >>> ps.jacobian(s, y, wind=shear).shape == (n, n)
     True
     """
-    state = _state(y)
     chosen = _system(system)
     core = _core_for(chosen, wind)
     t = check_finite("t", t)
+    state = _run_state(chosen, core, y, "y", t)
     whole = core.wind_varies_in_space if full is None else check_bool("full", full)
     out: FloatArray = _core.jacobian(core, state, t, whole)
+    if len(chosen.state_names) != len(STATE_NAMES) and not whole:
+        # The lagged model's Jacobian is over all its states; drop the position's.
+        keep = [i for i in range(len(chosen.state_names)) if i not in _layout.POSITION]
+        out = out[np.ix_(keep, keep)]
     if not np.all(np.isfinite(out)):
         # Where the model itself is not finite, y is out of range: rhs names it.
         _finite_model(chosen, state, t, wind)

@@ -72,7 +72,7 @@ from . import _core
 from . import _layout as layout
 from ._errors import ParameterError, _short, check_finite
 from .linear import _damp, _mode_rows, _modes_frame, _sort_roots
-from .model import STATE_NAMES, _core_for, _finite_state, _state, _system
+from .model import STATE_NAMES, _core_for, _run_state, _state, _system
 from .system import System
 
 if TYPE_CHECKING:
@@ -94,6 +94,9 @@ DYNAMIC_NAMES: tuple[str, ...] = tuple(n for n in STATE_NAMES if n not in POSITI
 
 _INDEX = {name: k for k, name in enumerate(DYNAMIC_NAMES)}
 _FULL = np.array([STATE_NAMES.index(n) for n in DYNAMIC_NAMES], dtype=np.intp)
+
+#: Every state name of any layout: Wolf's, then the lag states (Wolf's come first in each).
+_ALL_NAMES: tuple[str, ...] = layout.LAGGED_NAMES
 
 #: The inputs of :attr:`Linearization.input_matrix`, its columns: the wind (x north, y east,
 #: z down, Earth axes, in units of C0) at the parachute's CG (1) and at the payload's centre
@@ -190,7 +193,7 @@ def _generators(
     symmetries: no part of a wind depends on the horizontal position.
     """
     index = {name: k for k, name in enumerate(names)}
-    z = state[[STATE_NAMES.index(n) for n in names]]
+    z = state[[_ALL_NAMES.index(n) for n in names]]
     horizontal = [n for n in POSITION_NAMES[:2] if n in index]
     out = np.zeros((len(names), 1 + len(_BODIES) + len(horizontal)))
     for body in _BODIES:
@@ -206,9 +209,15 @@ def _generators(
         out[index["psi" + body], col] = math.cos(phi) / math.cos(th)
         out[index["th" + body], col] = -math.sin(phi)
         out[index["phi" + body], col] = math.cos(phi) * math.tan(th)
-        for a, b in (("u", "v"), ("p", "q")):
-            if a + body in index and b + body in index:
-                ia, ib = index[a + body], index[b + body]
+        # Body-axis pairs turn with the spin: the velocity, the rates, and a lagged
+        # crossflow (a_jx, a_jy, docs/theory.md §5.2) where the system has one.
+        for a, b in (
+            (f"u{body}", f"v{body}"),
+            (f"p{body}", f"q{body}"),
+            (f"a{body}x", f"a{body}y"),
+        ):
+            if a in index and b in index:
+                ia, ib = index[a], index[b]
                 out[ia, col] = z[ib]
                 out[ib, col] = -z[ia]
     for k, name in enumerate(horizontal, start=1 + len(_BODIES)):
@@ -329,7 +338,7 @@ def _reduction(
     gauge = _pick(gauge_basis, [index[s] for s in first if s in index], everything)
     # The constraint's rows, orthonormalised: the same null space, better conditioned. The
     # constraint does not involve the position.
-    dynamic = constraint_jacobian(system, y)
+    dynamic = constraint_jacobian(system, y[: layout.N_STATES])
     full = np.zeros((3, n))
     full[:, [index[name] for name in DYNAMIC_NAMES]] = dynamic
     rows = _orthonormal_columns(full.T)
@@ -532,12 +541,24 @@ def linearize(
     True
     """
     system = _system(system)
-    state = _finite_state(y)
     t = check_finite("t", t)
     core = _core_for(system, wind)
+    state = _run_state(system, core, y, "y", t, finite=True)
     full = core.wind_varies_in_space
-    names = STATE_NAMES if full else DYNAMIC_NAMES
+    every = system.state_names
+    # A body without a lag carries its two lag states unused (docs/theory.md §5.2): they
+    # are no part of the motion, so they are left out with the position's outputs.
+    unused = {
+        f"a{j}{c}"
+        for j, tau in (("1", system.tau1), ("3", system.tau3))
+        if tau == 0.0
+        for c in "xy"
+    }
+    names = tuple(n for n in every if n not in unused and (full or n not in POSITION_NAMES))
+    rows = [every.index(n) for n in names]
     jac = np.asarray(_core.jacobian(core, state, t, full))
+    if len(every) != layout.N_STATES:  # the lagged model's, over every state
+        jac = jac[np.ix_(rows, rows)]
     if not np.all(np.isfinite(jac)):
         raise ParameterError(
             f"y = {_short(state.tolist())} is out of range: the model is not finite there"
@@ -547,7 +568,7 @@ def linearize(
     a = red.reader @ jac @ red.basis
     # The wind moves only the loads (docs/theory.md §5.1.10); its derivative's rows are read
     # on the kept states by the same P as the Jacobian's.
-    dwind = np.asarray(_core.wind_jacobian(core, state, t))[[STATE_NAMES.index(n) for n in names]]
+    dwind = np.asarray(_core.wind_jacobian(core, state, t))[rows]
     if not np.all(np.isfinite(dwind)):
         raise ParameterError(
             f"y = {_short(state.tolist())} is out of range: the model is not finite there"
@@ -570,7 +591,11 @@ def linearize(
         input_matrix=_readonly(red.reader @ dwind),
         gauge_states=tuple(names[i] for i in red.gauge),
         constraint_states=tuple(names[i] for i in red.solved),
-        residual=float(np.max(np.abs(_dynamic(np.asarray(dy))))),
+        residual=float(
+            np.max(
+                np.abs(np.asarray(dy)[[every.index(n) for n in names if n not in POSITION_NAMES]])
+            )
+        ),
         _rows=[tuple(r) for r in _mode_rows(roots)],
         t=t,
         wind=wind,

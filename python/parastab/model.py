@@ -61,6 +61,51 @@ def _finite_state(y: ArrayLike, name: str = "y") -> NDArray[np.float64]:
     return arr
 
 
+def _run_state(
+    system: System,
+    core: _core.CoreSystem,
+    y: ArrayLike,
+    name: str = "y0",
+    t: float = 0.0,
+    *,
+    finite: bool = False,
+) -> NDArray[np.float64]:
+    """``y`` as a state of ``system``'s model: ``system.state_names``, or, for a system
+    with first-order lags, Wolf's states (``STATE_NAMES``) with each lag settled on its
+    crossflow at time ``t`` in ``core``'s air (docs/theory.md §5.2). ``finite`` checks
+    every value (a lag's settling always does)."""
+    names = system.state_names
+    if len(names) == layout.N_STATES:
+        return _finite_state(y, name) if finite else _state(y, name)
+    arr = check_real_array(
+        name, y, contiguous=True, what=f"an array of {layout.N_STATES} or {len(names)} reals"
+    )
+    if arr.shape == (layout.N_STATES,):
+        return np.asarray(_core.settled_lags(core, _finite_state(arr, name), t))
+    if arr.shape != (len(names),):
+        raise ParameterError(
+            f"{name} has shape {arr.shape}; it must have shape ({len(names)},), ordered as "
+            f"the system's state_names, or ({layout.N_STATES},) (STATE_NAMES, each lag "
+            "settled)"
+        )
+    if finite and not np.all(np.isfinite(arr)):
+        raise ParameterError(
+            f"{name} = {_short(arr.tolist())} is not finite; every state must be a finite real"
+        )
+    return arr
+
+
+def _wolfs_state(system: System, y: ArrayLike, name: str = "y") -> NDArray[np.float64]:
+    """Wolf's states (``STATE_NAMES``) of ``y``: a state of ``system``'s model
+    (``system.state_names``) or Wolf's states alone."""
+    n = len(system.state_names)
+    if n != layout.N_STATES:
+        arr = check_real_array(name, y, contiguous=True, what=f"an array of {n} real numbers")
+        if arr.shape == (n,):
+            return np.ascontiguousarray(arr[: layout.N_STATES])
+    return _state(y, name)
+
+
 def _system(system: object) -> System:
     if not isinstance(system, System):
         raise ParameterError(f"system must be a parastab.System, got {type(system).__name__}")
@@ -159,7 +204,9 @@ def rhs(
     system: System, y: ArrayLike, *, t: float = 0.0, wind: WindPart | None = None
 ) -> NDArray[np.float64]:
     """dy/dt* at time ``t`` and state ``y`` (one value per state, ordered as STATE_NAMES),
-    docs/theory.md §1.7.
+    docs/theory.md §1.7. For a system with first-order lags ``y`` and dy/dt* are ordered as
+    ``system.state_names`` (§5.2); Wolf's states alone (``STATE_NAMES``) are taken with each
+    lag settled on its crossflow.
 
     ``wind`` is a ``parastab.wind`` part (or a sum of parts) or None for still air
     (docs/theory.md §5.1). The states stay velocities over the ground; each body's
@@ -199,10 +246,14 @@ def _finite_model(
     system: object, y: ArrayLike, t: object = 0.0, wind: WindPart | None = None
 ) -> tuple[NDArray[np.float64], float]:
     """The core's (dy, f) at ``y``, or ParameterError naming y where either is not finite."""
-    state = _state(y)
-    dy, f = _core.rhs(_core_for(_system(system), wind), state, _time(t))
+    chosen = _system(system)
+    core = _core_for(chosen, wind)
+    time = _time(t)
+    state = _run_state(chosen, core, y, "y", time)
+    dy, f = _core.rhs(core, state, time)
     if not (np.all(np.isfinite(dy)) and math.isfinite(f)):
-        bad = [STATE_NAMES[i] + "'" for i in np.flatnonzero(~np.isfinite(dy))[:3]]
+        names = chosen.state_names
+        bad = [names[i] + "'" for i in np.flatnonzero(~np.isfinite(dy))[:3]]
         if not math.isfinite(f):
             bad.append("f")
         raise ParameterError(
@@ -223,7 +274,8 @@ def payload_position(system: System, y: ArrayLike) -> NDArray[np.float64]:
     >>> [round(float(v), 6) for v in r]  # r1 + r2 + r3 straight below
     [0.0, 0.0, 1.0]
     """
-    return _core.payload_position(_system(system)._core, _state(y))
+    chosen = _system(system)
+    return _core.payload_position(chosen._core, _wolfs_state(chosen, y))
 
 
 def winds_seen(
@@ -285,4 +337,5 @@ def winds_seen(
 
 def constraint_residual(system: System, y: ArrayLike) -> NDArray[np.float64]:
     """The velocity-form riser constraint's residual (Eq. 8) at ``y``, in Earth axes."""
-    return _core.constraint_residual(_system(system)._core, _state(y))
+    chosen = _system(system)
+    return _core.constraint_residual(chosen._core, _wolfs_state(chosen, y))

@@ -23,7 +23,7 @@ from ._errors import (
     check_real_array,
 )
 from .events import Event
-from .model import _core_for, _state, _system
+from .model import _core_for, _run_state, _system
 from .system import System
 
 if TYPE_CHECKING:
@@ -224,7 +224,7 @@ def simulate(
     chosen = _system(system)
     core = _core_for(chosen, wind)
     t0, t1 = _span(t_span)
-    y = _state(y0, "y0")
+    y = _run_state(chosen, core, y0, "y0", t0)
     rtol, atol = _tolerances(rtol, atol)
     dense_output = check_bool("dense_output", dense_output)
     max_step = _max_step(max_step)

@@ -21,7 +21,7 @@ the least-squares (minimum-norm where rank-deficient) solution of the linearised
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -55,6 +55,7 @@ from .model import (
     _core_for,
     _finite_state,
     _system,
+    _wolfs_state,
     pitched_state,
     reference_state,
 )
@@ -243,7 +244,8 @@ class Trim:
 def _trim_again(
     system: System, state: Any, residual_norm: float, iterations: int, wind: WindPart | None
 ) -> Trim:
-    return _trim_from(system, state, residual_norm, iterations, _core_for(system, wind), wind)
+    core = _core_for(system._quasi_steady(), wind)
+    return _trim_from(system, state, residual_norm, iterations, core, wind)
 
 
 def _relative(core: CoreSystem, system: System, y: FloatArray) -> FloatArray:
@@ -382,6 +384,12 @@ def trim(
     (0, 0.0, -0.2, 1.0)
     """
     system = _system(system)
+    if len(system.state_names) != len(STATE_NAMES):
+        # A lagged system's trims are its quasi-steady twin's, each lag settled on its
+        # crossflow (docs/theory.md §5.2): linearize settles them from Wolf's states.
+        start = None if guess is None else _wolfs_state(system, guess, "guess")
+        found = trim(system._quasi_steady(), start, tol=tol, max_iter=max_iter, wind=wind)
+        return replace(found, system=system)
     core = _core_for(system, wind)
     y = reference_state(system) if guess is None else _finite_state(guess, "guess").copy()
     if guess is None:

@@ -12,7 +12,7 @@ from collections.abc import Callable, Mapping
 from types import MappingProxyType
 from typing import Any, Literal, cast
 
-from . import _core, _sample
+from . import _core, _layout, _sample
 from ._core import CoreSystem as _CoreSystem
 from ._errors import (
     ParameterError,
@@ -131,11 +131,12 @@ class System:
         The equivalent time lags of the parachute's and the payload's crossflow
         (Ericsson and Reding; docs/theory.md §5.2, §5.6), in t* = C0 t / L; 0 is none.
     lag : {"first_order", "delay"}
-        Their form: τ a' = x − a, or a(t) = x(t − τ). Only the linear analysis takes a
-        lag so far (:func:`parastab.linear_analysis` first order,
-        :func:`parastab.delay_analysis` delays, :func:`parastab.lambda_p` and
-        :func:`parastab.stability_boundary` either); the nonlinear model raises a
-        ParameterError for a lagged system.
+        Their form: τ a' = x − a, or a(t) = x(t − τ). First-order lags run everywhere:
+        the nonlinear model then has four more states (:attr:`state_names`), and
+        :func:`parastab.linear_analysis` the polynomial of degree 7 + n. Delays are in the
+        linear analysis only so far (:func:`parastab.delay_analysis`,
+        :func:`parastab.lambda_p`, :func:`parastab.stability_boundary`); the nonlinear
+        model raises a ParameterError for them.
     """
 
     __slots__ = (
@@ -223,17 +224,52 @@ class System:
 
     @property
     def _core(self) -> _CoreSystem:
-        """The core of the nonlinear model, which has no lag yet: a ParameterError for a
-        lagged system, so that no nonlinear path ignores the lag silently."""
-        if self.tau1 != 0.0 or self.tau3 != 0.0:
+        """The core of the nonlinear model: with first-order lags if it has any. A
+        ParameterError for pure delays, which the nonlinear model does not take yet, so
+        that no nonlinear path ignores them silently."""
+        if self.lag == "delay" and (self.tau1 != 0.0 or self.tau3 != 0.0):
             raise ParameterError(
-                f"tau1 = {self.tau1!r}, tau3 = {self.tau3!r} (lag = {self.lag!r}): the "
+                f"tau1 = {self.tau1!r}, tau3 = {self.tau3!r} with lag = 'delay': the "
                 "nonlinear model (simulate, simulate_batch, monte_carlo, rhs, jacobian, trim, "
-                "linearize, ...) does not support a time lag yet; it must be tau1 = tau3 = 0 "
-                "there. The linear analysis (linear_analysis, lambda_p, stability_boundary "
-                "and delay_analysis) takes it"
+                "linearize, ...) does not take a pure delay yet; it must be "
+                "lag = 'first_order' there (or tau1 = tau3 = 0). The linear analysis "
+                "(delay_analysis, lambda_p, stability_boundary) takes delays"
             )
         return self._lagged
+
+    def _quasi_steady(self) -> System:
+        """The same system without its lags: the quasi-steady model, whose steady states
+        a lagged system shares with its lags settled (docs/theory.md §5.2)."""
+        if self.tau1 == 0.0 and self.tau3 == 0.0:
+            return self
+        twin = object.__new__(System)
+        for name in System.__slots__:
+            object.__setattr__(twin, name, getattr(self, name))
+        inputs = {k: v for k, v in self.inputs.items() if k not in ("tau1", "tau3", "lag")}
+        values = {
+            "inputs": MappingProxyType(inputs),
+            "tau1": 0.0,
+            "tau3": 0.0,
+            "lag": "first_order",
+            "_lagged": self._lagged.with_lag(0.0, 0.0, "first_order"),
+        }
+        for name, value in values.items():
+            object.__setattr__(twin, name, value)
+        return twin
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """The names of the nonlinear model's states for this system, in order:
+        ``parastab.STATE_NAMES``, then, with first-order lags (``tau1`` or ``tau3`` > 0),
+        each body's lagged crossflow ``a1x, a1y, a3x, a3y`` (docs/theory.md §5.2).
+
+        >>> import parastab as ps
+        >>> ps.paper_sample().state_names[-1], ps.paper_sample(tau1=0.1).state_names[-1]
+        ('z', 'a3y')
+        """
+        if self.lag == "delay" or (self.tau1 == 0.0 and self.tau3 == 0.0):
+            return _layout.NAMES
+        return _layout.LAGGED_NAMES
 
     # --- entry points ---------------------------------------------------------------
 

@@ -19,8 +19,10 @@ use crate::integrate::{drive, Event, IntegrateError, LaneProblem, Options, RunSp
 use nalgebra::Vector3;
 
 use crate::model::air::{Air, AirModel, FieldAir, StillAir};
+use crate::model::lag::{Lagging, QuasiSteady};
 use crate::model::{
-    self as model, evaluate, Aerodynamics, Constants, Euler, Model, State, LAYOUT, N_STATES,
+    self as model, evaluate, Aerodynamics, Constants, Dynamics, Euler, LaggedModel, Model, State,
+    LAYOUT, N_LAGGED, N_STATES,
 };
 use crate::params::System;
 use crate::runs::{RunModel, Wolf};
@@ -250,23 +252,51 @@ impl<'a> LaneModel<'a> {
     }
 }
 
-impl LaneProblem<Lanes, N_STATES> for LaneModel<'_> {
+impl LaneModel<'_> {
+    /// The right-hand side in the layout of N states, with first-order lags if `LAGGED`,
+    /// as [`Model`]'s.
     #[inline]
-    fn rhs(&mut self, t: Lanes, y: &State<Lanes>, dy: &mut State<Lanes>) -> Lanes {
+    fn evaluate_with<const N: usize, const LAGGED: bool>(
+        &self,
+        t: Lanes,
+        y: &State<Lanes, N>,
+    ) -> model::Derivative<Lanes, N> {
+        let k = &self.constants;
+        if LAGGED {
+            self.by_air(&model::first_order(&k.lag), t, y)
+        } else {
+            self.by_air(&QuasiSteady, t, y)
+        }
+    }
+
+    #[inline(always)]
+    fn by_air<G: Lagging<Lanes>, const N: usize>(
+        &self,
+        lag: &G,
+        t: Lanes,
+        y: &State<Lanes, N>,
+    ) -> model::Derivative<Lanes, N> {
         let (k, parachute, payload) = (&self.constants, &self.parachute, &self.payload);
         let at = &LAYOUT.at;
-        let d = match &self.air {
+        match &self.air {
             LaneAir::Still => {
-                evaluate::<_, Euler, _, _, N_STATES>(at, k, parachute, payload, &StillAir, t, y)
+                evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &StillAir, lag, t, y)
             }
             LaneAir::Uniform => {
                 let air = k.wind.uniform();
-                evaluate::<_, Euler, _, _, N_STATES>(at, k, parachute, payload, &air, t, y)
+                evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
             }
             LaneAir::Fields(air) => {
-                evaluate::<_, Euler, _, _, N_STATES>(at, k, parachute, payload, air, t, y)
+                evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, air, lag, t, y)
             }
-        };
+        }
+    }
+}
+
+impl LaneProblem<Lanes, N_STATES> for LaneModel<'_> {
+    #[inline]
+    fn rhs(&mut self, t: Lanes, y: &State<Lanes>, dy: &mut State<Lanes>) -> Lanes {
+        let d = self.evaluate_with::<N_STATES, false>(t, y);
         *dy = d.dy;
         d.riser_force
     }
@@ -292,6 +322,45 @@ impl<'a> BatchModel<'a, Lanes, N_STATES> for LaneModel<'a> {
 
     fn riser_force(&mut self, lane: usize, t: f64, y: &State<f64>) -> f64 {
         Model::new(self.systems[lane]).rhs_at(t, y).riser_force
+    }
+}
+
+/// Four systems prepared for evaluation in lanes with first-order lags ([`LaggedModel`] in
+/// SIMD lanes).
+#[derive(Debug, Clone)]
+pub struct LaneLaggedModel<'a>(LaneModel<'a>);
+
+impl<'a> LaneLaggedModel<'a> {
+    pub(crate) fn new(system: &'a System) -> Self {
+        Self(LaneModel::new(system))
+    }
+}
+
+impl LaneProblem<Lanes, N_LAGGED> for LaneLaggedModel<'_> {
+    #[inline]
+    fn rhs(
+        &mut self,
+        t: Lanes,
+        y: &State<Lanes, N_LAGGED>,
+        dy: &mut State<Lanes, N_LAGGED>,
+    ) -> Lanes {
+        let d = self.0.evaluate_with::<N_LAGGED, true>(t, y);
+        *dy = d.dy;
+        d.riser_force
+    }
+
+    fn project(&mut self, _t: Lanes, y: &mut State<Lanes, N_LAGGED>) {
+        model::project(&self.0.constants, y);
+    }
+}
+
+impl<'a> BatchModel<'a, Lanes, N_LAGGED> for LaneLaggedModel<'a> {
+    fn load(&mut self, lane: usize, system: &'a System) {
+        BatchModel::<'a, Lanes, N_STATES>::load(&mut self.0, lane, system);
+    }
+
+    fn riser_force(&mut self, lane: usize, t: f64, y: &State<f64, N_LAGGED>) -> f64 {
+        LaggedModel::new(self.0.systems[lane]).rhs(t, y).riser_force
     }
 }
 

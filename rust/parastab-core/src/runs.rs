@@ -11,10 +11,11 @@
 use nalgebra::Vector3;
 
 use crate::batch::BatchModel;
-use crate::ensemble::{LaneModel, Lanes};
+use crate::ensemble::{LaneLaggedModel, LaneModel, Lanes};
+use crate::error::ParamError;
 use crate::model::attitude::{Attitude, Euler, Watch};
-use crate::model::{self, Dynamics, Model, State, N_STATES};
-use crate::params::System;
+use crate::model::{self, Dynamics, LaggedModel, Model, State, N_LAGGED, N_STATES};
+use crate::params::{LagForm, System};
 
 /// What the runs read of a model's state besides its derivative: the quantities of the
 /// built-in events and of the batch summaries. Bodies are numbered 0 (parachute), 1 (riser)
@@ -110,6 +111,57 @@ impl Observe<N_STATES> for Model<'_> {
     }
 }
 
+/// Wolf's model with first-order lags on each body's crossflow (docs/theory.md §5.2;
+/// [`LaggedModel`], and [`LaneLaggedModel`] in lanes), 28 states.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FirstOrderLag;
+
+impl RunModel<N_LAGGED> for FirstOrderLag {
+    type Scalar<'a> = LaggedModel<'a>;
+    type Lanes<'a> = LaneLaggedModel<'a>;
+
+    #[inline]
+    fn prepare(self, system: &System) -> LaggedModel<'_> {
+        LaggedModel::new(system)
+    }
+
+    fn lanes(self, system: &System) -> LaneLaggedModel<'_> {
+        LaneLaggedModel::new(system)
+    }
+}
+
+/// Wolf's 24 states of a lagged state: what its observations read.
+#[inline]
+fn wolfs(y: &State<f64, N_LAGGED>) -> State<f64> {
+    y.fixed_rows::<N_STATES>(0).into_owned()
+}
+
+/// The lag states change no observation: each reads Wolf's states as [`Model`] does.
+impl Observe<N_LAGGED> for LaggedModel<'_> {
+    #[inline]
+    fn pitch(&self, y: &State<f64, N_LAGGED>, body: usize) -> f64 {
+        y[self.layout().pitch[body]]
+    }
+
+    #[inline]
+    fn tilt(&self, y: &State<f64, N_LAGGED>, body: usize) -> f64 {
+        Euler::tilt(&y.as_slice()[self.layout().at.attitude[body]..])
+    }
+
+    #[inline]
+    fn guarded(&self) -> bool {
+        Euler::GUARDED
+    }
+
+    fn payload_position(&self, y: &State<f64, N_LAGGED>) -> Vector3<f64> {
+        self.quasi_steady().payload_position(&wolfs(y))
+    }
+
+    fn constraint_residual(&self, y: &State<f64, N_LAGGED>) -> f64 {
+        self.quasi_steady().constraint_residual(&wolfs(y))
+    }
+}
+
 /// The models a run can ask for at run time. Each is a [`RunModel`] of its own state length;
 /// [`with_model!`](crate::with_model) dispatches a choice once, at the entry, to code
 /// monomorphised for it.
@@ -118,6 +170,31 @@ pub enum ModelChoice {
     /// [`Wolf`]: Euler angles and a rigid riser.
     #[default]
     Wolf,
+    /// [`FirstOrderLag`]: Wolf's with first-order lags.
+    FirstOrderLag,
+}
+
+impl ModelChoice {
+    /// The model that integrates `system`: Wolf's, or Wolf's with first-order lags where
+    /// it has any.
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError`] naming `lag` for pure delays, which no run path integrates yet.
+    pub fn of(system: &System) -> Result<Self, ParamError> {
+        let lag = &system.lag;
+        if lag.is_none() {
+            return Ok(Self::Wolf);
+        }
+        match lag.form {
+            LagForm::FirstOrder => Ok(Self::FirstOrderLag),
+            LagForm::Delay => Err(ParamError::Inconsistent(
+                "lag = \"delay\" (a pure delay) is in the linear analysis only so far; \
+                 runs take lag = \"first_order\" or no lag (tau1 = tau3 = 0)"
+                    .into(),
+            )),
+        }
+    }
 }
 
 /// Evaluate `$body` with `$kind` bound to the [`RunModel`] that `$choice`, a
@@ -129,6 +206,10 @@ macro_rules! with_model {
         match $choice {
             $crate::runs::ModelChoice::Wolf => {
                 let $kind = $crate::runs::Wolf;
+                $body
+            }
+            $crate::runs::ModelChoice::FirstOrderLag => {
+                let $kind = $crate::runs::FirstOrderLag;
                 $body
             }
         }

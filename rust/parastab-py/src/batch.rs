@@ -6,7 +6,7 @@ use numpy::{
 };
 use parastab_core::batch::{self, BatchOptions, RunSummary};
 use parastab_core::model::State;
-use parastab_core::runs::RunModel;
+use parastab_core::runs::{ModelChoice, RunModel};
 use parastab_core::with_model;
 use parastab_core::System;
 use pyo3::exceptions::PyKeyboardInterrupt;
@@ -65,8 +65,14 @@ pub fn simulate_batch<'py>(
         ground,
         interrupt: Default::default(),
     };
-    // One model for the whole batch: the first system's (every system's, today).
-    let choice = systems.first().map(|s| model_choice(s)).unwrap_or_default();
+    // One model for the whole batch: with first-order lags if any system has them (a
+    // system without is then quasi-steady in it: its lag states stay put).
+    let mut choice = ModelChoice::Wolf;
+    for s in &systems {
+        if model_choice(s)? == ModelChoice::FirstOrderLag {
+            choice = ModelChoice::FirstOrderLag;
+        }
+    }
     let (summaries, samples, interrupted) = with_model!(choice, kind => {
         run_batch(py, kind, &systems, &y0, &options, &t_eval, n_threads)?
     });

@@ -12,7 +12,7 @@ use std::sync::Mutex;
 use parastab_core::integrate::{
     DenseParts, DenseSolution, Direction, Event, IntegrateError, Options, Output,
 };
-use parastab_core::model::{self, Dynamics, State, N_STATES, STATE_NAMES};
+use parastab_core::model::{self, Dynamics, Layout, State, N_LAGGED, N_STATES};
 use parastab_core::runs::{ModelChoice, RunModel};
 use parastab_core::simulate::{self as sim, ContinuousSolution, Outcome, SimOptions};
 use parastab_core::with_model;
@@ -222,26 +222,54 @@ impl CoreSystem {
 }
 
 pub(crate) fn state_from(y: &PyReadonlyArray1<'_, f64>) -> PyResult<State<f64>> {
+    state_of(y, &model::LAYOUT)
+}
+
+/// `y` as a state of `layout`, checked: its length and every value finite.
+pub(crate) fn state_of<const N: usize>(
+    y: &PyReadonlyArray1<'_, f64>,
+    layout: &Layout,
+) -> PyResult<State<f64, N>> {
     let y = y.as_slice()?;
-    if y.len() != N_STATES {
+    if y.len() != N {
+        let names = if N == N_STATES {
+            "parastab.STATE_NAMES"
+        } else {
+            "the system's state_names, with its lag states"
+        };
         return Err(error::parameter_error(format!(
-            "y has length {}; it must have length {N_STATES} (parastab.STATE_NAMES)",
+            "y has length {}; it must have length {N} ({names})",
             y.len()
         )));
     }
     if let Some(i) = y.iter().position(|v| !v.is_finite()) {
         return Err(error::parameter_error(format!(
             "y[{i}] ({}) = {:?} is not finite; every state must be a finite real number",
-            STATE_NAMES[i], y[i]
+            layout.names[i], y[i]
         )));
     }
     Ok(State::from_column_slice(y))
 }
 
+/// Wolf's 24 states of `y`: those states, or a state of `system`'s model (with lags, 28
+/// states).
+fn wolfs_state_from(system: &CoreSystem, y: &PyReadonlyArray1<'_, f64>) -> PyResult<State<f64>> {
+    if y.len()? != N_STATES && lagged(system)? {
+        let y: State<f64, N_LAGGED> = state_of(y, &model::EULER_RIGID_LAGGED)?;
+        Ok(y.fixed_rows::<N_STATES>(0).into_owned())
+    } else {
+        state_from(y)
+    }
+}
+
+/// Whether `system` runs on the model with first-order lags.
+fn lagged(system: &CoreSystem) -> PyResult<bool> {
+    Ok(model_choice(system)? == ModelChoice::FirstOrderLag)
+}
+
 /// The state layout as a dict: names, blocks (name → (start, length)), angles (indices),
 /// n_dynamic (the motion depends on the states before it) and pitch (each body's θ).
-fn layout(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let l = model::LAYOUT;
+fn layout<'py>(py: Python<'py>, l: &Layout) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
     out.set_item("names", l.names.to_vec())?;
     let blocks = PyDict::new(py);
@@ -255,8 +283,8 @@ fn layout(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(out)
 }
 
-/// The right-hand side at time `t` and state `y` (ordered as STATE_NAMES) and the riser
-/// force: (dy, f).
+/// The right-hand side at time `t` and state `y` (ordered as the system's state names: 24,
+/// or 28 with first-order lags) and the riser force: (dy, f).
 #[pyfunction]
 #[pyo3(signature = (system, y, t = 0.0))]
 fn rhs<'py>(
@@ -265,18 +293,42 @@ fn rhs<'py>(
     y: PyReadonlyArray1<'py, f64>,
     t: f64,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
-    let state = state_from(&y)?;
-    if !t.is_finite() {
-        return Err(error::parameter_error(format!(
+    finite_time(t)?;
+    with_model!(model_choice(system)?, kind => {
+        let m = kind.prepare(&system.inner);
+        let d = Dynamics::rhs(&m, t, &state_of(&y, m.layout())?);
+        Ok((PyArray1::from_slice(py, d.dy.as_slice()), d.riser_force))
+    })
+}
+
+/// `t` if it is finite.
+fn finite_time(t: f64) -> PyResult<f64> {
+    if t.is_finite() {
+        Ok(t)
+    } else {
+        Err(error::parameter_error(format!(
             "t = {t:?} is not finite; it must be a finite real number"
-        )));
+        )))
     }
-    let d = model::Model::new(&system.inner).rhs_at(t, &state);
-    Ok((PyArray1::from_slice(py, d.dy.as_slice()), d.riser_force))
+}
+
+/// The state of a lagged `system` at Wolf's 24 states `y` and time `t`, each lag settled on
+/// its crossflow (docs/theory.md §5.2): 28 states.
+#[pyfunction]
+#[pyo3(signature = (system, y, t = 0.0))]
+fn settled_lags<'py>(
+    py: Python<'py>,
+    system: &CoreSystem,
+    y: PyReadonlyArray1<'py, f64>,
+    t: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let state = state_from(&y)?;
+    let full = model::settled_lags(&system.inner, finite_time(t)?, &state);
+    Ok(PyArray1::from_slice(py, full.as_slice()))
 }
 
 /// The exact derivative of the right-hand side with respect to the wind at each body, at
-/// time `t` and state `y`: shape (24, 6), columns (x, y, z) of the wind at the parachute's
+/// time `t` and state `y`: shape (24, 6) (28 with first-order lags), columns (x, y, z) of the wind at the parachute's
 /// CG, then at the payload's centre of pressure (`model::wind_jacobian`).
 #[pyfunction]
 #[pyo3(signature = (system, y, t = 0.0))]
@@ -286,14 +338,18 @@ fn wind_jacobian<'py>(
     y: PyReadonlyArray1<'py, f64>,
     t: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let state = state_from(&y)?;
-    if !t.is_finite() {
-        return Err(error::parameter_error(format!(
-            "t = {t:?} is not finite; it must be a finite real number"
-        )));
+    finite_time(t)?;
+    let out = |n: usize, j: &dyn Fn(usize, usize) -> f64| {
+        numpy::ndarray::Array2::from_shape_fn((n, 6), |(r, c)| j(r, c)).into_pyarray(py)
+    };
+    if lagged(system)? {
+        let state: State<f64, N_LAGGED> = state_of(&y, &model::EULER_RIGID_LAGGED)?;
+        let j = py.detach(|| model::lagged_wind_jacobian(&system.inner, t, &state));
+        return Ok(out(N_LAGGED, &|r, c| j[(r, c)]));
     }
+    let state = state_from(&y)?;
     let j = py.detach(|| model::wind_jacobian(&system.inner, t, &state));
-    Ok(numpy::ndarray::Array2::from_shape_fn((N_STATES, 6), |(r, c)| j[(r, c)]).into_pyarray(py))
+    Ok(out(N_STATES, &|r, c| j[(r, c)]))
 }
 
 /// The velocity-form riser constraint's residual (Eq. 8) at state `y`, in Earth axes.
@@ -303,7 +359,7 @@ fn constraint_residual<'py>(
     system: &CoreSystem,
     y: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let state = state_from(&y)?;
+    let state = wolfs_state_from(system, &y)?;
     let r = model::constraint_residual(&system.inner, &state);
     Ok(PyArray1::from_slice(py, r.as_slice()))
 }
@@ -315,7 +371,7 @@ fn payload_position<'py>(
     system: &CoreSystem,
     y: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let state = state_from(&y)?;
+    let state = wolfs_state_from(system, &y)?;
     let r = sim::payload_position(&system.inner, &state);
     Ok(PyArray1::from_slice(py, r.as_slice()))
 }
@@ -370,9 +426,9 @@ struct DenseOutput {
     inner: Box<dyn Continuous>,
 }
 
-/// The model a run of `system` integrates: Wolf's, the one model today.
-fn model_choice(_system: &CoreSystem) -> ModelChoice {
-    ModelChoice::default()
+/// The model a run of `system` integrates: Wolf's, or Wolf's with first-order lags.
+pub(crate) fn model_choice(system: &CoreSystem) -> PyResult<ModelChoice> {
+    Ok(ModelChoice::of(&system.inner).map_err(CoreError::from)?)
 }
 
 #[pymethods]
@@ -441,7 +497,7 @@ impl DenseOutput {
             coefficients.as_array(),
         );
         let k = starts.len();
-        let inner: Box<dyn Continuous> = with_model!(model_choice(system), kind => {
+        let inner: Box<dyn Continuous> = with_model!(model_choice(system)?, kind => {
             let n = kind.prepare(&system.inner).layout().len();
             if lengths.len() != k || c.shape() != [k, 5, n] {
                 return Err(error::parameter_error(format!(
@@ -501,7 +557,7 @@ fn simulate<'py>(
         },
         euler_guard,
     };
-    with_model!(model_choice(system), kind => {
+    with_model!(model_choice(system)?, kind => {
         simulate_by(py, kind, system, (t0, tf), y0, &events, &callables, options)
     })
 }
@@ -633,7 +689,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dimensionless_from_ratios, m)?)?;
     m.add_function(wrap_pyfunction!(dimensionless_from_physical, m)?)?;
     m.add_class::<CoreSystem>()?;
-    m.add("LAYOUT", layout(m.py())?)?;
+    m.add("LAYOUT", layout(m.py(), &model::LAYOUT)?)?;
+    m.add("LAGGED_LAYOUT", layout(m.py(), &model::EULER_RIGID_LAGGED)?)?;
+    m.add_function(wrap_pyfunction!(settled_lags, m)?)?;
     m.add_function(wrap_pyfunction!(rhs, m)?)?;
     m.add_class::<DenseOutput>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;

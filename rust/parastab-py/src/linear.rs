@@ -5,9 +5,10 @@ use parastab_core::linear::{
     self, AnyAnalysis, GeneralSolution, LinearError, Mode, ModeTerm, SweepPoint,
     LINEAR_STATE_NAMES, N_STATES,
 };
-use parastab_core::model::{self, State, N_DYNAMIC};
+use parastab_core::model::{self, State, N_DYNAMIC, N_LAGGED};
 use parastab_core::params::{Froude, I1Convention, Lag, LagForm, Ratios};
 use parastab_core::roots;
+use parastab_core::runs::ModelChoice;
 use pyo3::prelude::*;
 
 use crate::error::{self, CoreError};
@@ -276,7 +277,8 @@ pub(crate) fn lag_form(name: &str) -> PyResult<LagForm> {
 
 /// The exact Jacobian of the right-hand side at time `t` and state `y`: over the first 21
 /// states (21, 21), or over all 24 with `full` (the position feeds back in a wind that
-/// varies in space).
+/// varies in space). With first-order lags `y` has 28 states and the Jacobian is over all
+/// of them (28, 28), whatever `full`.
 #[pyfunction]
 #[pyo3(signature = (system, y, t = 0.0, full = false))]
 pub fn jacobian<'py>(
@@ -286,12 +288,17 @@ pub fn jacobian<'py>(
     t: f64,
     full: bool,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let state: State<f64> = crate::state_from(&y)?;
     if !t.is_finite() {
         return Err(error::parameter_error(format!(
             "t = {t:?} is not finite; it must be a finite real number"
         )));
     }
+    if crate::model_choice(system)? == ModelChoice::FirstOrderLag {
+        let state: State<f64, N_LAGGED> = crate::state_of(&y, &model::EULER_RIGID_LAGGED)?;
+        let j = py.detach(|| model::lagged_jacobian(&system.inner, t, &state));
+        return matrix(py, N_LAGGED, N_LAGGED, |r, c| j[(r, c)]);
+    }
+    let state: State<f64> = crate::state_from(&y)?;
     if full {
         let j = py.detach(|| model::jacobian_full(&system.inner, t, &state));
         matrix(py, model::N_STATES, model::N_STATES, |r, c| j[(r, c)])

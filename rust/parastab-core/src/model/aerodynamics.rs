@@ -52,10 +52,78 @@ where
     T::Element: RealField + Copy,
     A: Aerodynamics<T> + ?Sized,
 {
-    let zero = T::zero();
+    let s2 = u * u + v * v;
+    let c2 = s2 + w * w;
+    let (per_speed, ct) = normal_and_tangent(model, s2, w, c2);
+    Vector3::new(-per_speed * u, -per_speed * v, axial(ct, ct0, s2, w, c2))
+}
+
+/// The force of [`aero_force_with`] with the coefficients at the lagged angle of attack of
+/// the lagged crossflow `xi` (docs/theory.md §5.2): the lateral force −C_N(α_ξ) c² ξ/|ξ|,
+/// the axial −C_T(α_ξ) c² shifted by C_T(0), with c² the current relative speed squared.
+/// With ξ = (u, v)/c it is the quasi-steady force.
+#[inline(always)]
+pub(crate) fn lagged_force_with<T, A>(model: &A, ct0: T, u: T, v: T, w: T, xi: [T; 2]) -> Vector3<T>
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+    A: Aerodynamics<T> + ?Sized,
+{
     let one = T::one();
     let s2 = u * u + v * v;
     let c2 = s2 + w * w;
+    // sin α_ξ = |ξ| (clamped against rounding); the lagged direction (ξ, ζ) has unit length
+    // and points forwards or backwards as the current flow does.
+    let m2 = (xi[0] * xi[0] + xi[1] * xi[1]).simd_min(one);
+    let zeta = ModelScalar::sqrt(one - m2);
+    let zeta = zeta.select(w.simd_ge(T::zero()), -zeta);
+    let (per_speed, ct) = normal_and_tangent(model, m2, zeta, c2);
+    Vector3::new(
+        -per_speed * xi[0],
+        -per_speed * xi[1],
+        axial(ct, ct0, s2, w, c2),
+    )
+}
+
+/// The crossflow 2-vector χ = (u, v)/c of a relative velocity (zero at rest), which the
+/// lag follows (docs/theory.md §5.2).
+#[inline(always)]
+pub(crate) fn crossflow<T>(u: T, v: T, w: T) -> [T; 2]
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
+    let c2 = u * u + v * v + w * w;
+    let moving = c2.simd_gt(T::zero());
+    let inv_c =
+        (T::one() / ModelScalar::sqrt(c2.select(moving, T::one()))).select(moving, T::zero());
+    [u * inv_c, v * inv_c]
+}
+
+/// −[(C_T(α) − C_T(0)) c² + C_T(0)(c² − 1)], with c² − 1 = s² + (w − 1)(w + 1).
+#[inline(always)]
+fn axial<T>(ct: T, ct0: T, s2: T, w: T, c2: T) -> T
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
+    let one = T::one();
+    let dct = ct - ct0;
+    -(dct * c2 + ct0 * (s2 + (w - one) * (w + one)))
+}
+
+/// (C_N(α) `scale`/s, C_T(α)) for the direction whose lateral part has square `s2` and whose
+/// axial part is `w`, α = atan2(s, w). The ratio C_N/s is evaluated as (C_N(α)/α)(α/s) with
+/// a series for α/s near α = 0, so it is finite and smooth there; it is zero on the axis.
+#[inline(always)]
+fn normal_and_tangent<T, A>(model: &A, s2: T, w: T, scale: T) -> (T, T)
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+    A: Aerodynamics<T> + ?Sized,
+{
+    let zero = T::zero();
+    let one = T::one();
     let w2 = w * w;
     let series = w.simd_gt(zero) & s2.simd_lt(convert::<f64, T>(SERIES_SWITCH) * w2);
     // Where s² underflows (|u| < 1e-154) the direction u/s is taken as undefined and the
@@ -79,13 +147,11 @@ where
     // Near the axis (C_N/α)(α/s) c² multiplies (u, v); elsewhere C_N c² multiplies the unit
     // direction (u/s, v/s), which stays right as α → π with C_N(π) ≠ 0.
     let s_safe = s.select(lateral, one);
-    let per_speed = (cn_over_alpha * ratio_series * c2).select(
+    let per_speed = (cn_over_alpha * ratio_series * scale).select(
         series,
-        (cn_over_alpha * alpha * c2 / s_safe).select(lateral, zero),
+        (cn_over_alpha * alpha * scale / s_safe).select(lateral, zero),
     );
-    let dct = ct - ct0;
-    let axial = -(dct * c2 + ct0 * (s2 + (w - one) * (w + one)));
-    Vector3::new(-per_speed * u, -per_speed * v, axial)
+    (per_speed, ct)
 }
 
 /// The aerodynamic force per unit dynamic pressure, (−C_N c² u/s, −C_N c² v/s, −C_T c²).

@@ -10,7 +10,6 @@
 
 use nalgebra::{Matrix3, RealField, SimdRealField, Vector3};
 
-use super::aerodynamics::{aero_force_with, Aerodynamics};
 use super::constants::constants;
 use super::ModelScalar;
 use crate::params::System;
@@ -128,28 +127,25 @@ fn omega_cross<T: SimdRealField + Copy>(p: T, q: T, a: &Vector3<T>) -> Vector3<T
 }
 
 /// The parachute's motion (Eqs. 12a, 12b, 4c for translation, 12c, 12d for rotation), given
-/// its frame `b1`, the riser direction in its axes `br` (Eq. 5), its velocity relative to
-/// the air, and the steady tension `f0`.
+/// its frame `b1`, the riser direction in its axes `br` (Eq. 5), its aerodynamic force per
+/// unit dynamic pressure `fa1` (shifted by C_T1(0), [`super::aerodynamics`]), and the steady
+/// tension `f0`.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn parachute<T, A>(
+pub(crate) fn parachute<T>(
     k: &ParachuteConstants<T>,
-    aero: &A,
+    fa1: Vector3<T>,
     b1: &Matrix3<T>,
     br: &Vector3<T>,
     body: &BodyState<T>,
-    air: &Vector3<T>,
     f0: T,
 ) -> Motion<T>
 where
     T: ModelScalar,
     T::Element: RealField + Copy,
-    A: Aerodynamics<T> + ?Sized,
 {
     let (r1, inv_m1, inv_j1, w1g, one) = (k.r1, k.inv_mass, k.inv_inertia, k.weight, T::one());
     let (u1, v1, w1) = (body.velocity.x, body.velocity.y, body.velocity.z);
     let (p1, q1) = (body.p, body.q);
-    let fa1 = aero_force_with(aero, k.ct0, air.x, air.y, air.z);
     // Eq. 12a (u1'), Eq. 12b (v1'), Eq. 4c (w1'), each over k1 r1, with f = f0 + φ.
     let load1 = Vector3::new(
         fa1.x + w1g * b1[(2, 0)] + f0 * br.x,
@@ -178,28 +174,25 @@ where
 
 /// The payload's motion (Eqs. 12e–g for translation, 12h, 12i for rotation; 12f and 12g
 /// corrected, docs/theory.md §3.3, §3.4), given its frame `b3`, the riser direction in its
-/// axes `bs` (Eq. 7), its velocity relative to the air at its centre of pressure, and the
-/// steady tension `f0`.
+/// axes `bs` (Eq. 7), its aerodynamic force per unit dynamic pressure `fa3` at its centre
+/// of pressure (shifted by C_T3(0), in units of its own area), and the steady tension `f0`.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn payload<T, A>(
+pub(crate) fn payload<T>(
     k: &PayloadConstants<T>,
-    aero: &A,
+    fa3: Vector3<T>,
     b3: &Matrix3<T>,
     bs: &Vector3<T>,
     body: &BodyState<T>,
-    air: &Vector3<T>,
     f0: T,
 ) -> Motion<T>
 where
     T: ModelScalar,
     T::Element: RealField + Copy,
-    A: Aerodynamics<T> + ?Sized,
 {
     let (r3, r4, inv_m3, inv_j3, w3g) = (k.r3, k.r4, k.inv_mass, k.inv_inertia, k.weight);
     let (u3, v3, w3) = (body.velocity.x, body.velocity.y, body.velocity.z);
     let (p3, q3, one) = (body.p, body.q, T::one());
-    let fa3 = aero_force_with(aero, k.ct0, air.x, air.y, air.z) * k.area;
+    let fa3 = fa3 * k.area;
     // Eq. 12e (u3'), Eq. 12f (v3'), Eq. 12g (w3'), over k3 r3 rA.
     let load3 = Vector3::new(
         fa3.x + w3g * b3[(2, 0)] - f0 * bs.x,

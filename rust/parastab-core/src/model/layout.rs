@@ -88,6 +88,12 @@ pub mod at {
     pub const POSITION: usize = 21;
     /// Number of states.
     pub const N_STATES: usize = 24;
+    /// a1x, a1y: the parachute's lagged crossflow, after Wolf's states (first-order lags).
+    pub const LAG1: usize = 24;
+    /// a3x, a3y: the payload's.
+    pub const LAG3: usize = 26;
+    /// Number of states with first-order lags.
+    pub const N_LAGGED: usize = 28;
 }
 
 /// The layout of Wolf's model with Euler angles and a rigid riser.
@@ -96,53 +102,7 @@ pub const EULER_RIGID: Layout = Layout {
         "u1", "v1", "w1", "u3", "v3", "w3", "p1", "q1", "p2", "q2", "p3", "q3", "psi1", "th1",
         "phi1", "psi2", "th2", "phi2", "psi3", "th3", "phi3", "x", "y", "z",
     ],
-    blocks: &[
-        Block {
-            name: "velocity1",
-            start: at::VELOCITY1,
-            len: 3,
-        },
-        Block {
-            name: "velocity3",
-            start: at::VELOCITY3,
-            len: 3,
-        },
-        Block {
-            name: "rates1",
-            start: at::RATES1,
-            len: 2,
-        },
-        Block {
-            name: "rates2",
-            start: at::RATES2,
-            len: 2,
-        },
-        Block {
-            name: "rates3",
-            start: at::RATES3,
-            len: 2,
-        },
-        Block {
-            name: "attitude1",
-            start: at::ATTITUDE[0],
-            len: 3,
-        },
-        Block {
-            name: "attitude2",
-            start: at::ATTITUDE[1],
-            len: 3,
-        },
-        Block {
-            name: "attitude3",
-            start: at::ATTITUDE[2],
-            len: 3,
-        },
-        Block {
-            name: "position",
-            start: at::POSITION,
-            len: 3,
-        },
-    ],
+    blocks: &EULER_RIGID_BLOCKS,
     angles: &{
         let mut angles = [0; 9];
         let mut i = 0;
@@ -164,6 +124,88 @@ pub const EULER_RIGID: Layout = Layout {
         attitude: at::ATTITUDE,
         position: at::POSITION,
     },
+};
+
+/// The blocks of Wolf's model, the position last.
+const EULER_RIGID_BLOCKS: [Block; 9] = [
+    Block {
+        name: "velocity1",
+        start: at::VELOCITY1,
+        len: 3,
+    },
+    Block {
+        name: "velocity3",
+        start: at::VELOCITY3,
+        len: 3,
+    },
+    Block {
+        name: "rates1",
+        start: at::RATES1,
+        len: 2,
+    },
+    Block {
+        name: "rates2",
+        start: at::RATES2,
+        len: 2,
+    },
+    Block {
+        name: "rates3",
+        start: at::RATES3,
+        len: 2,
+    },
+    Block {
+        name: "attitude1",
+        start: at::ATTITUDE[0],
+        len: 3,
+    },
+    Block {
+        name: "attitude2",
+        start: at::ATTITUDE[1],
+        len: 3,
+    },
+    Block {
+        name: "attitude3",
+        start: at::ATTITUDE[2],
+        len: 3,
+    },
+    Block {
+        name: "position",
+        start: at::POSITION,
+        len: 3,
+    },
+];
+
+/// The layout of Wolf's model with first-order lags (docs/theory.md §5.2): its 24 states,
+/// then each body's lagged crossflow ξ = (a_jx, a_jy). The lag states come after the
+/// position, so the first 24 mean what they mean in [`EULER_RIGID`]. They feed back, so
+/// [`Layout::n_dynamic`] is every state and the Jacobian takes them all.
+pub const EULER_RIGID_LAGGED: Layout = Layout {
+    names: &[
+        "u1", "v1", "w1", "u3", "v3", "w3", "p1", "q1", "p2", "q2", "p3", "q3", "psi1", "th1",
+        "phi1", "psi2", "th2", "phi2", "psi3", "th3", "phi3", "x", "y", "z", "a1x", "a1y", "a3x",
+        "a3y",
+    ],
+    blocks: &{
+        let mut blocks = [EULER_RIGID_BLOCKS[0]; 11];
+        let mut i = 0;
+        while i < 9 {
+            blocks[i] = EULER_RIGID_BLOCKS[i];
+            i += 1;
+        }
+        blocks[9] = Block {
+            name: "lag1",
+            start: at::LAG1,
+            len: 2,
+        };
+        blocks[10] = Block {
+            name: "lag3",
+            start: at::LAG3,
+            len: 2,
+        };
+        blocks
+    },
+    n_dynamic: at::N_LAGGED,
+    ..EULER_RIGID
 };
 
 #[cfg(test)]
@@ -190,5 +232,23 @@ mod tests {
             );
         }
         assert_eq!(l.block("attitude2").map(|b| b.start), l.index("psi2"));
+    }
+
+    #[test]
+    fn the_lagged_layout_is_wolfs_then_the_lags() {
+        let l = EULER_RIGID_LAGGED;
+        assert_eq!(l.len(), at::N_LAGGED);
+        assert_eq!(&l.names[..at::N_STATES], EULER_RIGID.names);
+        let mut next = 0;
+        for b in l.blocks {
+            assert_eq!(b.start, next, "{}", b.name);
+            next += b.len;
+        }
+        assert_eq!(next, l.len());
+        assert_eq!(l.block("lag3").map(|b| b.start), l.index("a3x"));
+        assert_eq!(
+            (l.pitch, l.at, l.angles),
+            (EULER_RIGID.pitch, EULER_RIGID.at, EULER_RIGID.angles)
+        );
     }
 }

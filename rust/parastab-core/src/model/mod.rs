@@ -20,6 +20,7 @@ pub mod air;
 pub mod attitude;
 mod bodies;
 mod constants;
+pub(crate) mod lag;
 pub mod layout;
 pub mod riser;
 mod scalar;
@@ -34,8 +35,9 @@ pub use attitude::direction_cosines;
 pub(crate) use attitude::{Attitude, Euler};
 use bodies::{BodyState, Motion, ParachuteConstants, PayloadConstants};
 use constants::constants;
+use lag::{FirstOrder, LagConstants, Lagging, QuasiSteady};
 use layout::at;
-pub use layout::{Block, Blocks, Layout, EULER_RIGID};
+pub use layout::{Block, Blocks, Layout, EULER_RIGID, EULER_RIGID_LAGGED};
 use riser::project_velocities;
 pub use riser::{constraint_residual, project_onto_constraint};
 use riser::{RigidLine, RigidRiserConstants};
@@ -46,6 +48,9 @@ pub const LAYOUT: Layout = EULER_RIGID;
 
 /// Number of states: 21 of motion and attitude, then the parachute CG position.
 pub const N_STATES: usize = at::N_STATES;
+
+/// Number of states with first-order lags ([`EULER_RIGID_LAGGED`]).
+pub const N_LAGGED: usize = at::N_LAGGED;
 
 /// Number of states that the motion itself depends on in still air or a wind that does not
 /// vary in space (the position is then an output); in a wind that does
@@ -124,6 +129,7 @@ constants! {
         payload: PayloadConstants,
         riser: RigidRiserConstants,
         wind: WindConstants,
+        lag: LagConstants,
     }
 }
 
@@ -134,6 +140,7 @@ impl Constants<f64> {
             payload: PayloadConstants::new(system),
             riser: RigidRiserConstants::new(system),
             wind: WindConstants::new(&system.air),
+            lag: LagConstants::new(&system.lag),
         }
     }
 }
@@ -182,23 +189,138 @@ impl<'a> Model<'a> {
         T: ModelScalar,
         T::Element: RealField + Copy,
     {
+        self.evaluate_with::<T, N_STATES, false>(t, y)
+    }
+
+    /// The right-hand side in the layout of N states, with first-order lags if `LAGGED`
+    /// (whose states start at `at::LAG1` and `at::LAG3`), quasi-steady otherwise.
+    #[inline]
+    fn evaluate_with<T, const N: usize, const LAGGED: bool>(
+        &self,
+        t: T,
+        y: &State<T, N>,
+    ) -> Derivative<T, N>
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
         let k = self.constants.map(&|x| -> T { convert(x) });
+        let air = &self.system.air;
         let (parachute, payload) = (&self.system.parachute, &self.system.payload);
-        let at = &LAYOUT.at;
-        match &self.system.air {
-            AirModel::Still => {
-                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &StillAir, t, y)
-            }
-            AirModel::Uniform(_) => {
-                let air = k.wind.uniform();
-                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &air, t, y)
-            }
-            AirModel::Field(field) => {
-                let air = FieldAir(field);
-                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &air, t, y)
-            }
+        if LAGGED {
+            let lag = first_order(&k.lag);
+            by_air::<T, _, _, N>(air, &k, parachute, payload, &lag, t, y)
+        } else {
+            by_air::<T, _, _, N>(air, &k, parachute, payload, &QuasiSteady, t, y)
         }
     }
+}
+
+/// The first-order lags of `k`, with their states where [`EULER_RIGID_LAGGED`] has them.
+#[inline(always)]
+pub(crate) fn first_order<T>(k: &LagConstants<T>) -> FirstOrder<'_, T> {
+    FirstOrder {
+        k,
+        start: [at::LAG1, at::LAG3],
+    }
+}
+
+/// [`evaluate`] in the scalar system's air: one arm per kind of air, each compiled for it.
+#[inline(always)]
+fn by_air<T, A, G, const N: usize>(
+    air: &AirModel,
+    k: &Constants<T>,
+    parachute: &A,
+    payload: &A,
+    lag: &G,
+    t: T,
+    y: &State<T, N>,
+) -> Derivative<T, N>
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+    A: Aerodynamics<T> + ?Sized,
+    G: Lagging<T>,
+{
+    let at = &LAYOUT.at;
+    match air {
+        AirModel::Still => {
+            evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &StillAir, lag, t, y)
+        }
+        AirModel::Uniform(_) => {
+            let air = k.wind.uniform();
+            evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
+        }
+        AirModel::Field(field) => {
+            let air = FieldAir(field);
+            evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
+        }
+    }
+}
+
+/// Wolf's model with first-order lags on the crossflow (docs/theory.md §5.2), in the layout
+/// [`EULER_RIGID_LAGGED`]: a body with τ = 0 is quasi-steady, and its two lag states stay
+/// put.
+#[derive(Debug, Clone, Copy)]
+pub struct LaggedModel<'a>(Model<'a>);
+
+impl<'a> LaggedModel<'a> {
+    /// Prepare `system`, with its lags.
+    pub fn new(system: &'a System) -> Self {
+        Self(Model::new(system))
+    }
+
+    /// The system it evaluates.
+    pub fn system(&self) -> &'a System {
+        self.0.system
+    }
+
+    /// Wolf's model of the same system, which reads the first 24 states.
+    pub fn quasi_steady(&self) -> &Model<'a> {
+        &self.0
+    }
+}
+
+impl Dynamics<N_LAGGED> for LaggedModel<'_> {
+    fn layout(&self) -> &'static Layout {
+        &EULER_RIGID_LAGGED
+    }
+
+    #[inline]
+    fn rhs<T>(&self, t: T, y: &State<T, N_LAGGED>) -> Derivative<T, N_LAGGED>
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
+        self.0.evaluate_with::<T, N_LAGGED, true>(t, y)
+    }
+
+    fn project(&self, y: &mut State<f64, N_LAGGED>) {
+        project(&self.0.constants, y);
+    }
+}
+
+/// A lagged state with each lag settled on its crossflow, ξ = χ (docs/theory.md §5.2), from
+/// Wolf's 24 states `y` at time `t`: where a run starts unless it is given the lag states.
+pub fn settled_lags(system: &System, t: f64, y: &State<f64>) -> State<f64, N_LAGGED> {
+    let mut full = State::<f64, N_LAGGED>::zeros();
+    full.fixed_rows_mut::<N_STATES>(0).copy_from(y);
+    // With τ = ∞ the lag states stand still, so the derivatives at ξ = 0 are χ/τ for any τ:
+    // read χ from a system whose lags are 1.
+    let unit = System {
+        lag: crate::params::Lag {
+            tau1: 1.0,
+            tau3: 1.0,
+            ..system.lag
+        },
+        ..system.clone()
+    };
+    let d = LaggedModel::new(&unit).rhs(t, &full).dy;
+    for s in [at::LAG1, at::LAG3] {
+        full[s] = d[s];
+        full[s + 1] = d[s + 1];
+    }
+    full
 }
 
 impl Dynamics<N_STATES> for Model<'_> {
@@ -222,7 +344,7 @@ impl Dynamics<N_STATES> for Model<'_> {
 
 /// Each attitude onto its manifold, then the velocities onto the riser constraint, in any
 /// scalar: the projection hook of every [`Model`] and SIMD ensemble.
-pub(crate) fn project<T>(k: &Constants<T>, y: &mut State<T>)
+pub(crate) fn project<T, const N: usize>(k: &Constants<T>, y: &mut State<T, N>)
 where
     T: ModelScalar,
     T::Element: RealField + Copy,
@@ -260,12 +382,14 @@ fn write_body<T, K>(
 /// composition of the parts that every [`Model`] and SIMD ensemble runs. The attitude is
 /// carried as `K`, with the blocks at `at`.
 #[inline]
-pub(crate) fn evaluate<T, K, A, W, const N: usize>(
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn evaluate<T, K, A, W, G, const N: usize>(
     at: &Blocks,
     k: &Constants<T>,
     parachute: &A,
     payload: &A,
     air: &W,
+    lag: &G,
     t: T,
     y: &SVector<T, N>,
 ) -> Derivative<T, N>
@@ -275,6 +399,7 @@ where
     K: Attitude<T>,
     W: Air<T>,
     A: Aerodynamics<T> + ?Sized,
+    G: Lagging<T>,
 {
     let y = y.as_slice();
     let read = |v: usize, r: usize| BodyState {
@@ -324,8 +449,10 @@ where
     }
 
     let f0 = k.riser.f0;
-    let motion1 = bodies::parachute(&k.parachute, parachute, b1, &br, &body1, &air1, f0);
-    let motion3 = bodies::payload(&k.payload, payload, b3, &bs, &body3, &air3, f0);
+    let fa1 = lag.force(0, parachute, k.parachute.ct0, &air1, y);
+    let fa3 = lag.force(1, payload, k.payload.ct0, &air3, y);
+    let motion1 = bodies::parachute(&k.parachute, fa1, b1, &br, &body1, f0);
+    let motion3 = bodies::payload(&k.payload, fa3, b3, &bs, &body3, f0);
     let (phi, rates2) = riser.close(&k.riser, b1, b3, &motion1, &motion3);
 
     let mut dy = SVector::<T, N>::zeros();
@@ -337,6 +464,7 @@ where
     let velocity = b1 * body1.velocity; // Eq. 1: over the ground
     let p = at.position;
     (d[p], d[p + 1], d[p + 2]) = (velocity.x, velocity.y, velocity.z);
+    lag.rates([&air1, &air3], y, d);
     Derivative {
         dy,
         riser_force: f0 + phi,
@@ -376,10 +504,28 @@ pub fn jacobian_full(system: &System, t: f64, y: &State<f64>) -> SMatrix<f64, N_
 
 /// The top-left N×N block of the Jacobian, one dual-number pass per column.
 fn dual_jacobian<const N: usize>(system: &System, t: f64, y: &State<f64>) -> SMatrix<f64, N, N> {
-    let model = Model::new(system);
-    let mut jac = SMatrix::<f64, N, N>::zeros();
-    for j in 0..N {
-        let seeded = State::<Dual64>::from_fn(|i, _| {
+    dual_jacobian_of(&Model::new(system), t, y)
+}
+
+/// The exact Jacobian of all 28 derivatives of the model with first-order lags
+/// ([`LaggedModel`], docs/theory.md §5.2) with respect to all 28 states at time `t`.
+pub fn lagged_jacobian(
+    system: &System,
+    t: f64,
+    y: &State<f64, N_LAGGED>,
+) -> SMatrix<f64, N_LAGGED, N_LAGGED> {
+    dual_jacobian_of(&LaggedModel::new(system), t, y)
+}
+
+/// The top-left M×M block of the Jacobian of `model`, one dual-number pass per column.
+fn dual_jacobian_of<D: Dynamics<N>, const N: usize, const M: usize>(
+    model: &D,
+    t: f64,
+    y: &State<f64, N>,
+) -> SMatrix<f64, M, M> {
+    let mut jac = SMatrix::<f64, M, M>::zeros();
+    for j in 0..M {
+        let seeded = State::<Dual64, N>::from_fn(|i, _| {
             let x = Dual64::from(y[i]);
             if i == j {
                 x.derivative()
@@ -387,8 +533,8 @@ fn dual_jacobian<const N: usize>(system: &System, t: f64, y: &State<f64>) -> SMa
                 x
             }
         });
-        let d = model.rhs_at(Dual64::from(t), &seeded);
-        for i in 0..N {
+        let d = model.rhs(Dual64::from(t), &seeded);
+        for i in 0..M {
             jac[(i, j)] = d.dy[i].eps;
         }
     }
@@ -406,34 +552,79 @@ fn dual_jacobian<const N: usize>(system: &System, t: f64, y: &State<f64>) -> SMa
 /// ∂f/∂W_j exactly, about any state and in any air. The position rows are zero: the states
 /// are velocities over the ground.
 pub fn wind_jacobian(system: &System, t: f64, y: &State<f64>) -> SMatrix<f64, N_STATES, 6> {
+    wind_jacobian_with::<N_STATES, false>(system, t, y)
+}
+
+/// [`wind_jacobian`] of the model with first-order lags ([`LaggedModel`]): (28, 6).
+pub fn lagged_wind_jacobian(
+    system: &System,
+    t: f64,
+    y: &State<f64, N_LAGGED>,
+) -> SMatrix<f64, N_LAGGED, 6> {
+    wind_jacobian_with::<N_LAGGED, true>(system, t, y)
+}
+
+fn wind_jacobian_with<const N: usize, const LAGGED: bool>(
+    system: &System,
+    t: f64,
+    y: &State<f64, N>,
+) -> SMatrix<f64, N, 6> {
     let model = Model::new(system);
     let k = model.constants.map(&|x| -> Dual64 { convert(x) });
     let (parachute, payload) = (&system.parachute, &system.payload);
-    let at = &LAYOUT.at;
     let (t, y) = (Dual64::from(t), y.map(Dual64::from));
-    let mut out = SMatrix::<f64, N_STATES, 6>::zeros();
+    let mut out = SMatrix::<f64, N, 6>::zeros();
     for c in 0..6 {
         let mut offset = [Vector3::<Dual64>::zeros(); 2];
         offset[c / 3][c % 3] = Dual64::from(0.0).derivative();
-        let d = match &system.air {
-            AirModel::Still => {
-                let air = OffsetAir(&StillAir, offset);
-                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &air, t, &y)
-            }
-            AirModel::Uniform(_) => {
-                let air = OffsetAir(&k.wind.uniform(), offset);
-                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &air, t, &y)
-            }
-            AirModel::Field(field) => {
-                let air = OffsetAir(&FieldAir(field), offset);
-                evaluate::<_, Euler, _, _, N_STATES>(at, &k, parachute, payload, &air, t, &y)
-            }
+        let d = if LAGGED {
+            offset_air(
+                system,
+                &k,
+                parachute,
+                payload,
+                &first_order(&k.lag),
+                offset,
+                t,
+                &y,
+            )
+        } else {
+            offset_air(system, &k, parachute, payload, &QuasiSteady, offset, t, &y)
         };
-        for i in 0..N_STATES {
+        for i in 0..N {
             out[(i, c)] = d.dy[i].eps;
         }
     }
     out
+}
+
+/// [`evaluate`] in the system's air with `offset` added to each body's wind.
+#[allow(clippy::too_many_arguments)]
+fn offset_air<G: Lagging<Dual64>, const N: usize>(
+    system: &System,
+    k: &Constants<Dual64>,
+    parachute: &crate::aero::AeroModel,
+    payload: &crate::aero::AeroModel,
+    lag: &G,
+    offset: [Vector3<Dual64>; 2],
+    t: Dual64,
+    y: &State<Dual64, N>,
+) -> Derivative<Dual64, N> {
+    let at = &LAYOUT.at;
+    match &system.air {
+        AirModel::Still => {
+            let air = OffsetAir(&StillAir, offset);
+            evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
+        }
+        AirModel::Uniform(_) => {
+            let air = OffsetAir(&k.wind.uniform(), offset);
+            evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
+        }
+        AirModel::Field(field) => {
+            let air = OffsetAir(&FieldAir(field), offset);
+            evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
+        }
+    }
 }
 
 /// The air of `.0` with `.1[0]` added to the parachute's wind and `.1[1]` to the payload's:
@@ -599,6 +790,143 @@ mod tests {
                 );
             }
             assert!((d.riser_force.extract(k) - scalar.riser_force).abs() < 1e-13);
+        }
+    }
+
+    /// A system with both bodies lagged, for the lag's tests.
+    fn lagged(tau1: f64, tau3: f64) -> System {
+        let lag = crate::params::Lag::new(tau1, tau3, crate::params::LagForm::FirstOrder);
+        cubic().with_lag(lag.unwrap()).unwrap()
+    }
+
+    /// States away from any symmetry, with lag states settled or not.
+    fn general_state() -> State<f64> {
+        let mut y = pitched_state(0.4);
+        for (k, v) in y.iter_mut().enumerate() {
+            *v += 0.03 * (k as f64 + 0.5).cos();
+        }
+        y
+    }
+
+    #[test]
+    fn settled_lags_give_the_quasi_steady_derivative() {
+        // With ξ = χ the lagged force is the quasi-steady one (docs/theory.md §5.2), by
+        // another formula (asin through atan2 of the unit direction): to rounding.
+        for (tau1, tau3) in [(0.6, 0.3), (0.074, 0.0), (0.0, 2.0)] {
+            let s = lagged(tau1, tau3);
+            let y = general_state();
+            let full = settled_lags(&s, 0.0, &y);
+            assert_eq!(full.fixed_rows::<N_STATES>(0), y);
+            let d = LaggedModel::new(&s).rhs(0.0, &full);
+            let quasi = rhs(&s, &y);
+            let scale = quasi.dy.amax();
+            for i in 0..N_STATES {
+                assert!(
+                    (d.dy[i] - quasi.dy[i]).abs() < 1e-14 * scale,
+                    "({tau1}, {tau3}) {i}"
+                );
+            }
+            assert!((d.riser_force - quasi.riser_force).abs() < 1e-14);
+            // Settled, a lag does not move: exactly, as χ is computed the same way twice.
+            assert!(
+                d.dy.rows(N_STATES, 4).iter().all(|&x| x == 0.0),
+                "{:?}",
+                d.dy
+            );
+        }
+    }
+
+    #[test]
+    fn an_unlagged_body_in_the_lagged_model_is_quasi_steady_bit_for_bit() {
+        // τ3 = 0: the payload's rows are those of Wolf's model whatever its lag states
+        // hold, and those states stay put.
+        let s = lagged(0.5, 0.0);
+        let y = general_state();
+        let mut full = settled_lags(&s, 0.0, &y);
+        full[layout::at::LAG3] = 0.3;
+        let mut only_parachute = full;
+        only_parachute[layout::at::LAG3] = -0.2;
+        let (a, b) = (
+            LaggedModel::new(&s).rhs(0.0, &full),
+            LaggedModel::new(&s).rhs(0.0, &only_parachute),
+        );
+        assert_eq!(a.dy, b.dy);
+        assert!(a.dy.fixed_rows::<2>(layout::at::LAG3).iter().all(|&x| x == 0.0));
+    }
+
+    #[test]
+    fn steady_descent_with_settled_lags_is_an_exact_equilibrium() {
+        let s = lagged(0.6, 0.3);
+        let full = settled_lags(&s, 0.0, &reference_state());
+        let d = LaggedModel::new(&s).rhs(0.0, &full);
+        assert!(d
+            .dy
+            .iter()
+            .enumerate()
+            .all(|(i, &x)| (N_DYNAMIC..N_STATES).contains(&i) || x == 0.0));
+    }
+
+    #[test]
+    fn lagged_jacobian_matches_central_differences() {
+        let s = lagged(0.6, 0.3);
+        let mut y = settled_lags(&s, 0.0, &general_state());
+        // Lags away from their crossflow, so the lag rows and the force's ξ columns show.
+        y[layout::at::LAG1] += 0.02;
+        y[layout::at::LAG3 + 1] -= 0.01;
+        let m = LaggedModel::new(&s);
+        let jac = lagged_jacobian(&s, 0.0, &y);
+        for j in 0..N_LAGGED {
+            let h = 1e-6;
+            let (mut up, mut down) = (y, y);
+            up[j] += h;
+            down[j] -= h;
+            let fd = (m.rhs(0.0, &up).dy - m.rhs(0.0, &down).dy) / (2.0 * h);
+            for i in 0..N_LAGGED {
+                // As the quasi-steady test: truncation ~1e-12, rounding ~1e-10.
+                assert!((jac[(i, j)] - fd[i]).abs() < 1e-8, "({i}, {j})");
+            }
+        }
+    }
+
+    #[test]
+    fn lagged_lanes_match_scalar_evaluations() {
+        use crate::batch::BatchModel;
+        use crate::ensemble::LaneLaggedModel;
+        use crate::integrate::LaneProblem;
+        use nalgebra::SimdValue;
+        // Four systems, lagged or not per lane, so the lanes' select is exercised.
+        let systems = [
+            lagged(0.6, 0.3),
+            lagged(0.0, 0.3),
+            cubic(),
+            lagged(0.074, 0.0),
+        ];
+        let states: [State<f64, N_LAGGED>; 4] = std::array::from_fn(|l| {
+            let mut y = settled_lags(&lagged(1.0, 1.0), 0.0, &general_state());
+            y[layout::at::LAG1] += 0.01 * l as f64;
+            y[layout::at::LAG3 + 1] -= 0.02 * l as f64;
+            y[3] += 0.05 * l as f64;
+            y
+        });
+        let mut lanes = LaneLaggedModel::new(&systems[0]);
+        for (l, s) in systems.iter().enumerate() {
+            lanes.load(l, s);
+        }
+        let packed = State::<WideF64x4, N_LAGGED>::from_fn(|i, _| {
+            WideF64x4::from(std::array::from_fn::<f64, 4, _>(|l| states[l][i]))
+        });
+        let mut dy = State::<WideF64x4, N_LAGGED>::zeros();
+        lanes.rhs(WideF64x4::splat(0.0), &packed, &mut dy);
+        for (l, (s, y)) in systems.iter().zip(&states).enumerate() {
+            let scalar = LaggedModel::new(s).rhs(0.0, y);
+            let scale = scalar.dy.amax().max(1.0);
+            for i in 0..N_LAGGED {
+                // wide's sin, cos and atan2 differ from libm's by a few ulps.
+                assert!(
+                    (dy[i].extract(l) - scalar.dy[i]).abs() < 1e-13 * scale,
+                    "lane {l}, state {i}"
+                );
+            }
         }
     }
 

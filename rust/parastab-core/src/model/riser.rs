@@ -105,7 +105,7 @@ const VELOCITIES: [usize; 12] = [
 
 /// B1, B2, B3 from the Euler angles of `y`.
 #[inline(always)]
-fn attitudes<T>(y: &State<T>) -> [Matrix3<T>; 3]
+fn attitudes<T, const N: usize>(y: &State<T, N>) -> [Matrix3<T>; 3]
 where
     T: ModelScalar,
     T::Element: RealField + Copy,
@@ -146,7 +146,7 @@ pub fn project_onto_constraint(system: &System, y: &mut State<f64>) {
 }
 
 /// [`project_onto_constraint`] for any scalar (SIMD lanes too), given r1, r2, r3.
-pub(crate) fn project_velocities<T>([r1, r2, r3]: [T; 3], y: &mut State<T>)
+pub(crate) fn project_velocities<T, const N: usize>([r1, r2, r3]: [T; 3], y: &mut State<T, N>)
 where
     T: ModelScalar,
     T::Element: RealField + Copy,
