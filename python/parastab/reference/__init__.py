@@ -16,18 +16,24 @@ from . import critical, wind
 from .integrate import GroundEvent, SimulationResult, angle_event, simulate
 from .linear import LINEAR_STATE_NAMES, LinearAnalysis, linear_analysis
 from .model import (
+    LAG_STATE_NAMES,
+    LAGGED_STATE_NAMES,
     STATE_NAMES,
     constraint_residual,
+    crossflow,
     jacobian,
     pitched_state,
     reference_state,
     rhs,
     riser_force,
+    settled_state,
 )
-from .params import ReferenceSystem, paper_sample
+from .params import ReferenceSystem, paper_sample, quasi_steady
 from .steady import ReferenceLinearization, ReferenceTrim, linearize, trim
 
 __all__ = [
+    "LAGGED_STATE_NAMES",
+    "LAG_STATE_NAMES",
     "LINEAR_STATE_NAMES",
     "STATE_NAMES",
     "GroundEvent",
@@ -39,14 +45,17 @@ __all__ = [
     "angle_event",
     "constraint_residual",
     "critical",
+    "crossflow",
     "jacobian",
     "linear_analysis",
     "linearize",
     "paper_sample",
     "pitched_state",
+    "quasi_steady",
     "reference_state",
     "rhs",
     "riser_force",
+    "settled_state",
     "simulate",
     "trim",
     "wind",

@@ -56,18 +56,24 @@ from numpy.typing import ArrayLike, NDArray
 from .._errors import ParameterError, check_finite
 from . import wind as _wind
 from .aero import PreparedAero, prepare
+from .params import lags
 
 __all__ = [
+    "LAGGED_STATE_NAMES",
+    "LAG_STATE_NAMES",
     "N_DYNAMIC_STATES",
+    "N_LAGGED_STATES",
     "N_STATES",
     "STATE_NAMES",
     "constraint_residual",
+    "crossflow",
     "direction_cosines",
     "jacobian",
     "pitched_state",
     "reference_state",
     "rhs",
     "riser_force",
+    "settled_state",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -85,6 +91,19 @@ N_STATES: Final = 24
 
 N_DYNAMIC_STATES: Final = 21
 """The states the right-hand side depends on (all but x, y, z)."""
+
+LAG_STATE_NAMES: Final = ("a1x", "a1y", "a3x", "a3y")
+"""The first-order lag states ξ (docs/theory.md §5.2): the parachute's lagged crossflow,
+then the payload's (at its centre of pressure)."""
+
+LAGGED_STATE_NAMES: Final = STATE_NAMES + LAG_STATE_NAMES
+"""The 28 state names of a run with first-order lags: ``STATE_NAMES``, then the lag states."""
+
+N_LAGGED_STATES: Final = 28
+"""Length of the state vector with first-order lags."""
+
+#: A body's lagged crossflow ξ = (ξx, ξy), or None where the body is quasi-steady.
+Crossflow = tuple[float, float] | None
 
 # Below this value of (s/w)², α/s comes from its series (see the module docstring).
 _SERIES_SWITCH: Final = 1e-8
@@ -273,6 +292,46 @@ def _air_load(
     return fx, fy, fz_shifted
 
 
+def _crossflow(u: float, v: float, w: float) -> tuple[float, float]:
+    """χ = (u, v)/c, c² = u² + v² + w², zero where c = 0 (docs/theory.md §5.2)."""
+    c = math.sqrt(u * u + v * v + w * w)
+    if c == 0.0:
+        return 0.0, 0.0
+    return u / c, v / c
+
+
+def _lagged_air_load(
+    aero: PreparedAero, ct_0: float, u: float, v: float, w: float, xi: tuple[float, float]
+) -> tuple[float, float, float]:
+    """The air load of ``_air_load`` with the coefficients at the lagged angle
+    (docs/theory.md §5.2): sin α_ξ = min(|ξ|, 1), α_ξ ∈ [0, π/2] for w ≥ 0 and π − α_ξ for
+    w < 0; the lateral load −C_N(α_ξ)c² ξ/|ξ| (zero where ξ = 0), the axial −C_T(α_ξ)c².
+
+    c² and the axes are the current ones; only the coefficients and the lateral direction
+    are lagged. The same (Fx, Fy, Fz + C_T(0)) as ``_air_load``, exactly 0 in steady vertical
+    descent with ξ = 0.
+    """
+    s2 = u * u + v * v
+    c2 = s2 + w * w
+    xi_x, xi_y = xi
+    r = math.hypot(xi_x, xi_y)
+    alpha = math.asin(min(r, 1.0))
+    if w < 0.0:
+        alpha = math.pi - alpha
+    if r == 0.0:
+        fx = fy = 0.0
+    elif w >= 0.0:
+        # C_N/|ξ| as (C_N/α)(α/|ξ|): α/|ξ| = asin(r)/r ∈ [1, π/2], no 0/0 for r > 0.
+        fn = aero.cn_over_alpha(alpha) * (alpha / r) * c2
+        fx, fy = -fn * xi_x, -fn * xi_y
+    else:
+        fn_r = aero.cn(alpha) * c2
+        fx, fy = -fn_r * (xi_x / r), -fn_r * (xi_y / r)
+    dct = aero.ct(alpha) - ct_0
+    fz_shifted = -(dct * c2 + ct_0 * (s2 + (w - 1.0) * (w + 1.0)))
+    return fx, fy, fz_shifted
+
+
 # --------------------------------------------------------------------------------------
 # The 13×13 solve
 
@@ -285,12 +344,14 @@ class _Solution:
     b1: FloatArray
     b3: FloatArray
     f: float
+    chi: tuple[float, float, float, float]  # χ1x χ1y χ3x χ3y, the current crossflow
 
 
-def _state(y: ArrayLike) -> FloatArray:
+def _state(y: ArrayLike, sizes: tuple[int, ...] = (N_STATES,)) -> FloatArray:
     arr = np.asarray(y, dtype=np.float64)
-    if arr.shape != (N_STATES,):
-        raise ParameterError(f"y has shape {arr.shape}; expected ({N_STATES},)")
+    if arr.ndim != 1 or arr.shape[0] not in sizes:
+        expected = " or ".join(f"({n},)" for n in sizes)
+        raise ParameterError(f"y has shape {arr.shape}; expected {expected}")
     return arr
 
 
@@ -410,7 +471,53 @@ def wind_field(system: object, wind: object) -> WindField | None:
     return field
 
 
-def _solve(m: _Model, y: FloatArray, t: float = 0.0, wind: WindField | None = None) -> _Solution:
+def _relative_velocities(
+    m: _Model,
+    y: FloatArray,
+    t: float,
+    wind: WindField | None,
+    b1: FloatArray,
+    b2: FloatArray,
+    b3: FloatArray,
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """The velocities relative to the air, in body axes: the parachute's at its CG (where
+    its force acts), the payload's at its centre of pressure, +r4 along z3 (§5.1)."""
+    u1, v1, w1, u3, v3, w3 = (float(c) for c in y[:6])
+    p3, q3 = float(y[10]), float(y[11])
+    a1 = np.array([u1, v1, w1])
+    a3 = np.array([u3 + m.r4 * q3, v3 - m.r4 * p3, w3])
+    if wind is not None:
+        x1 = np.array(y[21:24], dtype=np.float64)
+        x3 = x1 + m.r1 * b1[:, 2] + m.r2 * b2[:, 2] + m.r3 * b3[:, 2]  # payload CG
+        cp3 = x3 + m.r4 * b3[:, 2]
+        a1 = a1 - b1.T @ wind(t, x1)
+        a3 = a3 - b3.T @ wind(t, cp3)
+    rel1 = (float(a1[0]), float(a1[1]), float(a1[2]))
+    rel3 = (float(a3[0]), float(a3[1]), float(a3[2]))
+    return rel1, rel3
+
+
+def _crossflows(
+    m: _Model, y: FloatArray, t: float = 0.0, wind: WindField | None = None
+) -> tuple[float, float, float, float]:
+    """(χ1x, χ1y, χ3x, χ3y) at state ``y`` and time ``t`` (docs/theory.md §5.2)."""
+    b1 = _dcm(float(y[12]), float(y[13]), float(y[14]))
+    b2 = _dcm(float(y[15]), float(y[16]), float(y[17]))
+    b3 = _dcm(float(y[18]), float(y[19]), float(y[20]))
+    rel1, rel3 = _relative_velocities(m, y, t, wind, b1, b2, b3)
+    return (*_crossflow(*rel1), *_crossflow(*rel3))
+
+
+def _solve(
+    m: _Model,
+    y: FloatArray,
+    t: float = 0.0,
+    wind: WindField | None = None,
+    xi1: Crossflow = None,
+    xi3: Crossflow = None,
+) -> _Solution:
+    """The 13×13 solve at ``y``; ``xi1``/``xi3``, where given, are the lagged crossflows
+    whose angle the coefficients of that body see (docs/theory.md §5.2); None: quasi-steady."""
     (u1, v1, w1, u3, v3, w3, p1, q1, p2, q2, p3, q3) = (float(c) for c in y[:12])
     psi1, th1, phi1, psi2, th2, phi2, psi3, th3, phi3 = (float(c) for c in y[12:21])
     b1 = _dcm(psi1, th1, phi1)
@@ -420,18 +527,15 @@ def _solve(m: _Model, y: FloatArray, t: float = 0.0, wind: WindField | None = No
     br = b1.T @ riser_axis  # Eq. 5
     bs = b3.T @ riser_axis  # Eq. 7
 
-    # The velocities relative to the air: the parachute's at its CG (where its force
-    # acts), the payload's at its centre of pressure, +r4 along z3 (docs/theory.md §5.1).
-    a1 = np.array([u1, v1, w1])
-    a3 = np.array([u3 + m.r4 * q3, v3 - m.r4 * p3, w3])
-    if wind is not None:
-        x1 = np.array(y[21:24], dtype=np.float64)
-        x3 = x1 + m.r1 * b1[:, 2] + m.r2 * b2[:, 2] + m.r3 * b3[:, 2]  # payload CG
-        cp3 = x3 + m.r4 * b3[:, 2]
-        a1 = a1 - b1.T @ wind(t, x1)
-        a3 = a3 - b3.T @ wind(t, cp3)
-    fa1x, fa1y, fa1z = _air_load(m.aero1, m.ct1_0, *(float(c) for c in a1))
-    fa3x, fa3y, fa3z = _air_load(m.aero3, m.ct3_0, *(float(c) for c in a3))
+    rel1, rel3 = _relative_velocities(m, y, t, wind, b1, b2, b3)
+    if xi1 is None:
+        fa1x, fa1y, fa1z = _air_load(m.aero1, m.ct1_0, *rel1)
+    else:
+        fa1x, fa1y, fa1z = _lagged_air_load(m.aero1, m.ct1_0, *rel1, xi1)
+    if xi3 is None:
+        fa3x, fa3y, fa3z = _air_load(m.aero3, m.ct3_0, *rel3)
+    else:
+        fa3x, fa3y, fa3z = _lagged_air_load(m.aero3, m.ct3_0, *rel3, xi3)
 
     mass1 = m.k1 * m.r1
     inertia1 = m.i1 * m.r1 * m.r1
@@ -512,11 +616,24 @@ def _solve(m: _Model, y: FloatArray, t: float = 0.0, wind: WindField | None = No
         raise ParameterError(
             "the 13×13 system of the right-hand side is singular at this state"
         ) from exc
-    return _Solution(x=x, b1=b1, b3=b3, f=f0 + float(x[12]))
+    chi = (*_crossflow(*rel1), *_crossflow(*rel3))
+    return _Solution(x=x, b1=b1, b3=b3, f=f0 + float(x[12]), chi=chi)
 
 
-def _rhs(m: _Model, y: FloatArray, t: float = 0.0, wind: WindField | None = None) -> FloatArray:
-    sol = _solve(m, y, t, wind)
+def _rhs(
+    m: _Model,
+    y: FloatArray,
+    t: float = 0.0,
+    wind: WindField | None = None,
+    xi1: Crossflow = None,
+    xi3: Crossflow = None,
+) -> FloatArray:
+    """dy/dt* of the 24 states; ``xi1``/``xi3`` as for ``_solve``."""
+    return _derivative(y, _solve(m, y, t, wind, xi1, xi3))
+
+
+def _derivative(y: FloatArray, sol: _Solution) -> FloatArray:
+    """dy/dt* of the 24 states from the solve at ``y``."""
     x = sol.x
     u1, v1, w1 = float(y[0]), float(y[1]), float(y[2])
     p1, q1, p2, q2, p3, q3 = (float(c) for c in y[6:12])
@@ -546,6 +663,90 @@ def _constraint_residual(m: _Model, y: FloatArray) -> FloatArray:
     a1 = b1 @ np.array([u1 + m.r1 * q1, v1 - m.r1 * p1, w1])
     out: FloatArray = riser - (a3 - a1)
     return out
+
+
+# --------------------------------------------------------------------------------------
+# Equivalent time lag (docs/theory.md §5.2)
+
+
+def _lag_inputs(y: FloatArray, taus: tuple[float, float]) -> tuple[Crossflow, Crossflow]:
+    """The lagged crossflows a 28-state ``y`` feeds to the forces: its lag states for a
+    lagged body, None (the current χ, bit for bit the quasi-steady path) where τj = 0."""
+    xi1 = (float(y[24]), float(y[25])) if taus[0] > 0.0 else None
+    xi3 = (float(y[26]), float(y[27])) if taus[1] > 0.0 else None
+    return xi1, xi3
+
+
+def _lag_derivative(y: FloatArray, sol: _Solution, taus: tuple[float, float]) -> FloatArray:
+    """dy/dt* of a 28-state ``y``: the 24 states', then τj ξj' = χj − ξj, or 0 where τj = 0."""
+    out = np.zeros(N_LAGGED_STATES)
+    out[:N_STATES] = _derivative(y, sol)
+    for k, tau in enumerate(taus):
+        if tau > 0.0:
+            for i in (2 * k, 2 * k + 1):
+                out[N_STATES + i] = (sol.chi[i] - float(y[N_STATES + i])) / tau
+    return out
+
+
+def _lag_rhs(
+    m: _Model,
+    y: FloatArray,
+    taus: tuple[float, float],
+    t: float = 0.0,
+    wind: WindField | None = None,
+) -> FloatArray:
+    """dy/dt* of the 28-state model with first-order lags τ = (τ1, τ3)."""
+    return _lag_derivative(y, _solve(m, y, t, wind, *_lag_inputs(y, taus)), taus)
+
+
+def _delay_inputs(xi: ArrayLike, taus: tuple[float, float]) -> tuple[Crossflow, Crossflow]:
+    """The lagged crossflows a given ξ = (ξ1x, ξ1y, ξ3x, ξ3y) feeds to the forces (delay)."""
+    arr = np.asarray(xi, dtype=np.float64)
+    if arr.shape != (4,) or not np.all(np.isfinite(arr)):
+        raise ParameterError(
+            f"xi = {xi!r} must be 4 finite numbers (ξ1x, ξ1y, ξ3x, ξ3y), shape (4,)"
+        )
+    xi1 = (float(arr[0]), float(arr[1])) if taus[0] > 0.0 else None
+    xi3 = (float(arr[2]), float(arr[3])) if taus[1] > 0.0 else None
+    return xi1, xi3
+
+
+def _lagged_solve(
+    system: SystemLike,
+    m: _Model,
+    y: ArrayLike,
+    t: float,
+    wind: WindField | None,
+    xi: ArrayLike | None,
+) -> tuple[FloatArray, _Solution, tuple[float, float], bool]:
+    """The solve at ``y`` as the public functions read it: (y, solution, τ, first order).
+
+    - 24 states, no ``xi``: quasi-steady; a system with a lag is refused, so that no path
+      ignores it silently.
+    - 28 states: first-order lags from the system (its lag form must be "first_order").
+    - 24 states and ``xi``: the lagged crossflows of a delay, ξj(t) = χj(t − τj), given.
+    """
+    tau1, tau3, form = lags(system)
+    taus = (tau1, tau3)
+    lagged = tau1 > 0.0 or tau3 > 0.0
+    arr = _state(y, (N_STATES, N_LAGGED_STATES))
+    if arr.shape[0] == N_LAGGED_STATES:
+        if xi is not None:
+            raise ParameterError("xi is for a 24-state y (a delay); a 28-state y carries its lags")
+        if lagged and form != "first_order":
+            raise ParameterError(
+                f"y has 28 states (first-order lag states) but the system's lag = {form!r}; "
+                "a delay takes a 24-state y and xi"
+            )
+        return arr, _solve(m, arr, t, wind, *_lag_inputs(arr, taus)), taus, True
+    if xi is not None:
+        return arr, _solve(m, arr, t, wind, *_delay_inputs(xi, taus)), taus, False
+    if lagged:
+        raise ParameterError(
+            f"tau1 = {tau1!r}, tau3 = {tau3!r} (lag = {form!r}): a lagged system needs a "
+            "28-state y (first order) or xi (delay)"
+        )
+    return arr, _solve(m, arr, t, wind), taus, False
 
 
 # --------------------------------------------------------------------------------------
@@ -610,42 +811,80 @@ def pitched_state(system: SystemLike, degrees: float) -> FloatArray:
     return y
 
 
-def rhs(system: SystemLike, y: ArrayLike, *, t: float = 0.0, wind: object = None) -> FloatArray:
-    """The right-hand side dy/dt* of the 24-state model (docs/theory.md §1.7).
+def rhs(
+    system: SystemLike,
+    y: ArrayLike,
+    *,
+    t: float = 0.0,
+    wind: object = None,
+    xi: ArrayLike | None = None,
+) -> FloatArray:
+    """The right-hand side dy/dt* of the model (docs/theory.md §1.7, lags §5.2).
 
     The ten dynamic equations (Eqs. 11–12) and the differentiated riser constraint
     (Eq. 8, docs/theory.md §1.8) are solved together for the accelerations and the riser force;
     the Euler rates follow Eq. 3 and the parachute position Eq. 1.
 
+    With lags (the system's ``tau1``, ``tau3`` and ``lag``), the coefficients of a lagged body
+    are taken at the angle of its lagged crossflow ξ, the force's lateral direction is ξ's,
+    and c² and the axes are the current ones (docs/theory.md §5.2). A body with τj = 0 is
+    quasi-steady, bit for bit the path without lag.
+
     Parameters
     ----------
     system : System or ReferenceSystem
         The system.
-    y : array_like, shape (24,)
-        The state, in ``STATE_NAMES`` order.
+    y : array_like, shape (24,) or (28,)
+        The state: 24 in ``STATE_NAMES`` order (quasi-steady, or a delay with ``xi``), or 28
+        in ``LAGGED_STATE_NAMES`` order for first-order lags.
     t : float, default 0
         The time t* (a gust triggered by time depends on it).
     wind : parastab.wind part, optional
         The air (docs/theory.md §5.1), evaluated by :mod:`parastab.reference.wind` at the
         parachute CG and the payload's centre of pressure; SI numbers for a system with
         C0 (``System.from_physical``), dimensionless for any other. None: still air.
+    xi : array_like, shape (4,), optional
+        For a delay: the lagged crossflows (ξ1x, ξ1y, ξ3x, ξ3y) = χ(t − τ), of which a body
+        with τj = 0 ignores its pair (it uses the current χ).
 
     Returns
     -------
-    ndarray, shape (24,)
-        dy/dt*. At ``reference_state(system)`` the first 21 entries are exactly 0.0 and
-        (x, y, z)' = (0, 0, 1), provided CT0 = CT1(0) + rA·CT3(0) holds in floating point
-        as computed (otherwise they are of the order of the rounding of CT0).
+    ndarray, shape (24,) or (28,)
+        dy/dt*, as long as ``y``; the lag states' τj ξj' = χj − ξj (0 where τj = 0). At
+        ``reference_state(system)`` (settled, for 28 states) the first 21 entries and the
+        lag entries are exactly 0.0 and (x, y, z)' = (0, 0, 1), provided
+        CT0 = CT1(0) + rA·CT3(0) holds in floating point as computed (otherwise they are of
+        the order of the rounding of CT0).
 
     Raises
     ------
     ParameterError
-        If ``y`` has the wrong shape or the system is degenerate.
+        If ``y`` has the wrong shape, the system is degenerate, or a lagged system is given
+        a 24-state ``y`` without ``xi``.
+
+    Examples
+    --------
+    >>> from parastab.reference import paper_sample, reference_state, rhs, settled_state
+    >>> s = paper_sample(tau1=0.6)
+    >>> dy = rhs(s, settled_state(s, reference_state(s)))
+    >>> dy.shape, float(abs(dy[:21]).max()), float(abs(dy[24:]).max())
+    ((28,), 0.0, 0.0)
     """
-    return _rhs(_prepare(system), _state(y), check_finite("t", t), wind_field(system, wind))
+    m = _prepare(system)
+    arr, sol, taus, first_order = _lagged_solve(
+        system, m, y, check_finite("t", t), wind_field(system, wind), xi
+    )
+    return _lag_derivative(arr, sol, taus) if first_order else _derivative(arr, sol)
 
 
-def riser_force(system: SystemLike, y: ArrayLike, *, t: float = 0.0, wind: object = None) -> float:
+def riser_force(
+    system: SystemLike,
+    y: ArrayLike,
+    *,
+    t: float = 0.0,
+    wind: object = None,
+    xi: ArrayLike | None = None,
+) -> float:
     """The dimensionless riser tension f = F2 / (½ρC0²A1) (docs/theory.md §1.4).
 
     Negative f means the rigid connector is pushing; a real riser would be slack.
@@ -654,15 +893,76 @@ def riser_force(system: SystemLike, y: ArrayLike, *, t: float = 0.0, wind: objec
     ----------
     system : System or ReferenceSystem
         The system.
-    y : array_like, shape (24,)
-        The state, in ``STATE_NAMES`` order.
+    y : array_like, shape (24,) or (28,)
+        The state, as :func:`rhs` takes it.
+    t, wind, xi
+        As for :func:`rhs`.
 
     Returns
     -------
     float
         f; C_T1(0) − r1g·CT0 in steady vertical descent.
     """
-    return _solve(_prepare(system), _state(y), check_finite("t", t), wind_field(system, wind)).f
+    m = _prepare(system)
+    return _lagged_solve(system, m, y, check_finite("t", t), wind_field(system, wind), xi)[1].f
+
+
+def crossflow(
+    system: SystemLike, y: ArrayLike, *, t: float = 0.0, wind: object = None
+) -> FloatArray:
+    """The crossflows χ = (u, v)/c of both bodies (docs/theory.md §5.2).
+
+    (u, v, w) is the body's velocity relative to the air at its centre of pressure (the
+    parachute's CG, the payload's +r4 along z3), in its own axes, c its length; χ = 0 where
+    c = 0, and |χ| = sin α.
+
+    Parameters
+    ----------
+    system : System or ReferenceSystem
+        The system.
+    y : array_like, shape (24,) or (28,)
+        The state (lag states, if any, are not read).
+    t, wind
+        As for :func:`rhs`.
+
+    Returns
+    -------
+    ndarray, shape (4,)
+        (χ1x, χ1y, χ3x, χ3y).
+
+    Examples
+    --------
+    >>> from parastab.reference import crossflow, paper_sample, pitched_state
+    >>> s = paper_sample()
+    >>> [round(float(c), 12) for c in crossflow(s, pitched_state(s, 30.0))]
+    [-0.5, 0.0, -0.5, 0.0]
+    """
+    m = _prepare(system)
+    arr = _state(y, (N_STATES, N_LAGGED_STATES))
+    return np.array(_crossflows(m, arr, check_finite("t", t), wind_field(system, wind)))
+
+
+def settled_state(
+    system: SystemLike, y: ArrayLike, *, t: float = 0.0, wind: object = None
+) -> FloatArray:
+    """A 24-state ``y`` with its four lag states settled, ξ = χ(y) (docs/theory.md §5.2).
+
+    Parameters
+    ----------
+    system : System or ReferenceSystem
+        The system.
+    y : array_like, shape (24,)
+        The state, in ``STATE_NAMES`` order.
+    t, wind
+        As for :func:`rhs`.
+
+    Returns
+    -------
+    ndarray, shape (28,)
+        ``y`` followed by :func:`crossflow`, in ``LAGGED_STATE_NAMES`` order.
+    """
+    arr = _state(y)
+    return np.concatenate([arr, crossflow(system, arr, t=t, wind=wind)])
 
 
 def constraint_residual(system: SystemLike, y: ArrayLike) -> FloatArray:
@@ -677,19 +977,19 @@ def constraint_residual(system: SystemLike, y: ArrayLike) -> FloatArray:
     ----------
     system : System or ReferenceSystem
         The system.
-    y : array_like, shape (24,)
-        The state, in ``STATE_NAMES`` order.
+    y : array_like, shape (24,) or (28,)
+        The state (lag states, if any, are not read).
 
     Returns
     -------
     ndarray, shape (3,)
         The residual, in Earth axes.
     """
-    return _constraint_residual(_prepare(system), _state(y))
+    return _constraint_residual(_prepare(system), _state(y, (N_STATES, N_LAGGED_STATES)))
 
 
 def jacobian(system: SystemLike, y: ArrayLike) -> FloatArray:
-    """∂(rhs)/∂y for the 21 dynamic states, by finite differences.
+    """∂(rhs)/∂y for the dynamic states, by finite differences.
 
     Central differences with step h_j = 2⁻¹²·max(1, |y_j|), Richardson-extrapolated from h
     and h/2: the truncation error is O(h⁴) ≈ 4e-15 times the fifth derivative and the
@@ -701,19 +1001,35 @@ def jacobian(system: SystemLike, y: ArrayLike) -> FloatArray:
     ----------
     system : System or ReferenceSystem
         The system.
-    y : array_like, shape (24,)
-        The state, in ``STATE_NAMES`` order.
+    y : array_like, shape (24,) or (28,)
+        The state: 24 for a quasi-steady system, 28 (``LAGGED_STATE_NAMES``) for
+        first-order lags.
 
     Returns
     -------
-    ndarray, shape (21, 21)
-        J[i, j] = ∂ rhs_i / ∂ y_j for i, j < 21 (x, y, z do not enter the right-hand side).
+    ndarray, shape (21, 21) or (25, 25)
+        J[i, j] = ∂ rhs_i / ∂ y_j over the dynamic states: the first 21, then for 28 states
+        the four lag states (x, y, z do not enter the right-hand side).
     """
     m = _prepare(system)
-    y0 = _state(y).copy()
-    n = N_DYNAMIC_STATES
+    y0 = _state(y, (N_STATES, N_LAGGED_STATES)).copy()
+    if y0.shape[0] == N_STATES:
+        _lagged_solve(system, m, y0, 0.0, None, None)  # refuses a lagged system
+
+        def f(z: FloatArray) -> FloatArray:
+            return _rhs(m, z)
+
+        dynamic = list(range(N_DYNAMIC_STATES))
+    else:
+        taus = _lagged_solve(system, m, y0, 0.0, None, None)[2]
+
+        def f(z: FloatArray) -> FloatArray:
+            return _lag_rhs(m, z, taus)
+
+        dynamic = [*range(N_DYNAMIC_STATES), *range(N_STATES, N_LAGGED_STATES)]
+    n = len(dynamic)
     jac = np.empty((n, n))
-    for j in range(n):
+    for col, j in enumerate(dynamic):
         h = 2.0**-12 * max(1.0, abs(float(y0[j])))
 
         def diff(step: float, j: int = j) -> FloatArray:
@@ -722,8 +1038,8 @@ def jacobian(system: SystemLike, y: ArrayLike) -> FloatArray:
             yp[j] += step
             ym[j] -= step
             # Divide by the step actually taken, which rounding may have changed.
-            d: FloatArray = (_rhs(m, yp)[:n] - _rhs(m, ym)[:n]) / (yp[j] - ym[j])
+            d: FloatArray = (f(yp)[dynamic] - f(ym)[dynamic]) / (yp[j] - ym[j])
             return d
 
-        jac[:, j] = (4.0 * diff(0.5 * h) - diff(h)) / 3.0
+        jac[:, col] = (4.0 * diff(0.5 * h) - diff(h)) / 3.0
     return jac

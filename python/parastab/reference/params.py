@@ -11,19 +11,23 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Literal
+from typing import Any, Literal, cast
 
 from .. import _sample
+from .._errors import ParameterError, check_finite
 from .._sample import PAPER_SAMPLE_FR, PAPER_SAMPLE_RATIOS
 from ..aero import AeroModel, Linear, Polynomial
 
 __all__ = [
     "DIMENSIONLESS_KEYS",
+    "LAG_FORMS",
     "ReferenceSystem",
     "dimensionless_from_physical",
     "dimensionless_from_ratios",
     "froude",
+    "lags",
     "paper_sample",
+    "quasi_steady",
 ]
 
 DIMENSIONLESS_KEYS = ("k1", "i1", "k3", "i3", "r1", "r2", "r3", "r4", "rA", "r1g", "r3g", "CT0")
@@ -125,13 +129,24 @@ def froude(d: Mapping[str, float]) -> tuple[float, float]:
     return fr, fr_m
 
 
+LagForm = Literal["first_order", "delay"]
+LAG_FORMS = ("first_order", "delay")
+
+
 @dataclass(frozen=True)
 class ReferenceSystem:
-    """A plain system for the reference: the same attributes that ``parastab.System`` has."""
+    """A plain system for the reference: the same attributes that ``parastab.System`` has.
+
+    ``tau1`` and ``tau3`` are the equivalent time lags of the parachute's and the payload's
+    crossflow, in t* (docs/theory.md §5.2), and ``lag`` their form; 0 is quasi-steady.
+    """
 
     dimensionless: Mapping[str, float]
     aero_parachute: AeroModel
     aero_payload: AeroModel
+    tau1: float = 0.0
+    tau3: float = 0.0
+    lag: LagForm = "first_order"
 
     @property
     def Fr(self) -> float:
@@ -144,12 +159,42 @@ class ReferenceSystem:
         return froude(self.dimensionless)[1]
 
 
+def lags(system: object) -> tuple[float, float, LagForm]:
+    """(τ1, τ3, form) of ``system`` (its ``tau1``, ``tau3`` and ``lag``; a system without
+    them is quasi-steady), checked: finite, >= 0, form "first_order" or "delay"."""
+    taus = []
+    for name in ("tau1", "tau3"):
+        tau = check_finite(name, getattr(system, name, 0.0))
+        if not tau >= 0.0:
+            raise ParameterError(f"{name} = {tau!r} is out of range; it must be >= 0 (a time lag)")
+        taus.append(tau)
+    form = getattr(system, "lag", "first_order")
+    if form not in LAG_FORMS:
+        raise ParameterError(f"lag = {form!r} is not a lag form; expected one of {LAG_FORMS}")
+    return taus[0], taus[1], cast(LagForm, form)
+
+
+def quasi_steady(system: Any) -> ReferenceSystem:
+    """``system`` without its lags: the same parameters and coefficient models, τ1 = τ3 = 0.
+
+    Its steady states are those of ``system`` with the lag states settled (docs/theory.md
+    §5.2). Winds in SI units need a physical system's C0 and lengths, which this drops.
+    """
+    return ReferenceSystem(system.dimensionless, system.aero_parachute, system.aero_payload)
+
+
 def paper_sample(
-    aero: Literal["linear", "cubic"] = "linear", **overrides: float
+    aero: Literal["linear", "cubic"] = "linear",
+    *,
+    tau1: float = 0.0,
+    tau3: float = 0.0,
+    lag: LagForm = "first_order",
+    **overrides: float,
 ) -> ReferenceSystem:
     """Wolf's sample (Eqs. 32–33), Fr = 19.7, printed i1 formula; pure Python.
 
     ``aero="cubic"`` uses Eq. 36, whose linear terms are CNa1 = CT1 = CNa3 = 1 and CT3 = 0.5.
+    ``tau1``, ``tau3`` and ``lag`` set the equivalent time lags (docs/theory.md §5.2).
     """
     p = dict(PAPER_SAMPLE_RATIOS)
     if aero == "cubic":
@@ -168,4 +213,6 @@ def paper_sample(
         a3 = Linear(p["CNa3"], p["CT3"])
     ratios = {k: v for k, v in p.items() if k not in ("CNa1", "CNa3")}
     d = dimensionless_from_ratios(Fr=fr, i1_convention="paper", **ratios)
-    return ReferenceSystem(MappingProxyType(d), a1, a3)
+    system = ReferenceSystem(MappingProxyType(d), a1, a3, tau1, tau3, lag)
+    lags(system)
+    return system

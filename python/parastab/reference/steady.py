@@ -42,6 +42,7 @@ from .model import (
     reference_state,
     rhs,
 )
+from .params import quasi_steady
 
 __all__ = ["ReferenceLinearization", "ReferenceTrim", "gauge_directions", "linearize", "trim"]
 
@@ -155,13 +156,17 @@ def trim(
     """A steady state near ``guess`` (default steady vertical descent) by Levenberg–Marquardt.
 
     Equations: the 21 derivatives of the integrated states, the 3 constraint residuals and
-    ψ_j = guess's ψ_j for the three bodies.
+    ψ_j = guess's ψ_j for the three bodies. A lagged system has the trims of the quasi-steady
+    one (docs/theory.md §5.2): the 24 states returned, whose lag states settle to χ
+    (:func:`parastab.reference.model.settled_state`).
 
     Raises
     ------
     SimulationError
         If the residual max(|dz/dt*|, |c|) at the solution exceeds ``tol``.
     """
+    # The steady states of a lagged system are the quasi-steady ones (docs/theory.md §5.2).
+    system = quasi_steady(system)
     y0 = reference_state(system) if guess is None else np.array(guess, dtype=np.float64)
     headings = [_IX["psi" + b] for b in _BODIES]
     psi0 = y0[headings].copy()
