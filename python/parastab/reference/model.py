@@ -497,13 +497,20 @@ def _relative_velocities(
     return rel1, rel3
 
 
+_NO_ATTITUDE: Final = np.eye(3)
+
+
 def _crossflows(
     m: _Model, y: FloatArray, t: float = 0.0, wind: WindField | None = None
 ) -> tuple[float, float, float, float]:
     """(χ1x, χ1y, χ3x, χ3y) at state ``y`` and time ``t`` (docs/theory.md §5.2)."""
-    b1 = _dcm(float(y[12]), float(y[13]), float(y[14]))
-    b2 = _dcm(float(y[15]), float(y[16]), float(y[17]))
-    b3 = _dcm(float(y[18]), float(y[19]), float(y[20]))
+    if wind is None:
+        # Still air: the attitudes do not enter (the delay reads this at every step).
+        b1 = b2 = b3 = _NO_ATTITUDE
+    else:
+        b1 = _dcm(float(y[12]), float(y[13]), float(y[14]))
+        b2 = _dcm(float(y[15]), float(y[16]), float(y[17]))
+        b3 = _dcm(float(y[18]), float(y[19]), float(y[20]))
     rel1, rel3 = _relative_velocities(m, y, t, wind, b1, b2, b3)
     return (*_crossflow(*rel1), *_crossflow(*rel3))
 
