@@ -280,8 +280,14 @@ def test_breaking_points_merge_both_lags_onto_exact_multiples() -> None:
     points = breaking_points((1.0, 3.0), (0.6, 0.3))
     # 1 + 0.6k and 1 + 0.3k coincide at 1.6 and 2.2 (rounding apart): kept once.
     np.testing.assert_allclose(points, [1.3, 1.6, 1.9, 2.2, 2.5, 2.8, 3.0], rtol=0, atol=1e-15)
-    assert 1.0 + 2 * 0.6 in points or 1.0 + 4 * 0.3 in points
-    assert np.all(np.diff(points[:-1]) > 0.29)
+    assert 1.0 + 0.6 in points and 1.0 + 3 * 0.3 in points
+    # Incommensurate lags: the multiples, and the combinations where low derivatives jump.
+    points = breaking_points((0.0, 3.0), (0.6, 0.25))
+    multiples = {0.6 * k for k in range(1, 5)} | {0.25 * k for k in range(1, 12)}
+    combinations = {0.6 + 0.25, 0.6 + 2 * 0.25, 2 * 0.6 + 0.25, 0.6 + 7 * 0.25}
+    assert (multiples | combinations) <= set(points) and points[-1] == 3.0
+    assert 0.6 + 8 * 0.25 not in set(points)  # k + m = 9: the 10th derivative jumps
+    assert np.all(np.diff(points) <= 0.25 + 1e-15) and np.all(np.diff(points) > 0.0)
     np.testing.assert_array_equal(breaking_points((0.0, 1.0), (0.0, 0.0)), [1.0])
     with pytest.raises(ParameterError, match="segments"):
         breaking_points((0.0, 1e3), (1e-4, 0.0))

@@ -11,8 +11,9 @@ Equivalent time lags (docs/theory.md §5.2), from the system's ``tau1``, ``tau3`
 - pure delay: the method of steps. The breaking points t0 + kτj of both lags, merged, cut
   the span into segments no longer than the shorter lag, so that χ(t − τj) is always in the
   history already computed: before t0 the given one (default the initial state's χ,
-  constant), then the dense output of the finished segments. Each segment is one solve_ivp
-  call that stops exactly on its end, where the solution's derivatives jump.
+  constant), then the dense output of the finished segments. With two different lags the
+  low-order combinations t0 + kτ1 + mτ3 are breaking points too. Each segment is one
+  solve_ivp call that stops exactly on its end, where the solution's derivatives jump.
 """
 
 from __future__ import annotations
@@ -74,6 +75,10 @@ _PITCH_STATES: Final = tuple(STATE_NAMES.index(n) for n in ("th1", "th2", "th3")
 
 MAX_DELAY_SEGMENTS: Final = 1_000_000
 """The most segments a delayed run may take (the span over the shorter delay, about)."""
+
+# The highest k + m of the breaking points t0 + kτ1 + mτ3 kept besides the multiples: the
+# derivative that jumps there, k + m + 1, is then beyond DOP853's order 8.
+_JUMP_ORDER: Final = 8
 
 EULER_GUARD_DEG: Final = 89.0
 """``simulate`` stops, with status 1, when a pitch angle θj reaches ±this (docs/theory.md §4.3),
@@ -637,20 +642,33 @@ class _DelayedCrossflow:
 
 
 def breaking_points(t_span: Sequence[float], taus: Sequence[float]) -> FloatArray:
-    """The ends of the segments of a delayed run: t0 + kτj < t1 for each τj > 0, merged and
-    sorted, then t1. Points closer than 1e-13·max(1, |t|) are one (τ1 = 2τ3 rounds)."""
+    """The ends of the segments of a delayed run, then t1.
+
+    - t0 + kτj < t1 for each τj > 0: segments no longer than the shorter lag, so that each
+      delayed value lies in the history already computed;
+    - with two different lags, also t0 + kτ1 + mτ3 for k + m <= ``_JUMP_ORDER``: the start's
+      jump in χ' reaches the solution's derivative k + m + 1 there, low enough to matter to
+      the integrator's error estimate.
+
+    Points closer than 1e-13·max(1, |t|) are one (τ1 = 2τ3 rounds)."""
     t0, t1 = float(t_span[0]), float(t_span[1])
     raw: list[float] = []
-    for tau in taus:
-        if tau > 0.0:
-            count = math.ceil((t1 - t0) / tau)
-            if count + len(raw) > MAX_DELAY_SEGMENTS:
-                raise ParameterError(
-                    f"tau = {tau!r} over t_span = ({t0!r}, {t1!r}) needs {count} segments; "
-                    f"a delayed run takes at most {MAX_DELAY_SEGMENTS}"
-                )
-            # t0 + k·τ, not a running sum, so that each point is stepped onto exactly.
-            raw.extend(b for k in range(1, count + 1) if (b := t0 + k * tau) < t1)
+    lagged = [tau for tau in taus if tau > 0.0]
+    for tau in lagged:
+        count = math.ceil((t1 - t0) / tau)
+        if count + len(raw) > MAX_DELAY_SEGMENTS:
+            raise ParameterError(
+                f"tau = {tau!r} over t_span = ({t0!r}, {t1!r}) needs {count} segments; "
+                f"a delayed run takes at most {MAX_DELAY_SEGMENTS}"
+            )
+        # t0 + k·τ, not a running sum, so that each point is stepped onto exactly.
+        raw.extend(b for k in range(1, count + 1) if (b := t0 + k * tau) < t1)
+    if len(lagged) == 2 and lagged[0] != lagged[1]:
+        tau1, tau3 = lagged
+        for k in range(1, _JUMP_ORDER):
+            for m in range(1, _JUMP_ORDER - k + 1):
+                if (b := t0 + (k * tau1 + m * tau3)) < t1:
+                    raw.append(b)
     points: list[float] = []
     last = t0
     for b in sorted(raw):

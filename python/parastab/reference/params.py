@@ -174,12 +174,16 @@ def lags(system: object) -> tuple[float, float, LagForm]:
     return taus[0], taus[1], cast(LagForm, form)
 
 
-def quasi_steady(system: Any) -> ReferenceSystem:
-    """``system`` without its lags: the same parameters and coefficient models, τ1 = τ3 = 0.
+def quasi_steady(system: Any) -> Any:
+    """``system`` without its lags: the same parameters and coefficient models, τ1 = τ3 = 0;
+    ``system`` itself if it has no lag.
 
     Its steady states are those of ``system`` with the lag states settled (docs/theory.md
     §5.2). Winds in SI units need a physical system's C0 and lengths, which this drops.
     """
+    tau1, tau3, _ = lags(system)
+    if tau1 == 0.0 and tau3 == 0.0:
+        return system
     return ReferenceSystem(system.dimensionless, system.aero_parachute, system.aero_payload)
 
 
