@@ -433,3 +433,14 @@ def test_lag_inputs_are_checked() -> None:
         simulate(system, (0.0, 1.0), y, atol=np.full(24, 1e-9))
     with pytest.raises(ParameterError, match="tau1"):
         rm.jacobian(system, y)
+
+
+def test_the_lags_of_a_parastab_system_are_read() -> None:
+    """The reference reads ``tau1``, ``tau3`` and ``lag`` of a ``ps.System`` as its own."""
+    for lag in ("first_order", "delay"):
+        core_system = ps.paper_sample(CNa1=1.0, tau1=0.6, tau3=0.3, lag=lag)
+        mine = paper_sample(CNa1=1.0, tau1=0.6, tau3=0.3, lag=lag)
+        y = rm.pitched_state(mine, 5.0)
+        ours = simulate(core_system, (0.0, 2.0), y, t_eval=[2.0])
+        np.testing.assert_array_equal(ours.y, simulate(mine, (0.0, 2.0), y, t_eval=[2.0]).y)
+        assert ours.y.shape == ((28, 1) if lag == "first_order" else (24, 1))
