@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import parastab as ps
+import parastab.reference as reference
 
 #: Wolf's pitch-plane states and each lagged body's x component of ξ: the lagged Eq. 29's
 #: states (docs/theory.md §5.6).
@@ -182,3 +183,66 @@ def test_lagged_inputs_are_checked() -> None:
         ps.linearize(s, y)
     with pytest.raises(ps.ParameterError, match=r"\(2, 27\); it must be \(24,\) .* \(n, 28\)"):
         ps.simulate_batch([s], (0.0, 1.0), np.zeros((2, 27)))
+
+
+# --- against parastab.reference, its own implementation of §5.2 -------------------------
+
+#: Winds for the cross-checks: still air, a uniform wind and a shear that each body meets
+#: at its own height (dimensionless: the paper sample is not physical).
+CHECK_WINDS = {
+    "still": None,
+    "uniform": ps.wind.Uniform(0.1, direction=250.0),
+    "shear": ps.wind.PowerLaw(0.15, h_ref=10.0, exponent=1 / 7, direction=200.0),
+}
+
+
+def _unsettled(system: ps.System, seed: int) -> np.ndarray:
+    """A 3-D state off every symmetry, its lags away from their crossflows."""
+    rng = np.random.default_rng(seed)
+    y = ps.pitched_state(system, 12.0) + 0.05 * rng.standard_normal(len(ps.STATE_NAMES))
+    y[ps.STATE_NAMES.index("z")] = -30.0
+    lags = 0.2 * rng.standard_normal(4)
+    return np.concatenate([y, lags])
+
+
+@pytest.mark.parametrize("wind", CHECK_WINDS, ids=str)
+@pytest.mark.parametrize(("tau1", "tau3"), [(0.6, 0.3), (0.0, 0.3), (0.074, 0.0)])
+def test_rhs_and_jacobian_match_the_reference(wind: str, tau1: float, tau3: float) -> None:
+    s = lagged(tau1, tau3, aero="cubic")
+    air = CHECK_WINDS[wind]
+    for seed in range(3):
+        y = _unsettled(s, seed)
+        ours = ps.rhs(s, y, t=0.5, wind=air)
+        theirs = reference.model.rhs(s, y, t=0.5, wind=air)
+        # Two implementations of the same formulas: rounding, 1e-15 of the terms.
+        np.testing.assert_allclose(ours, theirs, rtol=1e-12, atol=1e-13)
+        # The reference's Jacobian (still air only) is Richardson-extrapolated central
+        # differences over the dynamic states (0–20 and the lags), good to ~1e-12
+        # relative; ours is exact.
+        if air is None:
+            names = s.state_names
+            dynamic = [i for i, n in enumerate(names) if n not in ("x", "y", "z")]
+            whole = ps.jacobian(s, y, t=0.5, full=True)
+            np.testing.assert_allclose(
+                whole[np.ix_(dynamic, dynamic)],
+                reference.model.jacobian(s, y),
+                rtol=1e-9,
+                atol=1e-10,
+            )
+
+
+@pytest.mark.parametrize("wind", ["still", "shear"])
+def test_runs_match_the_reference(wind: str) -> None:
+    s = lagged(0.6, 0.3, aero="cubic")
+    air = CHECK_WINDS[wind]
+    y0 = ps.pitched_state(s, 8.0)
+    y0[ps.STATE_NAMES.index("z")] = -40.0
+    times = np.linspace(0.0, 30.0, 7)
+    ours = ps.simulate(s, (0.0, 30.0), y0, t_eval=times, rtol=1e-10, atol=1e-12, wind=air)
+    theirs = reference.simulate(
+        s, (0.0, 30.0), y0, t_eval=times, rtol=1e-11, atol=1e-13, wind=air, method="DOP853"
+    )
+    assert theirs.y.shape == ours.y.shape
+    # Both settle the lags the same way; the rest is two integrators' errors at rtol 1e-10
+    # and 1e-11 over 30 t*: ~1e-8 of the states (the altitude is ~50, the angles ~0.1).
+    np.testing.assert_allclose(ours.y, theirs.y, rtol=1e-8, atol=3e-7)
