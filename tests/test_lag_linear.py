@@ -373,14 +373,13 @@ def test_delay_agrees_with_pade_to_its_order() -> None:
     assert 16.0 < gap(0.3) / gap(0.15) < 64.0
 
 
-def test_nonlinear_paths_refuse_a_delay() -> None:
-    # First-order lags run (tests/test_lag_runs.py); a pure delay is linear only so far.
+def test_nonlinear_paths_but_simulate_refuse_a_delay() -> None:
+    # First-order lags run everywhere, and pure delays in simulate (tests/test_lag_runs.py).
     system = ps.paper_sample(CNa1=1.0, tau3=0.3, lag="delay")
     y = ps.reference_state(system)
     calls = {
         "rhs": lambda: ps.rhs(system, y),
         "jacobian": lambda: ps.jacobian(system, y),
-        "simulate": lambda: ps.simulate(system, (0.0, 1.0), y),
         "simulate_batch": lambda: ps.simulate_batch([system], (0.0, 1.0), y),
         "trim": lambda: ps.trim(system),
         "linearize": lambda: ps.linearize(system, y),

@@ -4,6 +4,8 @@ same in every path."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -233,7 +235,9 @@ def test_rhs_and_jacobian_match_the_reference(wind: str, tau1: float, tau3: floa
 
 @pytest.mark.parametrize("wind", ["still", "shear"])
 def test_runs_match_the_reference(wind: str) -> None:
-    s = lagged(0.6, 0.3, aero="cubic")
+    # Linear aerodynamics: the cubic sample's payload rolls over in this shear (to α ≈ 180°,
+    # where its force's direction is undefined and every integrator crawls).
+    s = lagged(0.6, 0.3)
     air = CHECK_WINDS[wind]
     y0 = ps.pitched_state(s, 8.0)
     y0[ps.STATE_NAMES.index("z")] = -40.0
@@ -246,3 +250,93 @@ def test_runs_match_the_reference(wind: str) -> None:
     # Both settle the lags the same way; the rest is two integrators' errors at rtol 1e-10
     # and 1e-11 over 30 t*: ~1e-8 of the states (the altitude is ~50, the angles ~0.1).
     np.testing.assert_allclose(ours.y, theirs.y, rtol=1e-8, atol=3e-7)
+
+
+# --- pure delays: simulate by the method of steps -------------------------------------
+
+
+def delayed(tau1: float, tau3: float, **overrides: object) -> ps.System:
+    return ps.paper_sample(CNa1=1.0, tau1=tau1, tau3=tau3, lag="delay", **overrides)
+
+
+@pytest.mark.parametrize("wind", ["still", "shear"])
+@pytest.mark.parametrize(("tau1", "tau3"), [(0.6, 0.0), (0.6, 0.3), (0.074, 0.0)])
+def test_delayed_runs_match_the_reference(wind: str, tau1: float, tau3: float) -> None:
+    # The reference integrates segment by segment between the breaking points with
+    # solve_ivp and reads its own dense output; ours steps onto them in one run and reads
+    # DOPRI5's interpolants. Two integrators' errors at rtol 1e-10 and 1e-11: ~1e-8.
+    s = delayed(tau1, tau3)  # linear aerodynamics, as for the first-order runs
+    air = CHECK_WINDS[wind]
+    y0 = ps.pitched_state(s, 8.0)
+    y0[ps.STATE_NAMES.index("z")] = -40.0
+    times = np.linspace(0.0, 30.0, 7)
+    ours = ps.simulate(s, (0.0, 30.0), y0, t_eval=times, rtol=1e-10, atol=1e-12, wind=air)
+    theirs = reference.simulate(
+        s, (0.0, 30.0), y0, t_eval=times, rtol=1e-11, atol=1e-13, wind=air, method="DOP853"
+    )
+    assert ours.y.shape == (len(ps.STATE_NAMES), 7)
+    np.testing.assert_allclose(ours.y, theirs.y, rtol=1e-8, atol=3e-7)
+
+
+def test_a_delay_tends_to_the_quasi_steady_run_and_to_the_first_order_lag() -> None:
+    # Linear in τ against the quasi-steady run, quadratic against the first-order lag
+    # (e^{−τλ} = 1/(1 + τλ) + O(τ²)); the Rust test holds the same for the core alone.
+    y0 = ps.pitched_state(ps.paper_sample(), 5.0)
+    times = np.linspace(0.0, 20.0, 5)
+    opts = {"t_eval": times, "rtol": 1e-10, "atol": 1e-12}
+    quasi = ps.simulate(ps.paper_sample(CNa1=1.0), (0.0, 20.0), y0, **opts).y
+    gaps = []
+    for tau in (0.04, 0.02):
+        d = ps.simulate(delayed(tau, tau), (0.0, 20.0), y0, **opts).y
+        f = ps.simulate(lagged(tau, tau), (0.0, 20.0), y0, **opts).y[: len(ps.STATE_NAMES)]
+        gaps.append((np.abs(d - quasi).max(), np.abs(d - f).max()))
+    assert 1.8 < gaps[0][0] / gaps[1][0] < 2.2
+    assert 3.5 < gaps[0][1] / gaps[1][1] < 4.5
+
+
+@pytest.mark.parametrize(("tau1", "tau3"), [(0.6, 0.0), (0.074, 0.0), (0.0, 0.3), (0.6, 0.3)])
+def test_a_small_disturbance_decays_at_the_delay_roots(tau1: float, tau3: float) -> None:
+    """As for the first-order lag: each root of the characteristic quasi-polynomial near
+    the imaginary axis (``delay_analysis``), fitted from a 0.5° run over t* 200–800,
+    within 2%. The delay's other roots (Re λ < −1) have died out by then."""
+    s = delayed(tau1, tau3)
+    roots = np.asarray(ps.delay_analysis(s).roots)
+    names = s.state_names
+    times = np.arange(0.0, 800.05, 0.1)
+    run = ps.simulate(
+        s, (0.0, 800.0), ps.pitched_state(s, 0.5), t_eval=times, rtol=1e-11, atol=1e-13
+    )
+    x = run.y[[names.index(n) for n in PITCH_PLANE]][:, times >= 200.0]
+    fitted = np.log(np.linalg.eigvals(x[:, 1:] @ np.linalg.pinv(x[:, :-1])).astype(complex)) / 0.1
+    slow = roots[roots.real > -0.5]
+    assert len(slow) == len(PITCH_PLANE)
+    for z in slow:
+        w = fitted[np.argmin(np.abs(fitted - z))]
+        assert abs(w.real - z.real) < 0.02 * abs(z.real), (z, w)
+        assert abs(w.imag - z.imag) <= 0.02 * abs(z.imag), (z, w)
+
+
+def test_a_delays_history_before_the_start() -> None:
+    s = delayed(0.6, 0.3)
+    y0 = ps.pitched_state(s, 5.0)
+    times = np.linspace(0.0, 10.0, 6)
+    held = ps.simulate(s, (0.0, 10.0), y0, t_eval=times)
+    # The initial state, as a history, is the default: the same crossflows, held.
+    same = ps.simulate(s, (0.0, 10.0), y0, t_eval=times, history=lambda t: y0)
+    np.testing.assert_array_equal(same.y, held.y)
+
+    # A history that swung the other way changes the start; the reference agrees.
+    def swung(t: float) -> np.ndarray:
+        return ps.pitched_state(s, 5.0 * math.cos(2.0 * t))
+
+    ours = ps.simulate(s, (0.0, 10.0), y0, t_eval=times, history=swung, rtol=1e-10, atol=1e-12)
+    theirs = reference.simulate(
+        s, (0.0, 10.0), y0, t_eval=times, history=swung, rtol=1e-11, atol=1e-13, method="DOP853"
+    )
+    assert np.abs(ours.y - held.y).max() > 1e-3
+    # Our history is 1001 samples read linearly: (Δt²/8)|χ''| ≈ 4e-8 of the crossflow.
+    np.testing.assert_allclose(ours.y, theirs.y, rtol=0.0, atol=1e-6)
+    with pytest.raises(ps.ParameterError, match=r"history\(-0\.6\).*shape"):
+        ps.simulate(s, (0.0, 1.0), y0, history=lambda t: np.zeros(3))
+    with pytest.raises(ps.ParameterError, match=r"history is for a system with pure delays"):
+        ps.simulate(lagged(0.6, 0.0), (0.0, 1.0), y0, history=lambda t: y0)

@@ -111,6 +111,7 @@ def simulate(
     first_step: float | None,
     max_steps: int,
     euler_guard: float,
+    history: tuple[Sequence[float], NDArray[np.float64]] | None = None,
 ) -> dict[str, Any]: ...
 
 SWEEP_SYMBOLS: list[str]

@@ -112,18 +112,20 @@ def _system(system: object) -> System:
     return system
 
 
-def _core_for(system: System, wind: WindPart | None) -> _core.CoreSystem:
+def _core_for(system: System, wind: WindPart | None, *, delays: bool = False) -> _core.CoreSystem:
     """``system``'s core in the air of ``wind`` (a ``parastab.wind`` part or None).
 
     Units (docs/theory.md §5.1.1): for a system built by ``System.from_physical`` the
     part's numbers are SI (m/s, m, s), converted once with ``Scales.of(system)``; for any
     other system they are taken as already dimensionless (speeds over C0, lengths over L,
-    times in t*). Turbulence parts raise a ParameterError: runs do not take them yet.
+    times in t*). ``delays``: the caller integrates pure delays (simulate); elsewhere a
+    system with them is a ParameterError.
     """
     from .wind import _core_spec
 
     spec = _core_spec(wind, system)
-    core = system._core
+    # Pure delays run in simulate only (the method of steps), which asks for them.
+    core = system._lagged if delays else system._core
     return core if spec is None else core.with_wind(spec)
 
 

@@ -23,7 +23,7 @@ from ._errors import (
     check_real_array,
 )
 from .events import Event
-from .model import _core_for, _run_state, _system
+from .model import _core_for, _run_state, _state, _system
 from .system import System
 
 if TYPE_CHECKING:
@@ -157,6 +157,7 @@ def simulate(
     max_steps: int = 100_000,
     euler_guard_deg: float = 89.0,
     wind: WindPart | None = None,
+    history: Callable[[float], ArrayLike] | None = None,
 ) -> SimulationResult:
     """Integrate the nonlinear model (docs/theory.md §1) from ``y0`` over ``t_span``.
 
@@ -196,8 +197,16 @@ def simulate(
         drifts with the wind. For a ``System.from_physical`` the part's numbers are SI
         (m/s, m, s), converted once with ``ps.wind.Scales.of(system)``; for any other
         system they are dimensionless (speeds over C0, lengths over L, times in t*).
-        Altitudes are h = −z: start ``y0`` at z = −h0 for a release at h0. Turbulence
-        (Dryden, VonKarman) is not available in runs yet (ParameterError).
+        Altitudes are h = −z: start ``y0`` at z = −h0 for a release at h0.
+    history : callable, optional
+        For a system with pure delays (``lag="delay"``, docs/theory.md §5.2): the state
+        before t0, ``history(t) -> (len(STATE_NAMES),)``, from which each body's crossflow
+        at t − τ is read while t − τ < t0. It is sampled at ``HISTORY_SAMPLES`` times over
+        [t0 − max τ, t0] and read linearly between them. Default: the crossflow of ``y0``,
+        held. Delayed runs take Wolf's states; each step's interpolant is the history
+        after t0 (the method of steps, with the breaking points t0 + kτ1 + mτ3 stepped
+        onto). With first-order lags (``lag="first_order"``) the model has the lag states
+        instead (``system.state_names``), and a ``y0`` of Wolf's states starts them settled.
 
     Returns
     -------
@@ -222,9 +231,11 @@ def simulate(
     True
     """
     chosen = _system(system)
-    core = _core_for(chosen, wind)
+    delayed = chosen.lag == "delay" and (chosen.tau1 > 0.0 or chosen.tau3 > 0.0)
+    core = _core_for(chosen, wind, delays=delayed)
     t0, t1 = _span(t_span)
     y = _run_state(chosen, core, y0, "y0", t0)
+    past = _history(chosen, history, t0) if history is not None else None
     rtol, atol = _tolerances(rtol, atol)
     dense_output = check_bool("dense_output", dense_output)
     max_step = _max_step(max_step)
@@ -264,6 +275,7 @@ def simulate(
         None if first_step is None else float(first_step),
         max_steps,
         math.radians(_euler_guard(euler_guard_deg)),
+        past,
     )
     # The core lists the built-in events first; put them back in the caller's order.
     order = builtin + custom
@@ -273,6 +285,31 @@ def simulate(
     if out["sol"] is not None:
         out["sol"] = DenseSolution(out["sol"], chosen)
     return SimulationResult(**out)
+
+
+#: How many times a delay's ``history`` callable is sampled, over [t0 − max τ, t0].
+HISTORY_SAMPLES = 1001
+
+
+def _history(system: System, history: object, t0: float) -> tuple[list[float], NDArray[np.float64]]:
+    """``history`` sampled for the core: (times, states (HISTORY_SAMPLES, n))."""
+    if system.lag != "delay" or not (system.tau1 > 0.0 or system.tau3 > 0.0):
+        raise ParameterError(
+            "history is for a system with pure delays (lag = 'delay' and tau1 or tau3 > 0); "
+            f"this one has tau1 = {system.tau1!r}, tau3 = {system.tau3!r}, lag = {system.lag!r}"
+        )
+    if not callable(history):
+        raise ParameterError(f"history = {history!r} must be a callable history(t) -> state")
+    times = np.linspace(t0 - max(system.tau1, system.tau3), t0, HISTORY_SAMPLES)
+    states = []
+    for t in times.tolist():
+        try:
+            states.append(_state(history(t), f"history({t!r})"))
+        except ParameterError:
+            raise
+        except Exception as exc:
+            raise ParameterError(f"history({t!r}) raised {type(exc).__name__}: {exc}") from exc
+    return times.tolist(), np.ascontiguousarray(np.array(states))
 
 
 def _euler_guard(euler_guard_deg: object) -> float:

@@ -133,10 +133,11 @@ class System:
     lag : {"first_order", "delay"}
         Their form: τ a' = x − a, or a(t) = x(t − τ). First-order lags run everywhere:
         the nonlinear model then has four more states (:attr:`state_names`), and
-        :func:`parastab.linear_analysis` the polynomial of degree 7 + n. Delays are in the
-        linear analysis only so far (:func:`parastab.delay_analysis`,
-        :func:`parastab.lambda_p`, :func:`parastab.stability_boundary`); the nonlinear
-        model raises a ParameterError for them.
+        :func:`parastab.linear_analysis` the polynomial of degree 7 + n. Delays run in
+        :func:`parastab.simulate` (the method of steps) and the linear analysis
+        (:func:`parastab.delay_analysis`, :func:`parastab.lambda_p`,
+        :func:`parastab.stability_boundary`); the other nonlinear entry points raise a
+        ParameterError for them.
     """
 
     __slots__ = (
@@ -229,11 +230,11 @@ class System:
         that no nonlinear path ignores them silently."""
         if self.lag == "delay" and (self.tau1 != 0.0 or self.tau3 != 0.0):
             raise ParameterError(
-                f"tau1 = {self.tau1!r}, tau3 = {self.tau3!r} with lag = 'delay': the "
-                "nonlinear model (simulate, simulate_batch, monte_carlo, rhs, jacobian, trim, "
+                f"tau1 = {self.tau1!r}, tau3 = {self.tau3!r} with lag = 'delay': this part "
+                "of the nonlinear model (simulate_batch, monte_carlo, rhs, jacobian, trim, "
                 "linearize, ...) does not take a pure delay yet; it must be "
-                "lag = 'first_order' there (or tau1 = tau3 = 0). The linear analysis "
-                "(delay_analysis, lambda_p, stability_boundary) takes delays"
+                "lag = 'first_order' there (or tau1 = tau3 = 0). simulate and the linear "
+                "analysis (delay_analysis, lambda_p, stability_boundary) take delays"
             )
         return self._lagged
 

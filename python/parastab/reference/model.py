@@ -304,8 +304,8 @@ def _lagged_air_load(
     aero: PreparedAero, ct_0: float, u: float, v: float, w: float, xi: tuple[float, float]
 ) -> tuple[float, float, float]:
     """The air load of ``_air_load`` with the coefficients at the lagged angle
-    (docs/theory.md §5.2): sin α_ξ = min(|ξ|, 1), α_ξ ∈ [0, π/2] for w ≥ 0 and π − α_ξ for
-    w < 0; the lateral load −C_N(α_ξ)c² ξ/|ξ| (zero where ξ = 0), the axial −C_T(α_ξ)c².
+    (docs/theory.md §5.2): α_ξ = atan2(|ξ|, w/c), the lagged crossflow against the current
+    axial flow; the lateral load −C_N(α_ξ)c² ξ/|ξ| (zero where ξ = 0), the axial −C_T(α_ξ)c².
 
     c² and the axes are the current ones; only the coefficients and the lateral direction
     are lagged. The same (Fx, Fy, Fz + C_T(0)) as ``_air_load``, exactly 0 in steady vertical
@@ -315,13 +315,12 @@ def _lagged_air_load(
     c2 = s2 + w * w
     xi_x, xi_y = xi
     r = math.hypot(xi_x, xi_y)
-    alpha = math.asin(min(r, 1.0))
-    if w < 0.0:
-        alpha = math.pi - alpha
+    c = math.sqrt(c2)
+    alpha = math.atan2(r, w / c if c > 0.0 else 0.0)
     if r == 0.0:
         fx = fy = 0.0
     elif w >= 0.0:
-        # C_N/|ξ| as (C_N/α)(α/|ξ|): α/|ξ| = asin(r)/r ∈ [1, π/2], no 0/0 for r > 0.
+        # C_N/|ξ| as (C_N/α)(α/|ξ|), finite for r > 0.
         fn = aero.cn_over_alpha(alpha) * (alpha / r) * c2
         fx, fy = -fn * xi_x, -fn * xi_y
     else:

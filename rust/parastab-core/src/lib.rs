@@ -30,6 +30,7 @@ pub mod aero;
 pub mod batch;
 #[cfg(test)]
 mod bits;
+pub mod delay;
 pub mod ensemble;
 pub mod error;
 #[cfg(feature = "bench")]

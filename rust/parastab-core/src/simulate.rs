@@ -4,8 +4,8 @@ use nalgebra::{SVector, Vector3};
 
 use crate::error::{finite, non_negative, positive, range_error, ParamError};
 use crate::integrate::{
-    solve_with_stats, DenseSolution, Direction, Event, IntegrateError, LaneProblem, OdeProblem,
-    Options, Output, Stats, Status,
+    solve_with_stats, DenseSolution, DenseStep, Direction, Event, IntegrateError, LaneProblem,
+    OdeProblem, Options, Output, Stats, Status,
 };
 use crate::model::{Dynamics, State, N_STATES};
 use crate::params::System;
@@ -28,6 +28,16 @@ impl<D: Dynamics<N>, const N: usize> OdeProblem<N> for Trajectory<D> {
     fn project(&mut self, t: f64, y: &mut State<f64, N>) {
         LaneProblem::project(self, t, y);
     }
+
+    fn next_break(&self, t: f64) -> f64 {
+        self.model.next_break(t)
+    }
+
+    const WANTS_STEPS: bool = D::WANTS_STEPS;
+
+    fn accepted(&mut self, step: &DenseStep<N>) {
+        self.model.accepted(step);
+    }
 }
 
 /// As one lane of the driver, observing the riser force (the batches' summaries use it).
@@ -41,6 +51,16 @@ impl<D: Dynamics<N>, const N: usize> LaneProblem<f64, N> for Trajectory<D> {
 
     fn project(&mut self, _t: f64, y: &mut State<f64, N>) {
         self.model.project(y);
+    }
+
+    fn next_break(&self, _lane: usize, t: f64) -> f64 {
+        self.model.next_break(t)
+    }
+
+    const WANTS_STEPS: bool = D::WANTS_STEPS;
+
+    fn accepted(&mut self, _lane: usize, step: &DenseStep<N>) {
+        self.model.accepted(step);
     }
 }
 
@@ -323,7 +343,31 @@ pub fn simulate_model<'a, K: RunModel<N>, const N: usize>(
     extra: Vec<Event<'a, N>>,
 ) -> Result<SimResult<K, N>, ParamError> {
     // Prepared once: the events and the outputs evaluate the model too.
-    let prepared = kind.prepare(system);
+    simulate_prepared(
+        kind,
+        kind.prepare(system),
+        system,
+        t_span,
+        y0,
+        options,
+        events,
+        extra,
+    )
+}
+
+/// [`simulate_model`] of a model already prepared, `prepared`; `kind` projects the dense
+/// output.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate_prepared<'a, K: RunModel<N>, D: Observe<N> + Copy + 'a, const N: usize>(
+    kind: K,
+    prepared: D,
+    system: &'a System,
+    t_span: (f64, f64),
+    y0: &State<f64, N>,
+    options: &SimOptions,
+    events: &[EventSpec],
+    extra: Vec<Event<'a, N>>,
+) -> Result<SimResult<K, N>, ParamError> {
     let layout = prepared.layout();
     for (i, v) in y0.iter().enumerate() {
         finite(&format!("y0[{i}] ({})", layout.names[i]), *v)?;
@@ -376,7 +420,7 @@ pub fn simulate_model<'a, K: RunModel<N>, const N: usize>(
         *y0,
         &options.integrator,
         &mut integrator_events,
-        |_: &mut Trajectory<K::Scalar<'a>>, t: f64, y: &State<f64, N>| {
+        |_: &mut Trajectory<D>, t: f64, y: &State<f64, N>| {
             if keep_steps {
                 steps.push((t, *y));
             }

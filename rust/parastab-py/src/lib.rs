@@ -6,14 +6,17 @@
 use std::collections::HashMap;
 
 use numpy::ndarray::Array3;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray3};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
+};
 use std::sync::Mutex;
 
 use parastab_core::integrate::{
     DenseParts, DenseSolution, Direction, Event, IntegrateError, Options, Output,
 };
 use parastab_core::model::{self, Dynamics, Layout, State, N_LAGGED, N_STATES};
-use parastab_core::runs::{ModelChoice, RunModel};
+use parastab_core::params::LagForm;
+use parastab_core::runs::{ModelChoice, RunModel, Wolf};
 use parastab_core::simulate::{self as sim, ContinuousSolution, Outcome, SimOptions};
 use parastab_core::with_model;
 use parastab_core::{Dimensionless, Froude, I1Convention, Physical, Ratios, System};
@@ -526,7 +529,7 @@ impl DenseOutput {
 
 /// Integrate the model; returns solve_ivp's fields as a dict (see `parastab.simulate`).
 #[pyfunction]
-#[pyo3(signature = (system, t0, tf, y0, rtol, atol, t_eval, dense_output, events, callables, max_step, first_step, max_steps, euler_guard))]
+#[pyo3(signature = (system, t0, tf, y0, rtol, atol, t_eval, dense_output, events, callables, max_step, first_step, max_steps, euler_guard, history = None))]
 fn simulate<'py>(
     py: Python<'py>,
     system: &CoreSystem,
@@ -543,6 +546,7 @@ fn simulate<'py>(
     first_step: Option<f64>,
     max_steps: usize,
     euler_guard: f64,
+    history: Option<(Vec<f64>, PyReadonlyArray2<'py, f64>)>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let options = SimOptions {
         integrator: Options {
@@ -557,23 +561,113 @@ fn simulate<'py>(
         },
         euler_guard,
     };
+    let lag = &system.inner.lag;
+    if lag.form == LagForm::Delay && !lag.is_none() {
+        // Pure delays: Wolf's states by the method of steps (parastab_core::delay).
+        let past: Option<(Vec<f64>, Vec<State<f64>>)> = match &history {
+            None => None,
+            Some((times, states)) => {
+                let a = states.as_array();
+                if a.shape()[1] != N_STATES {
+                    return Err(error::parameter_error(format!(
+                        "history states have shape {:?}; they must be (len(times), {N_STATES})",
+                        a.shape()
+                    )));
+                }
+                let rows = (0..a.shape()[0]).map(|i| State::from_fn(|k, _| a[(i, k)]));
+                Some((times.clone(), rows.collect()))
+            }
+        };
+        let run = ByDelay(past);
+        return simulate_by(
+            py,
+            Wolf,
+            system,
+            (t0, tf),
+            y0,
+            &events,
+            &callables,
+            options,
+            run,
+        );
+    }
+    if history.is_some() {
+        return Err(error::parameter_error(
+            "history is for a pure delay (lag = \"delay\" with tau1 or tau3 > 0); this system \
+             has none",
+        ));
+    }
     with_model!(model_choice(system)?, kind => {
-        simulate_by(py, kind, system, (t0, tf), y0, &events, &callables, options)
+        let run = ByModel(kind);
+        simulate_by(py, kind, system, (t0, tf), y0, &events, &callables, options, run)
     })
+}
+
+/// How [`simulate_by`] integrates: by a model's run path, or by the method of steps.
+trait Runner<K, const N: usize>: Send {
+    fn run<'a>(
+        self,
+        system: &'a System,
+        t_span: (f64, f64),
+        y0: &State<f64, N>,
+        options: &SimOptions,
+        specs: &[sim::EventSpec],
+        extra: Vec<Event<'a, N>>,
+    ) -> Result<sim::SimResult<K, N>, parastab_core::ParamError>;
+}
+
+/// A model's own run path ([`sim::simulate_model`]).
+struct ByModel<K>(K);
+
+impl<K: RunModel<N>, const N: usize> Runner<K, N> for ByModel<K> {
+    fn run<'a>(
+        self,
+        system: &'a System,
+        t_span: (f64, f64),
+        y0: &State<f64, N>,
+        options: &SimOptions,
+        specs: &[sim::EventSpec],
+        extra: Vec<Event<'a, N>>,
+    ) -> Result<sim::SimResult<K, N>, parastab_core::ParamError> {
+        sim::simulate_model(self.0, system, t_span, y0, options, specs, extra)
+    }
+}
+
+/// Pure delays by the method of steps, with the history before t0 sampled if given.
+struct ByDelay(Option<(Vec<f64>, Vec<State<f64>>)>);
+
+impl Runner<Wolf, N_STATES> for ByDelay {
+    fn run<'a>(
+        self,
+        system: &'a System,
+        t_span: (f64, f64),
+        y0: &State<f64>,
+        options: &SimOptions,
+        specs: &[sim::EventSpec],
+        extra: Vec<Event<'a, N_STATES>>,
+    ) -> Result<sim::SimResult, parastab_core::ParamError> {
+        let past = self.0.as_ref().map(|(t, y)| (t.as_slice(), y.as_slice()));
+        let history = parastab_core::delay::History::new(system, t_span.0, y0, past)?;
+        parastab_core::delay::simulate_delayed(system, &history, t_span, y0, options, specs, extra)
+    }
 }
 
 /// [`simulate`] by model `kind`, monomorphised for its state length.
 #[allow(clippy::too_many_arguments)]
-fn simulate_by<'py, K: RunModel<N>, const N: usize>(
+fn simulate_by<'py, K: RunModel<N>, R, const N: usize>(
     py: Python<'py>,
-    kind: K,
+    _kind: K,
     system: &CoreSystem,
     (t0, tf): (f64, f64),
     y0: PyReadonlyArray1<'py, f64>,
     events: &[Bound<'py, PyAny>],
     callables: &[(Py<PyAny>, bool, i32)],
     options: SimOptions,
-) -> PyResult<Bound<'py, PyDict>> {
+    run: R,
+) -> PyResult<Bound<'py, PyDict>>
+where
+    R: Runner<K, N>,
+{
     let y0 = {
         let y = y0.as_slice()?;
         if y.len() != N {
@@ -626,7 +720,7 @@ fn simulate_by<'py, K: RunModel<N>, const N: usize>(
             .collect();
         let mut options = options.clone();
         options.integrator.interrupt = stop.clone();
-        sim::simulate_model(kind, inner, (t0, tf), &y0, &options, &specs, extra)
+        run.run(inner, (t0, tf), &y0, &options, &specs, extra)
     })?;
     if let Some(e) = failure.into_inner().ok().flatten() {
         return Err(e);

@@ -25,6 +25,14 @@ pub fn monodromy<'py>(
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, usize)> {
     let y0 = crate::state_from(&y0)?;
     let inner = &system.inner;
+    if !inner.lag.is_none() {
+        // The flow and its variational equations are Wolf's quasi-steady 21 states.
+        return Err(crate::error::parameter_error(format!(
+            "tau1 = {:?}, tau3 = {:?}: the monodromy is of the quasi-steady model only; it \
+             must be tau1 = tau3 = 0",
+            inner.lag.tau1, inner.lag.tau3
+        )));
+    }
     let (y, phi, stats) = interrupt::run_or_raise(py, |stop| {
         let options = Options {
             rtol,

@@ -11,8 +11,10 @@ use crate::error::ParamError;
 /// With s = (t − t_old)/h and s1 = 1 − s,
 /// y(t) ≈ c0 + s (c1 + s1 (c2 + s (c3 + s1 c4))), where c0 = y_old, c1 = y_new − y_old,
 /// c2 = h f_old − c1, c3 = c1 − h f_new − c2 and c4 = h Σ dᵢ kᵢ (Hairer I, §II.6).
+///
+/// A problem with a delay reads its history from these ([`super::OdeProblem::accepted`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct DenseStep<const N: usize> {
+pub struct DenseStep<const N: usize> {
     t_old: f64,
     h: f64,
     c: [SVector<f64, N>; 5],
@@ -66,8 +68,15 @@ impl<const N: usize> DenseStep<N> {
         Self { t_old, h, c }
     }
 
+    /// The step's start and end, (t_old, t_old + h).
+    pub fn t_span(&self) -> (f64, f64) {
+        (self.t_old, self.t_old + self.h)
+    }
+
+    /// The interpolant at `t`: within the step, the dense output; outside it, the quartic
+    /// extrapolated (what a delay shorter than the next step reads, as RETARD does).
     #[inline]
-    pub(crate) fn eval(&self, t: f64) -> SVector<f64, N> {
+    pub fn eval(&self, t: f64) -> SVector<f64, N> {
         let s = (t - self.t_old) / self.h;
         let s1 = 1.0 - s;
         let [c0, c1, c2, c3, c4] = self.c.each_ref().map(array);

@@ -225,8 +225,13 @@ pub(crate) fn drive<'e, S, P, T, E, const N: usize>(
                     end!(lane, run, Err(error));
                     continue;
                 }
-                // Stretch the step to tf rather than leave a sliver (dopri5.f's 1.01).
-                if run.t + 1.01 * run.h - run.tf > 0.0 {
+                // Stretch the step to tf, or to a breaking point before it, rather than
+                // leave a sliver (dopri5.f's 1.01).
+                let stop = problem.next_break(lane, run.t);
+                if stop < run.tf && run.t + 1.01 * run.h - stop > 0.0 {
+                    run.h = stop - run.t;
+                    stop
+                } else if run.t + 1.01 * run.h - run.tf > 0.0 {
                     run.h = run.tf - run.t;
                     run.last = true;
                     run.tf
@@ -329,6 +334,9 @@ pub(crate) fn drive<'e, S, P, T, E, const N: usize>(
             let need_dense =
                 options.dense_output || t_eval.get(run.next_eval).is_some_and(|&te| te <= t_new);
             let mut dense = need_dense.then(dense_step);
+            if P::WANTS_STEPS {
+                problem.accepted(lane, dense.get_or_insert_with(dense_step));
+            }
 
             // Locate the zeros of the event functions in (t_old, t_new].
             found.clear();

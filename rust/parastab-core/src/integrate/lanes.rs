@@ -208,6 +208,19 @@ pub trait LaneProblem<S: Lane, const N: usize> {
     /// Move each lane of `y`, a state after an accepted step, back onto the invariant
     /// manifold the problem keeps (see [`super::OdeProblem::project`]).
     fn project(&mut self, _t: S, _y: &mut SVector<S, N>) {}
+
+    /// The first time after `t` that the run in `lane` must end a step on exactly
+    /// ([`super::OdeProblem::next_break`]), or infinity.
+    fn next_break(&self, _lane: usize, _t: f64) -> f64 {
+        f64::INFINITY
+    }
+
+    /// Whether [`Self::accepted`] wants the accepted steps' interpolants.
+    const WANTS_STEPS: bool = false;
+
+    /// The interpolant of the run in `lane`'s accepted step
+    /// ([`super::OdeProblem::accepted`]).
+    fn accepted(&mut self, _lane: usize, _step: &super::DenseStep<N>) {}
 }
 
 /// An [`super::OdeProblem`] as a one-lane problem with nothing to observe.
@@ -222,6 +235,16 @@ impl<P: super::OdeProblem<N>, const N: usize> LaneProblem<f64, N> for Plain<&mut
     #[inline(always)]
     fn project(&mut self, t: f64, y: &mut SVector<f64, N>) {
         self.0.project(t, y);
+    }
+
+    fn next_break(&self, _lane: usize, t: f64) -> f64 {
+        self.0.next_break(t)
+    }
+
+    const WANTS_STEPS: bool = P::WANTS_STEPS;
+
+    fn accepted(&mut self, _lane: usize, step: &super::DenseStep<N>) {
+        self.0.accepted(step);
     }
 }
 

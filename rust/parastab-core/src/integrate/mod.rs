@@ -51,7 +51,7 @@ pub(crate) mod lanes;
 mod start;
 pub(crate) mod tableau;
 
-pub use dense::{DenseParts, DenseSolution};
+pub use dense::{DenseParts, DenseSolution, DenseStep};
 pub use lanes::{Lane, LaneProblem, MAX_LANES};
 
 pub(crate) use driver::{drive, RunSpec};
@@ -74,6 +74,20 @@ pub trait OdeProblem<const N: usize> {
     /// nothing. The move must be far below the error tolerance: the next step starts from
     /// the projected state but reuses f at the unprojected one (FSAL).
     fn project(&mut self, _t: f64, _y: &mut SVector<f64, N>) {}
+
+    /// The first time after `t` that a step must end on exactly, or infinity: a delay
+    /// problem's breaking points, where the solution's derivatives jump (t0 + kτ for a
+    /// history that does not continue the solution smoothly).
+    fn next_break(&self, _t: f64) -> f64 {
+        f64::INFINITY
+    }
+
+    /// Whether the problem wants every accepted step's interpolant ([`Self::accepted`]).
+    const WANTS_STEPS: bool = false;
+
+    /// The interpolant of an accepted step, before the next step is tried: a delay
+    /// problem's history, taken from the dense output.
+    fn accepted(&mut self, _step: &DenseStep<N>) {}
 }
 
 impl<F, const N: usize> OdeProblem<N> for F
@@ -644,6 +658,104 @@ mod tests {
 
     fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
         f64::finite(&v.data.0[0], &v.data.0[0])[0]
+    }
+
+    /// y'(t) = −y(t − τ), y = 1 for t ≤ 0: the method of steps through the hooks, its
+    /// history the dense output and its breaking points kτ stepped onto.
+    struct Retarded {
+        tau: f64,
+        steps: Vec<DenseStep<1>>,
+        breaks_seen: Vec<f64>,
+    }
+
+    impl Retarded {
+        fn past(&self, s: f64) -> f64 {
+            if s <= 0.0 {
+                return 1.0;
+            }
+            let i = self.steps.partition_point(|st| st.t_span().0 < s).max(1) - 1;
+            self.steps[i].eval(s)[0]
+        }
+    }
+
+    impl OdeProblem<1> for Retarded {
+        fn rhs(&mut self, t: f64, _y: &SVector<f64, 1>, dy: &mut SVector<f64, 1>) {
+            dy[0] = -self.past(t - self.tau);
+        }
+        fn next_break(&self, t: f64) -> f64 {
+            let k = (t / self.tau + 1e-9).floor() + 1.0;
+            if k <= 6.0 {
+                k * self.tau
+            } else {
+                f64::INFINITY
+            }
+        }
+        const WANTS_STEPS: bool = true;
+        fn accepted(&mut self, step: &DenseStep<1>) {
+            let (_, end) = step.t_span();
+            if ((end / self.tau).round() * self.tau - end).abs() < 1e-12 {
+                self.breaks_seen.push(end);
+            }
+            self.steps.push(*step);
+        }
+    }
+
+    /// The exact solution: Σ_{j=0}^{⌊t/τ⌋+1} (−1)^j (t − (j − 1)τ)^j / j!.
+    fn retarded_exact(tau: f64, t: f64) -> f64 {
+        let mut sum = 0.0;
+        let mut factorial = 1.0;
+        for j in 0..=((t / tau).floor() as usize + 1) {
+            if j > 0 {
+                factorial *= j as f64;
+            }
+            let x = t - (j as f64 - 1.0) * tau;
+            if x > 0.0 || j == 0 {
+                sum += (-1.0f64).powi(j as i32) * x.powi(j as i32) / factorial;
+            }
+        }
+        sum
+    }
+
+    #[test]
+    fn a_delay_by_the_method_of_steps_matches_its_exact_solution() {
+        // τ = 1: every step shorter than the delay; τ = 0.3: past the breaking points
+        // the steps outgrow it and read the last interpolant extrapolated.
+        for tau in [1.0, 0.3] {
+            let mut p = Retarded {
+                tau,
+                steps: Vec::new(),
+                breaks_seen: Vec::new(),
+            };
+            let options = Options {
+                rtol: 1e-10,
+                atol: 1e-12,
+                output: Output::Times(vec![0.5, 1.5, 2.5, 4.0]),
+                ..Options::default()
+            };
+            let sol = solve(&mut p, (0.0, 4.0), SVector::from([1.0]), &options, &mut []).unwrap();
+            for (t, y) in sol.t.iter().zip(&sol.y) {
+                let exact = retarded_exact(tau, *t);
+                // The tolerance's 1e-10, a few times over for the extrapolated history.
+                assert!(
+                    (y[0] - exact).abs() < 1e-8,
+                    "tau {tau}: t {t}: {} vs {exact}",
+                    y[0]
+                );
+            }
+            let expected: Vec<f64> = (1..=6)
+                .map(|k| k as f64 * tau)
+                .filter(|&b| b <= 4.0)
+                .collect();
+            assert_eq!(
+                p.breaks_seen.len(),
+                expected.len(),
+                "tau {tau}: {:?}",
+                p.breaks_seen
+            );
+            for (seen, b) in p.breaks_seen.iter().zip(&expected) {
+                assert!((seen - b).abs() < 1e-12);
+            }
+        }
     }
 
     /// The tableau's consistency: row sums equal the nodes, the weights sum to 1, the error

@@ -58,10 +58,10 @@ where
     Vector3::new(-per_speed * u, -per_speed * v, axial(ct, ct0, s2, w, c2))
 }
 
-/// The force of [`aero_force_with`] with the coefficients at the lagged angle of attack of
-/// the lagged crossflow `xi` (docs/theory.md §5.2): the lateral force −C_N(α_ξ) c² ξ/|ξ|,
-/// the axial −C_T(α_ξ) c² shifted by C_T(0), with c² the current relative speed squared.
-/// With ξ = (u, v)/c it is the quasi-steady force.
+/// The force of [`aero_force_with`] with the coefficients at the lagged angle of attack
+/// α_ξ = atan2(|ξ|, w/c) of the lagged crossflow `xi` (docs/theory.md §5.2): the lateral
+/// force −C_N(α_ξ) c² ξ/|ξ|, the axial −C_T(α_ξ) c² shifted by C_T(0), with c² the current
+/// relative speed squared. With ξ = (u, v)/c it is the quasi-steady force.
 #[inline(always)]
 pub(crate) fn lagged_force_with<T, A>(model: &A, ct0: T, u: T, v: T, w: T, xi: [T; 2]) -> Vector3<T>
 where
@@ -69,14 +69,14 @@ where
     T::Element: RealField + Copy,
     A: Aerodynamics<T> + ?Sized,
 {
-    let one = T::one();
     let s2 = u * u + v * v;
     let c2 = s2 + w * w;
-    // sin α_ξ = |ξ| (clamped against rounding); the lagged direction (ξ, ζ) has unit length
-    // and points forwards or backwards as the current flow does.
-    let m2 = (xi[0] * xi[0] + xi[1] * xi[1]).simd_min(one);
-    let zeta = ModelScalar::sqrt(one - m2);
-    let zeta = zeta.select(w.simd_ge(T::zero()), -zeta);
+    // tan α_ξ = |ξ|/(w/c): the lagged crossflow against the current axial flow, continuous
+    // as w changes sign (a body turning past 90°).
+    let m2 = xi[0] * xi[0] + xi[1] * xi[1];
+    let moving = c2.simd_gt(T::zero());
+    let c = ModelScalar::sqrt(c2.select(moving, T::one()));
+    let zeta = (w / c).select(moving, T::zero());
     let (per_speed, ct) = normal_and_tangent(model, m2, zeta, c2);
     Vector3::new(
         -per_speed * xi[0],

@@ -136,3 +136,35 @@ where
         }
     }
 }
+
+/// Pure delays: each lagged body's ξ = χ(t − τ), read from the run's history by the caller
+/// ([`crate::delay`]); a body without a lag is quasi-steady.
+pub(crate) struct Given<T> {
+    pub(crate) xi: [[T; 2]; 2],
+    pub(crate) lagged: [bool; 2],
+}
+
+impl<T> Lagging<T> for Given<T>
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
+    #[inline(always)]
+    fn force<A: Aerodynamics<T> + ?Sized>(
+        &self,
+        j: usize,
+        aero: &A,
+        ct0: T,
+        rel: &Vector3<T>,
+        _y: &[T],
+    ) -> Vector3<T> {
+        if self.lagged[j] {
+            lagged_force_with(aero, ct0, rel.x, rel.y, rel.z, self.xi[j])
+        } else {
+            aero_force_with(aero, ct0, rel.x, rel.y, rel.z)
+        }
+    }
+
+    #[inline(always)]
+    fn rates(&self, _rel: [&Vector3<T>; 2], _y: &[T], _d: &mut [T]) {}
+}

@@ -35,6 +35,7 @@ pub use attitude::direction_cosines;
 pub(crate) use attitude::{Attitude, Euler};
 use bodies::{BodyState, Motion, ParachuteConstants, PayloadConstants};
 use constants::constants;
+pub(crate) use lag::Given;
 use lag::{FirstOrder, LagConstants, Lagging, QuasiSteady};
 use layout::at;
 pub use layout::{Block, Blocks, Layout, EULER_RIGID, EULER_RIGID_LAGGED};
@@ -90,6 +91,18 @@ pub trait Dynamics<const N: usize> {
     /// Move `y` back onto the manifold the motion keeps (the riser constraint), after a
     /// step whose error let it drift.
     fn project(&self, y: &mut State<f64, N>);
+
+    /// The first time after `t` that a step must end on exactly: a delay's breaking
+    /// points ([`crate::integrate::OdeProblem::next_break`]).
+    fn next_break(&self, _t: f64) -> f64 {
+        f64::INFINITY
+    }
+
+    /// Whether the model reads its own past ([`Self::accepted`]).
+    const WANTS_STEPS: bool = false;
+
+    /// An accepted step's interpolant: a delay's history.
+    fn accepted(&self, _step: &crate::integrate::DenseStep<N>) {}
 }
 
 /// The derivative of the state and the riser force f, the paper's C_T2 c1².
@@ -213,6 +226,21 @@ impl<'a> Model<'a> {
         } else {
             by_air::<T, _, _, N>(air, &k, parachute, payload, &QuasiSteady, t, y)
         }
+    }
+}
+
+impl Model<'_> {
+    /// The right-hand side with each lagged body's ξ given (a pure delay's, read from the
+    /// history; [`crate::delay`]).
+    #[inline]
+    pub(crate) fn rhs_given<T>(&self, t: T, y: &State<T>, lag: &Given<T>) -> Derivative<T>
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
+        let k = self.constants.map(&|x| -> T { convert(x) });
+        let (parachute, payload) = (&self.system.parachute, &self.system.payload);
+        by_air::<T, _, _, N_STATES>(&self.system.air, &k, parachute, payload, lag, t, y)
     }
 }
 
@@ -421,8 +449,51 @@ where
     let br = b1.tr_mul(&riser_axis); // Eq. 5
     let bs = b3.tr_mul(&riser_axis); // Eq. 7
 
-    // Each body's velocity relative to the air, in its own axes (Eqs. 16, 17); the
-    // payload's is taken at its centre of pressure, +r4 along z3.
+    let (air1, air3) =
+        relative_velocities(at, k, air, t, y, [&body1, &body3], [b1, b3], &riser_axis);
+
+    let f0 = k.riser.f0;
+    let fa1 = lag.force(0, parachute, k.parachute.ct0, &air1, y);
+    let fa3 = lag.force(1, payload, k.payload.ct0, &air3, y);
+    let motion1 = bodies::parachute(&k.parachute, fa1, b1, &br, &body1, f0);
+    let motion3 = bodies::payload(&k.payload, fa3, b3, &bs, &body3, f0);
+    let (phi, rates2) = riser.close(&k.riser, b1, b3, &motion1, &motion3);
+
+    let mut dy = SVector::<T, N>::zeros();
+    let d = dy.as_mut_slice();
+    write_body::<T, K>(d, &motion1, &body1, &frame1, phi, at, 0);
+    write_body::<T, K>(d, &motion3, &body3, &frame3, phi, at, 1);
+    (d[at.rates[1]], d[at.rates[1] + 1]) = rates2;
+    K::rates(&riser.frame, riser.p, riser.q, &mut d[at.attitude[1]..]);
+    let velocity = b1 * body1.velocity; // Eq. 1: over the ground
+    let p = at.position;
+    (d[p], d[p + 1], d[p + 2]) = (velocity.x, velocity.y, velocity.z);
+    lag.rates([&air1, &air3], y, d);
+    Derivative {
+        dy,
+        riser_force: f0 + phi,
+    }
+}
+
+/// Each body's velocity relative to the air, in its own axes (Eqs. 16, 17): the
+/// parachute's at its CG, the payload's at its centre of pressure, +r4 along z3.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn relative_velocities<T, W>(
+    at: &Blocks,
+    k: &Constants<T>,
+    air: &W,
+    t: T,
+    y: &[T],
+    [body1, body3]: [&BodyState<T>; 2],
+    [b1, b3]: [&nalgebra::Matrix3<T>; 2],
+    riser_axis: &Vector3<T>,
+) -> (Vector3<T>, Vector3<T>)
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+    W: Air<T>,
+{
     let r4 = k.payload.r4;
     let mut air1 = body1.velocity;
     let (u3, v3, w3) = (body3.velocity.x, body3.velocity.y, body3.velocity.z);
@@ -447,28 +518,43 @@ where
         air1 -= b1.tr_mul(&wind1);
         air3 -= b3.tr_mul(&wind3);
     }
+    (air1, air3)
+}
 
-    let f0 = k.riser.f0;
-    let fa1 = lag.force(0, parachute, k.parachute.ct0, &air1, y);
-    let fa3 = lag.force(1, payload, k.payload.ct0, &air3, y);
-    let motion1 = bodies::parachute(&k.parachute, fa1, b1, &br, &body1, f0);
-    let motion3 = bodies::payload(&k.payload, fa3, b3, &bs, &body3, f0);
-    let (phi, rates2) = riser.close(&k.riser, b1, b3, &motion1, &motion3);
-
-    let mut dy = SVector::<T, N>::zeros();
-    let d = dy.as_mut_slice();
-    write_body::<T, K>(d, &motion1, &body1, &frame1, phi, at, 0);
-    write_body::<T, K>(d, &motion3, &body3, &frame3, phi, at, 1);
-    (d[at.rates[1]], d[at.rates[1] + 1]) = rates2;
-    K::rates(&riser.frame, riser.p, riser.q, &mut d[at.attitude[1]..]);
-    let velocity = b1 * body1.velocity; // Eq. 1: over the ground
-    let p = at.position;
-    (d[p], d[p + 1], d[p + 2]) = (velocity.x, velocity.y, velocity.z);
-    lag.rates([&air1, &air3], y, d);
-    Derivative {
-        dy,
-        riser_force: f0 + phi,
-    }
+/// Each body's crossflow χ = (u, v)/c at its centre of pressure at time `t` and state `y`
+/// (docs/theory.md §5.2), in `system`'s air: what a lag follows, and what a delay reads of
+/// its history. `[parachute, payload]`.
+pub fn crossflows(system: &System, t: f64, y: &State<f64>) -> [[f64; 2]; 2] {
+    let k = Constants::new(system);
+    let at = &LAYOUT.at;
+    let y = y.as_slice();
+    let read = |v: usize, r: usize| BodyState {
+        velocity: Vector3::new(y[v], y[v + 1], y[v + 2]),
+        p: y[r],
+        q: y[r + 1],
+    };
+    let bodies = [
+        read(at.velocity[0], at.rates[0]),
+        read(at.velocity[1], at.rates[2]),
+    ];
+    let frames = [
+        <Euler as Attitude<f64>>::frame(&y[at.attitude[0]..]),
+        <Euler as Attitude<f64>>::frame(&y[at.attitude[2]..]),
+    ];
+    let riser_axis = RigidLine::read::<Euler>(at, y).axis();
+    let b = [frames[0].as_ref(), frames[1].as_ref()];
+    let bodies = [&bodies[0], &bodies[1]];
+    let (air1, air3) = match &system.air {
+        AirModel::Still => relative_velocities(at, &k, &StillAir, t, y, bodies, b, &riser_axis),
+        AirModel::Uniform(_) => {
+            let air = k.wind.uniform();
+            relative_velocities(at, &k, &air, t, y, bodies, b, &riser_axis)
+        }
+        AirModel::Field(field) => {
+            relative_velocities(at, &k, &FieldAir(field), t, y, bodies, b, &riser_axis)
+        }
+    };
+    [air1, air3].map(|a| aerodynamics::crossflow(a.x, a.y, a.z))
 }
 
 /// The exact Jacobian of the first 21 derivatives with respect to the first 21 states
@@ -851,7 +937,11 @@ mod tests {
             LaggedModel::new(&s).rhs(0.0, &only_parachute),
         );
         assert_eq!(a.dy, b.dy);
-        assert!(a.dy.fixed_rows::<2>(layout::at::LAG3).iter().all(|&x| x == 0.0));
+        assert!(a
+            .dy
+            .fixed_rows::<2>(layout::at::LAG3)
+            .iter()
+            .all(|&x| x == 0.0));
     }
 
     #[test]
