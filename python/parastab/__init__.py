@@ -52,6 +52,15 @@ from .model import (
     winds_seen,
 )
 from .montecarlo import MonteCarloResult, monte_carlo
+from .orbits import (
+    Fold,
+    OrbitBranch,
+    OrbitGuess,
+    PeriodicOrbit,
+    continuation,
+    orbit_guess,
+    periodic_orbit,
+)
 from .simulate import SimulationResult, simulate
 from .steady import Trim, TrimError, trim, trims
 from .system import I1Convention, System, lag_in_tstar, paper_sample
@@ -67,6 +76,7 @@ __all__ = [
     "CaseFileError",
     "CriticalDisturbance",
     "DelayAnalysis",
+    "Fold",
     "GeneralSolution",
     "I1Convention",
     "LandingScatter",
@@ -74,7 +84,10 @@ __all__ = [
     "Linearization",
     "ModeTerm",
     "MonteCarloResult",
+    "OrbitBranch",
+    "OrbitGuess",
     "ParameterError",
+    "PeriodicOrbit",
     "SimulationError",
     "SimulationResult",
     "System",
@@ -83,6 +96,7 @@ __all__ = [
     "__version__",
     "aero",
     "constraint_residual",
+    "continuation",
     "critical",
     "critical_disturbance",
     "delay_analysis",
@@ -98,8 +112,10 @@ __all__ = [
     "linearize",
     "load_case",
     "monte_carlo",
+    "orbit_guess",
     "paper_sample",
     "payload_position",
+    "periodic_orbit",
     "pitch_input_matrix",
     "pitched_state",
     "plot",

@@ -576,3 +576,109 @@ def wind_history(
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small", ncols=2)
     return ax
+
+
+def _runs(flags: NDArray[np.bool_]) -> list[tuple[int, int, bool]]:
+    """Maximal runs [start, stop] (inclusive ends shared with the next run) of equal flags."""
+    out: list[tuple[int, int, bool]] = []
+    start = 0
+    for k in range(1, flags.size + 1):
+        if k == flags.size or flags[k] != flags[start]:
+            out.append((start, min(k, flags.size - 1), bool(flags[start])))
+            start = k
+    return out
+
+
+def bifurcation(
+    branch: Any,
+    ax: Axes | None = None,
+    *,
+    body: int | None = None,
+    in_plane: bool = False,
+    label: str | None = None,
+    **line_kwargs: Any,
+) -> Axes:
+    """Plot a branch of periodic orbits: a body's pitch amplitude against the parameter.
+
+    Stable orbits are drawn solid and unstable ones dashed; the equilibrium the orbits
+    surround is drawn at amplitude 0 the same way (solid where its λp < 0); the Hopf
+    point is marked with a circle and each fold with a cross.
+
+    Parameters
+    ----------
+    branch : parastab.OrbitBranch
+        From :func:`parastab.continuation`.
+    ax : matplotlib Axes, optional
+        Where to draw; default the current axes.
+    body : int, optional
+        1 parachute, 2 riser, 3 payload; default the body the continuation started on
+        (the one that pitches most in the critical mode).
+    in_plane : bool, default False
+        Judge stability by the multipliers of the motions in the pitch plane
+        (``PeriodicOrbit.stable_in_plane``) rather than by all of them.
+    label : str, optional
+        The branch's legend entry.
+    **line_kwargs
+        Passed to ``Axes.plot`` for the branch.
+
+    Returns
+    -------
+    matplotlib Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> import parastab as ps
+    >>> b = ps.continuation(ps.paper_sample(aero="cubic"), "CNa1", (1.0, 2.0), n_points=3)
+    >>> fig, ax = plt.subplots()
+    >>> ax = ps.plot.bifurcation(b, ax)
+    >>> ax.get_ylabel()
+    'parachute pitch amplitude (deg)'
+    >>> plt.close(fig)
+    """
+    from .orbits import OrbitBranch
+
+    if not isinstance(branch, OrbitBranch):
+        raise ParameterError(f"branch must be a parastab.OrbitBranch, got {type(branch).__name__}")
+    if body is None:
+        body = branch.body
+    if body not in (1, 2, 3):
+        raise ParameterError(f"body = {body!r} is out of range; it must be 1, 2 or 3")
+    ax = _axes(ax)
+    x = branch.parameter
+    amp = branch.amplitude_deg[:, body - 1]
+    flags = branch.stable_in_plane if in_plane else branch.stable
+    color = line_kwargs.pop("color", None)
+    first = True
+    for start, stop, stable in _runs(flags):
+        (line,) = ax.plot(
+            x[start : stop + 1],
+            amp[start : stop + 1],
+            linestyle="-" if stable else "--",
+            color=color,
+            label=label if first else None,
+            **line_kwargs,
+        )
+        color = line.get_color()
+        first = False
+    eq = branch.equilibrium
+    for start, stop, stable in _runs(eq[:, 1] < 0.0):
+        ax.plot(
+            eq[start : stop + 1, 0],
+            np.zeros(stop + 1 - start),
+            linestyle="-" if stable else "--",
+            color="0.3",
+            linewidth=1.0,
+        )
+    ax.plot([branch.hopf], [0.0], "o", color=color, markersize=5)
+    for fold in branch.folds:
+        ax.plot([fold.parameter], [fold.amplitude_deg[body - 1]], "x", color=color, markersize=7)
+    ax.set_xlabel(SYMBOL_LABELS.get(branch.name, branch.name))
+    ax.set_ylabel(f"{('parachute', 'riser', 'payload')[body - 1]} pitch amplitude (deg)")
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+__all__.append("bifurcation")

@@ -5,14 +5,15 @@ from the core's (all 13 unknowns at once), so the tests can pair the two one to 
 ``params`` ↔ ``params.rs``, ``aero`` ↔ ``aero.rs``, ``model`` ↔ ``model/``,
 ``integrate`` ↔ ``simulate.rs`` (through ``scipy.integrate.solve_ivp``), ``linear`` ↔
 ``linear/``, ``steady`` ↔ ``parastab.steady`` with ``parastab.linearization``, ``critical`` ↔
-``parastab.critical`` (plain bisection), and ``wind`` ↔ the core's wind field
+``parastab.critical`` (plain bisection), ``orbits`` ↔ ``parastab.orbits`` (scipy root on
+solve_ivp flows), and ``wind`` ↔ the core's wind field
 (``parastab.wind``'s parts evaluate through it for now).
 Correctness beats speed here; the benchmarks use it as their baseline.
 """
 
 from __future__ import annotations
 
-from . import critical, wind
+from . import critical, orbits, wind
 from .integrate import GroundEvent, SimulationResult, angle_event, simulate
 from .linear import LINEAR_STATE_NAMES, LinearAnalysis, linear_analysis
 from .model import (
@@ -42,6 +43,7 @@ __all__ = [
     "jacobian",
     "linear_analysis",
     "linearize",
+    "orbits",
     "paper_sample",
     "pitched_state",
     "reference_state",
