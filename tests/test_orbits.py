@@ -206,3 +206,30 @@ def test_bifurcation_plot_draws_stable_solid_and_unstable_dashed(folding: ps.Orb
 def test_bad_input_names_the_parameter(call: object, name: str) -> None:
     with pytest.raises(ps.ParameterError, match=rf"^{re.escape(name)}(?!\w)"):
         call()  # type: ignore[operator]
+
+
+def test_the_eq36_basin_is_bounded_by_the_saddle_glide_trim() -> None:
+    # issue 18, Deliver 3's note: what bounds the basin of vertical descent at the critical
+    # pitch is the gliding trim, a saddle with one real unstable root, not a cycle.
+    critical = ps.critical_disturbance(EQ36, kind="pitch")
+    (glide,) = [t for t in ps.trims(EQ36, (0.0, 1.2), n_starts=5) if t.alpha1 > 0.0]
+    roots = glide.linearize().roots
+    unstable = roots[roots.real > 0.0]
+    assert unstable.size == 1 and unstable[0].imag == 0.0
+    rate = float(unstable[0].real)
+    assert rate == pytest.approx(0.0782, abs=1e-4)
+    # The two runs that bracket the critical pitch leave each other at the saddle's rate,
+    # while they linger near it (before either diverges, t* < 130).
+    t = np.arange(0.0, 130.0, 0.5)
+    lo, hi = (
+        ps.simulate(EQ36, (0.0, 130.0), ps.pitched_state(EQ36, a), rtol=1e-12, atol=1e-15, t_eval=t)
+        for a in critical.interval
+    )
+    gap = np.abs(lo.y[:N] - hi.y[:N]).max(axis=0)
+    window = (t >= 40.0) & (t <= 120.0)
+    fitted = np.polyfit(t[window], np.log(gap[window]), 1)[0]
+    # Measured 0.0773: 1% from the root; the transients of the other modes (the slowest
+    # decays at 0.0027) and the fast parachute pair's wobble on the gap account for it.
+    assert fitted == pytest.approx(rate, rel=0.03)
+    # No small cycle surrounds vertical descent below the Hopf point in C_Nα1 (1.1859):
+    # its orbits exist only above it (test_continuation_starts_at_the_hopf_point...).
