@@ -763,3 +763,36 @@ def test_the_landing_example(tmp_path: Path) -> None:
         scatter.ellipses[1].semi_major, rel=1e-12
     )
     assert "| 2σ | 86.47% |" in out.stdout and (tmp_path / "landing.png").exists()
+
+
+# --- analyze past the linear analysis (issue 18, Deliver 4) -----------------------------
+
+
+def test_analyze_lists_trims_critical_pitch_and_limit_cycles(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    code, out, err = run_main(capsys, "analyze", str(EXAMPLES / "limit_cycles.toml"))
+    assert code == 0, err
+    trims = out[out.index("## Trims") : out.index("## Critical")]
+    # Vertical descent (stable by 4e-5) and the gliding trim (a saddle, +0.0782).
+    assert re.search(r"\| 0\.000 \|.*\| -4\.16e-05 \| stable \|", trims)
+    assert re.search(r"\| 0\.434 \|.*\| \+0\.0782 \| unstable \|", trims)
+    (value,) = re.findall(r"\| pitch \| ([0-9.]+) \|", out)
+    assert float(value) == pytest.approx(6.2594, abs=2e-4)  # tests/test_critical.py
+    assert "Hopf point at CNa1 = 1.18592" in out
+    assert "8 orbits, 0 stable, 8 stable in their plane" in out
+
+
+def test_analysis_table_mistakes_name_the_key(tmp_path: Path) -> None:
+    text = (EXAMPLES / "limit_cycles.toml").read_text()
+    for old, new, key in [
+        ('critical = ["pitch"]', 'critical = ["yaw"]', "analysis.critical[0]"),
+        ('parameter = "CNa1"', 'parameter = "CNb1"', "analysis.orbits.parameter"),
+        ("bounds = [1.0, 2.0]", "bounds = [2.0, 1.0]", "analysis.orbits.bounds"),
+        ("n_points = 8", "n_points = 0", "analysis.orbits.n_points"),
+    ]:
+        case = tmp_path / "bad.toml"
+        case.write_text(text.replace(old, new))
+        with pytest.raises(ps.CaseFileError) as info:
+            ps.load_case(case)
+        assert info.value.key == key, info.value

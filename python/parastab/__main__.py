@@ -12,6 +12,7 @@ import importlib.util
 import json
 import sys
 import time
+import typing
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -28,6 +29,10 @@ from .landing import LandingScatter
 from .linear import MAX_THREADS, delay_analysis, linear_analysis
 from .model import STATE_NAMES
 from .montecarlo import MonteCarloResult
+from .system import System
+
+if typing.TYPE_CHECKING:
+    from .critical import Kind
 
 #: Output formats by file extension, and the modules each needs beyond pandas.
 TABLE_FORMATS = {".csv": (), ".parquet": ("pyarrow", "fastparquet"), ".json": ()}
@@ -104,7 +109,150 @@ def _analyze(args: argparse.Namespace) -> int:
     delayed = system.lag == "delay" and (system.tau1 != 0.0 or system.tau3 != 0.0)
     analysis = delay_analysis(system) if delayed else linear_analysis(system)
     print("\n".join(linear_report(system, analysis, modes=True)))
+    lines = nonlinear_report(case)
+    if lines:
+        print()
+        print("\n".join(lines))
     return 0
+
+
+def _stability(lambda_p: float) -> str:
+    return "stable" if lambda_p < 0.0 else "unstable"
+
+
+def _trims_report(system: Any) -> list[str]:
+    from .steady import trims
+
+    found = trims(system)
+    lines = ["## Trims (still air)", ""]
+    rows = []
+    for t in found:
+        lp = t.linearize().lambda_p
+        rows.append(
+            [
+                f"{np.degrees(t.alpha1):.3f}",
+                f"{np.degrees(t.alpha3):.3f}",
+                f"{np.degrees(t.glide_angle):.3f}",
+                f"{t.descent_speed:.5f}",
+                f"{t.horizontal_speed:.5f}",
+                f"{np.degrees(t.tilt3):.3f}",
+                f"{lp:+.3g}",
+                _stability(lp),
+            ]
+        )
+    header = [
+        "alpha1 (deg)",
+        "alpha3 (deg)",
+        "glide angle (deg)",
+        "descent speed",
+        "horizontal speed",
+        "payload tilt (deg)",
+        "largest Re(root)",
+        "",
+    ]
+    lines += table(header, rows) if rows else ["(none found)"]
+    lines += ["", "Speeds in units of C0; the angles of attack and tilts from the vertical."]
+    return lines
+
+
+def _critical_report(system: System, kinds: Sequence[str]) -> list[str]:
+    from .critical import critical_disturbance
+
+    lines = ["## Critical disturbance", ""]
+    rows = []
+    for kind in kinds:
+        c = critical_disturbance(system, typing.cast("Kind", kind))
+        lo, hi = c.interval
+        rows.append([kind, f"{c.value:.4f}", f"[{lo:.4f}, {hi:.4f}]", c.units])
+    lines += table(["kind", "critical value", "interval", "units"], rows)
+    lines += [
+        "",
+        "The smallest disturbance from steady descent whose response diverges over t* 0-800.",
+    ]
+    return lines
+
+
+def _orbits_report(system: Any, settings: Any) -> list[str]:
+    from .orbits import continuation
+
+    b = continuation(system, settings.parameter, settings.bounds, n_points=settings.n_points)
+    name = settings.parameter
+    body = ("parachute", "riser", "payload")[b.body - 1]
+    lines = [
+        f"## Limit cycles in {name}",
+        "",
+        f"Hopf point at {name} = {b.hopf:.6g} (roots +-{b.hopf_frequency:.4f}i); "
+        f"{len(b)} orbits, {int(b.stable.sum())} stable, {int(b.stable_in_plane.sum())} "
+        f"stable in their plane; stopped: {b.stop_reason}.",
+        "",
+    ]
+    step = max(1, len(b) // 10)
+    rows = []
+    for k in [*range(0, len(b), step), *([len(b) - 1] if (len(b) - 1) % step else [])]:
+        o = b.orbits[k]
+        amp = o.amplitude_deg
+        rows.append(
+            [
+                f"{b.parameter[k]:.6g}",
+                f"{o.period:.5g}",
+                f"{amp[0]:.4g}",
+                f"{amp[1]:.4g}",
+                f"{amp[2]:.4g}",
+                f"{o.largest_multiplier:.6f}",
+                "stable" if o.stable else "unstable",
+                {True: "stable", False: "unstable", None: "-"}[o.stable_in_plane],
+            ]
+        )
+    header = [
+        name,
+        "period",
+        "parachute amp. (deg)",
+        "riser amp. (deg)",
+        "payload amp. (deg)",
+        "largest multiplier",
+        "3D",
+        "in plane",
+    ]
+    lines += table(header, rows)
+    for f in b.folds:
+        lines.append("")
+        lines.append(
+            f"Fold at {name} = {f.parameter:.6g}: {body} amplitude "
+            f"{f.amplitude_deg[b.body - 1]:.4g} deg, period {f.period:.5g}."
+        )
+    return lines
+
+
+def nonlinear_report(case: Case) -> list[str]:
+    """The trims, critical disturbances and limit cycles a case's ``[analysis]`` table asks
+    for (the trims by default), as Markdown lines. A system the nonlinear model cannot take
+    (a lag) gets a note instead."""
+    settings = case.analysis
+    system = case.system
+    lines: list[str] = []
+    if system.tau1 != 0.0 or system.tau3 != 0.0:
+        if settings.trims or settings.critical or settings.orbits:
+            lines += [
+                "Trims, critical disturbances and limit cycles: not computed (the "
+                "nonlinear model is quasi-steady; the system has a lag)."
+            ]
+        return lines
+    parts = []
+    if settings.trims:
+        try:
+            parts.append(_trims_report(system))
+        except (ParameterError, SimulationError) as exc:
+            # Listed by default: a system the search cannot take still gets its analysis.
+            parts.append(["## Trims (still air)", "", f"not computed: {_one_line(str(exc))}"])
+    if settings.critical:
+        parts.append(_critical_report(system, settings.critical))
+    if settings.orbits is not None:
+        parts.append(_orbits_report(system, settings.orbits))
+    for part in parts:
+        if lines:
+            lines.append("")
+        lines += part
+    return lines
 
 
 # --- simulate --------------------------------------------------------------------------

@@ -48,7 +48,15 @@ if sys.version_info >= (3, 11):
 else:  # tomli is tomllib's original; a dependency on 3.10 only.
     import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]
 
-__all__ = ["Case", "CaseFileError", "Integration", "MonteCarloSettings", "load_case"]
+__all__ = [
+    "AnalysisSettings",
+    "Case",
+    "CaseFileError",
+    "Integration",
+    "MonteCarloSettings",
+    "OrbitSettings",
+    "load_case",
+]
 
 #: A supplied initial state must satisfy the riser constraint (Eq. 8) to this residual:
 #: pitched_state meets it to rounding, and hand-made states that miss it by more give
@@ -155,6 +163,49 @@ class MonteCarloSettings:
     dispersions: Mapping[str, dist.Distribution]
 
 
+#: The kinds of critical disturbance an ``[analysis]`` table can ask for.
+CRITICAL_KINDS: tuple[str, ...] = ("pitch", "payload_pitch", "rate")
+
+
+@dataclass(frozen=True)
+class OrbitSettings:
+    """The ``[analysis.orbits]`` table: a branch of limit cycles for ``parastab analyze``,
+    the arguments of :func:`parastab.continuation`.
+
+    Attributes
+    ----------
+    parameter : str
+        The parameter continued.
+    bounds : (float, float)
+        Where its Hopf point is sought, and where the branch must stay.
+    n_points : int
+        The most orbits.
+    """
+
+    parameter: str
+    bounds: tuple[float, float]
+    n_points: int = 40
+
+
+@dataclass(frozen=True)
+class AnalysisSettings:
+    """The ``[analysis]`` table: what ``parastab analyze`` reports past the linear analysis.
+
+    Attributes
+    ----------
+    trims : bool
+        List the trims (steady states) with their stability; default true.
+    critical : tuple of str
+        The kinds of critical disturbance to compute (``CRITICAL_KINDS``); default none.
+    orbits : OrbitSettings or None
+        The branch of limit cycles to follow from a Hopf point; default none.
+    """
+
+    trims: bool = True
+    critical: tuple[str, ...] = ()
+    orbits: OrbitSettings | None = None
+
+
 @dataclass(frozen=True)
 class Case:
     """A loaded case file. Build one with :func:`load_case`.
@@ -186,6 +237,8 @@ class Case:
         ``[system.physical]``, units of L otherwise), carried by the wind at the
         parachute CG there; the
         release altitude of a Monte Carlo study. None: the start of ``pitch_deg`` (z = 0).
+    analysis : AnalysisSettings
+        The ``[analysis]`` table (its defaults if the file has none).
     """
 
     path: Path
@@ -199,6 +252,7 @@ class Case:
     montecarlo: MonteCarloSettings | None
     wind: WindPart | None = None
     altitude: float | None = None
+    analysis: AnalysisSettings = field(default_factory=AnalysisSettings)
 
     def simulate(self) -> SimulationResult:
         """Run :func:`parastab.simulate` from the initial state with the case's settings.
@@ -785,6 +839,39 @@ def _montecarlo(root: _Reader, system: System, wind: WindPart | None) -> MonteCa
     return MonteCarloSettings(n, seed, sampling, divergence, dispersions)
 
 
+def _analysis(root: _Reader, system: System) -> AnalysisSettings:
+    table = root.sub("analysis")
+    if table is None:
+        return AnalysisSettings()
+    table.only(("trims", "critical", "orbits"))
+    trims = table.boolean("trims", True)
+    kinds = table.table.get("critical", [])
+    if not isinstance(kinds, list) or not all(isinstance(k, str) for k in kinds):
+        raise table.error("critical", f"must be an array of strings, got {_shown(kinds)}")
+    for i, kind in enumerate(kinds):
+        if kind not in CRITICAL_KINDS:
+            raise table.error(
+                f"critical[{i}]",
+                f"= {kind!r} is out of range; it must be one of {', '.join(CRITICAL_KINDS)}",
+            )
+    orbits = None
+    spec = table.sub("orbits")
+    if spec is not None:
+        from .boundary import _check_names
+
+        spec.only(("parameter", "bounds", "n_points"))
+        value = spec.table.get("parameter")
+        if not isinstance(value, str):
+            raise spec.error("parameter", f"must be a parameter's name, got {_shown(value)}")
+        spec.build(partial(_check_names, system, [value]), "parameter")
+        bounds = spec.numbers("bounds")
+        if len(bounds) != 2 or not bounds[0] < bounds[1]:
+            raise spec.error("bounds", f"= {bounds} must be a pair [low, high] with low < high")
+        n_points = spec.integer("n_points", 40, low=1, high=10_000)
+        orbits = OrbitSettings(value, (bounds[0], bounds[1]), n_points)
+    return AnalysisSettings(trims=trims, critical=tuple(dict.fromkeys(kinds)), orbits=orbits)
+
+
 def _read(file: Path) -> bytes:
     """The file's bytes: a regular file of at most MAX_FILE_BYTES, read without blocking.
 
@@ -873,7 +960,19 @@ def load_case(path: str | Path) -> Case:
     file = Path(path)
     data = _parse(file, _read(file))
     root = _Reader(file, "", data)
-    root.only(("title", "system", "aero", "wind", "initial", "integration", "events", "montecarlo"))
+    root.only(
+        (
+            "title",
+            "system",
+            "aero",
+            "wind",
+            "initial",
+            "integration",
+            "events",
+            "montecarlo",
+            "analysis",
+        )
+    )
     title = data.get("title", file.stem)
     if not isinstance(title, str):
         raise root.error("title", f"must be a string, got {_shown(title)}")
@@ -896,4 +995,5 @@ def load_case(path: str | Path) -> Case:
         montecarlo=_montecarlo(root, system, wind),
         wind=wind,
         altitude=altitude,
+        analysis=_analysis(root, system),
     )
