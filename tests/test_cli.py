@@ -46,6 +46,7 @@ PNGS = {
     "fig9_response.png",
     "root_locus_CNa1.png",
     "lag_lambda_p_tau.png",
+    "bifurcation_CNa1.png",
 }
 
 
@@ -796,3 +797,18 @@ def test_analysis_table_mistakes_name_the_key(tmp_path: Path) -> None:
         with pytest.raises(ps.CaseFileError) as info:
             ps.load_case(case)
         assert info.value.key == key, info.value
+
+
+def test_paper_adds_the_critical_pitch_and_the_bifurcation_diagram(paper: Paper) -> None:
+    out, folder = paper
+    assert out.returncode == 0, out.stderr
+    past = json.loads((folder / "summary.json").read_text())["past_the_paper"]
+    # tests/test_critical.py and tests/test_orbits.py hold these values to their tolerances.
+    assert past["critical_pitch_deg"] == pytest.approx(6.2594, abs=2e-4)
+    lo, hi = past["critical_pitch_interval_deg"]
+    assert lo <= past["critical_pitch_deg"] <= hi and hi - lo <= 1e-3
+    assert past["eq36"]["hopf_CNa1"] == pytest.approx(1.18592, abs=1e-5)
+    assert all(past["eq36"]["stable_in_plane"]) and not any(past["eq36"]["stable"])
+    (fold,) = past["steep_ct1"]["folds"]
+    assert fold["CNa1"] == pytest.approx(1.50428, abs=1e-4)
+    assert "Critical pitch of every body" in out.stdout and "a fold at C_Nα1 = 1.504" in out.stdout

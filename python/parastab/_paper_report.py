@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from . import __version__, events, plot
 from . import _layout as layout
 from ._text import format_root, linear_report, table
+from .aero import Polynomial
 from .boundary import stability_boundary
 from .linear import LINEAR_STATE_NAMES, LinearAnalysis, lambda_p, linear_analysis, roots_batch
 from .model import pitched_state
@@ -67,6 +68,12 @@ DIVERGED_DEG = 85.0
 #: The 1° run that checks the nonlinear model against the linear solution
 #: (docs/theory.md §2.7 item 6).
 SMALL_PITCH = 1.0
+#: The limit cycles past the paper (docs/theory.md §5.7): C_Nα1's range, the most orbits
+#: per branch, and the steeply falling C_T1 whose branch has a fold.
+BIFURCATION_BOUNDS = (1.0, 2.0)
+BIFURCATION_POINTS = 14
+FOLD_CT1 = (1.0, -20.0)
+EQ36_CN1 = (1.0, 2.5)
 
 
 @dataclass(frozen=True)
@@ -255,6 +262,49 @@ def _fig9(out: Path, files: list[Path]) -> dict[str, Any]:
     return found
 
 
+def _past_the_paper(out: Path, files: list[Path]) -> dict[str, Any]:
+    """The Eq. 36 sample's critical pitch and its limit cycles in C_Nα1 (docs/theory.md
+    §5.5, §5.7), with the bifurcation diagram; and the branch of a parachute whose C_T
+    falls steeply with α, which turns back at a fold."""
+    from .critical import critical_disturbance
+    from .orbits import continuation
+
+    cubic = paper_sample(aero="cubic")
+    critical = critical_disturbance(cubic, "pitch")
+    folding = cubic.replace(aero_parachute=Polynomial(cn=EQ36_CN1, ct=FOLD_CT1))
+    branches = {
+        "eq36": continuation(cubic, "CNa1", BIFURCATION_BOUNDS, n_points=BIFURCATION_POINTS),
+        "steep_ct1": continuation(
+            folding, "CNa1", BIFURCATION_BOUNDS, n_points=BIFURCATION_POINTS, step=0.1
+        ),
+    }
+    fig, axes = _figure(1, 2, (10.0, 4.2))
+    titles = {"eq36": "Eq. 36", "steep_ct1": "$C_{T1} = 1 - 20α^2$"}
+    found: dict[str, Any] = {
+        "critical_pitch_deg": critical.value,
+        "critical_pitch_interval_deg": list(critical.interval),
+    }
+    for ax, (key, branch) in zip(axes[0], branches.items(), strict=True):
+        plot.bifurcation(branch, ax, in_plane=True)
+        ax.set_title(f"{titles[key]}: solid stable in the pitch plane", fontsize="medium")
+        found[key] = {
+            "hopf_CNa1": branch.hopf,
+            "hopf_frequency": branch.hopf_frequency,
+            "CNa1": branch.parameter.tolist(),
+            "period": branch.period.tolist(),
+            "parachute_amplitude_deg": branch.amplitude_deg[:, 0].tolist(),
+            "stable": branch.stable.tolist(),
+            "stable_in_plane": branch.stable_in_plane.tolist(),
+            "folds": [
+                {"CNa1": f.parameter, "parachute_amplitude_deg": float(f.amplitude_deg[0])}
+                for f in branch.folds
+            ],
+        }
+    fig.suptitle("Limit cycles born at the Hopf point in $C_{Nα1}$ (every one unstable in 3D)")
+    _save(fig, out, "bifurcation_CNa1.png", files)
+    return found
+
+
 def _eq35(lin: LinearAnalysis) -> dict[str, Any]:
     solution = lin.general_solution(_pitched_linear_state(1.0))  # degrees in, degrees out: linear
     return {state: [term._asdict() for term in solution.terms(state)] for state in ("th1", "th3")}
@@ -364,6 +414,32 @@ def _markdown(summary: dict[str, Any], base: System, modified: System) -> str:
     lines += table(header, lag_rows)
     lines += ["", "(τ in t* = C0 t / L; the other body without lag)"]
 
+    past = summary["past_the_paper"]
+    lo, hi = past["critical_pitch_interval_deg"]
+    eq36, steep = past["eq36"], past["steep_ct1"]
+    lines += [
+        "",
+        "## Past the paper: the critical pitch and the limit cycles (Eq. 36)",
+        "",
+        f"Critical pitch of every body (the smallest that diverges over t* 0–800): "
+        f"{past['critical_pitch_deg']:.4f}° (interval {lo:.4f}–{hi:.4f}°). What bounds the "
+        "basin there is the gliding trim, a saddle (docs/theory.md §5.5).",
+        "",
+        f"Hopf point at C_Nα1 = {eq36['hopf_CNa1']:.5g} (the parachute's fast mode, "
+        f"±{eq36['hopf_frequency']:.4f}i). The orbits born there grow with C_Nα1, to a "
+        f"{eq36['parachute_amplitude_deg'][-1]:.3g}° parachute swing at "
+        f"{eq36['CNa1'][-1]:.4g}: stable in the pitch plane "
+        f"({sum(eq36['stable_in_plane'])} of {len(eq36['CNa1'])}), unstable out of it "
+        f"({sum(eq36['stable'])} stable in 3D).",
+    ]
+    for fold in steep["folds"]:
+        lines += [
+            "",
+            f"With C_T1 = 1 − 20α², the branch turns back at a fold at C_Nα1 = "
+            f"{fold['CNa1']:.5g} ({fold['parachute_amplitude_deg']:.3g}° swing), where the "
+            "orbits lose their stability in the plane.",
+        ]
+
     lines += ["", "## Figures", ""]
     lines += [f"![{name}]({name})" for name in summary["files"] if name.endswith(".png")]
     return "\n".join(lines) + "\n"
@@ -445,6 +521,8 @@ def write_paper_report(out: Path, progress: Callable[[str], None] | None = None)
     summary["lag"] = _lag_figure(base, modified, out, files)
     note("Fig. 9: nonlinear responses at 5° and 10°")
     summary["fig9"] = _fig9(out, files)
+    note("past the paper: the critical pitch and the limit cycles of the Eq. 36 sample")
+    summary["past_the_paper"] = _past_the_paper(out, files)
     summary["sweeps"] = sweeps
     summary["boundaries"] = boundaries
     summary["paper_printed"] = {"eq34": PRINTED_EQ34, "eq35": PRINTED_EQ35, "fig9": PRINTED_FIG9}

@@ -647,9 +647,11 @@ def bifurcation(
     if body not in (1, 2, 3):
         raise ParameterError(f"body = {body!r} is out of range; it must be 1, 2 or 3")
     ax = _axes(ax)
-    x = branch.parameter
-    amp = branch.amplitude_deg[:, body - 1]
+    # The branch starts at the Hopf point, at amplitude 0.
+    x = np.concatenate([[branch.hopf], branch.parameter])
+    amp = np.concatenate([[0.0], branch.amplitude_deg[:, body - 1]])
     flags = branch.stable_in_plane if in_plane else branch.stable
+    flags = np.concatenate([flags[:1], flags])
     color = line_kwargs.pop("color", None)
     first = True
     for start, stop, stable in _runs(flags):
