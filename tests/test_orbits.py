@@ -64,15 +64,15 @@ def test_floquet_multipliers_agree_with_a_finite_difference_monodromy_of_the_ref
     orbit: ps.PeriodicOrbit,
 ) -> None:
     phi = ref_orbits.monodromy(orbit.system, orbit.y0, orbit.period, h=1e-5)
-    # Central differences of flows good to ~1e-13: truncation h²|φ'''| ~ 1e-10 and
-    # rounding 1e-13/h ~ 1e-8, far below 1e-6 and Φ's entries of order 1-1000.
+    # Measured 3e-9. Central differences of flows good to ~1e-13: truncation h^2|phi'''|
+    # ~ 1e-10 and rounding 1e-13/h ~ 1e-8, far below 1e-6 and Phi's entries (up to 3.6).
     np.testing.assert_allclose(
         orbit.monodromy, phi, rtol=0, atol=1e-6 * max(1.0, np.abs(phi).max())
     )
     mu = ref_orbits.floquet_multipliers(orbit.system, orbit.y0, phi)
     assert mu.size == orbit.multipliers.size == 13
-    # Each multiplier's error is about its condition times Φ's (~1e-8 relative); the
-    # pitch- and yaw-plane copies of the slow mode are a double multiplier, semisimple.
+    # Measured 3.6e-10: each multiplier moves by about its condition times Phi's error;
+    # the pitch- and yaw-plane copies of the slow mode are a double multiplier, semisimple.
     np.testing.assert_allclose(match(orbit.multipliers, mu), orbit.multipliers, rtol=0, atol=1e-6)
     # The planar orbit is stable in its plane and unstable out of it (coning), by 1e-4.
     assert orbit.stable_in_plane and not orbit.stable
@@ -99,11 +99,12 @@ def test_the_reference_shooting_finds_the_same_orbit(orbit: ps.PeriodicOrbit) ->
     theirs = ref_orbits.periodic_orbit(orbit.system, guess, orbit.period * 1.00001, states=plane)
     ours = ps.periodic_orbit(orbit.system, guess, orbit.period * 1.00001, tol=1e-12, rtol=1e-13)
     assert theirs.closure < 1e-12 and ours.closure < 1e-12
-    # Near the Hopf point the orbit is ill-conditioned: its radial multiplier is 1 − 1e-4,
-    # so flows that differ by ~1e-12 (the integrators' errors) move the amplitude by
-    # ~1e-8 and the period (dT/dA ≈ 0.5) by half that: 1e-7 and 1e-6 leave room.
-    assert theirs.period == pytest.approx(ours.period, rel=0, abs=1e-7)
-    np.testing.assert_allclose(theirs.y0[:N], ours.y0[:N], rtol=0, atol=1e-6)
+    # Near the Hopf point the orbit is ill-conditioned: its radial multiplier is 1 - 1e-4,
+    # so a closure error d moves the amplitude by ~d/1e-4 and the period (dT/dA ~ 0.5) by
+    # half that. Both close to 1e-12 here; measured 2.4e-12 apart in T and 1.1e-11 in the
+    # states; 1e-9 and 1e-8 leave room for the integrators' ~1e-12 over a period.
+    assert theirs.period == pytest.approx(ours.period, rel=0, abs=1e-9)
+    np.testing.assert_allclose(theirs.y0[:N], ours.y0[:N], rtol=0, atol=1e-8)
     np.testing.assert_allclose(ref.constraint_residual(orbit.system, theirs.y0), 0.0, atol=1e-10)
 
 

@@ -704,7 +704,9 @@ def continuation(
     followed in the parameter ``name`` by pseudo-arclength continuation.
 
     The Hopf point is the first crossing of λp in ``bounds``
-    (:func:`parastab.stability_boundary`) by a complex pair of roots, or ``hopf``. The
+    (:func:`parastab.stability_boundary`, so of steady vertical descent's λp) by a complex
+    pair of roots, or ``hopf``; the equilibrium is the trim :func:`parastab.trim` finds
+    there from its default guess. The
     first orbit is the critical mode's eigenvector at ``first_amplitude_deg`` of body
     ``body``'s pitch (in the pitch plane where the two planes share the roots), corrected
     by Newton with the parameter free; each next one is predicted along the branch's
@@ -853,7 +855,8 @@ def continuation(
     while len(points) < n_points and stop.startswith("n_points"):
         try:
             solved = correct(solutions[-1], tangents[-1], ds)
-        except SimulationError:
+        except (SimulationError, ParameterError):
+            # A failed correction, or a parameter the system refuses: a shorter step.
             ds /= 2.0
             if ds < 1e-6 * step:
                 stop = "the step fell below 1e-6 of the first (the corrector failed)"
