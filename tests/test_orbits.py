@@ -20,6 +20,7 @@ matplotlib.use("Agg")
 
 N = int(_core.LAYOUT["n_dynamic"])
 EQ36 = ps.paper_sample(aero="cubic")
+LAGGED = ps.paper_sample(aero="cubic", tau1=0.6)
 #: The Eq. 36 sample with a parachute whose C_T falls steeply with α (1 − 20α²): the
 #: orbits born at the Hopf point of C_Nα1 = 1.1859 turn back at a fold near 1.504.
 FOLDING = EQ36.replace(aero_parachute=ps.aero.Polynomial(cn=[1.0, 2.5], ct=[1.0, -20.0]))
@@ -202,6 +203,8 @@ def test_bifurcation_plot_draws_stable_solid_and_unstable_dashed(folding: ps.Orb
         (lambda: ps.continuation(EQ36, "CNa1", (1.0, 2.0), hopf=3.0), "hopf"),
         (lambda: ps.continuation(EQ36, "CNa1", (1.0, 2.0), body=4), "body"),
         (lambda: ps.orbit_guess("run"), "result"),
+        (lambda: ps.continuation(LAGGED, "CNa1", (1.0, 2.0)), "system"),
+        (lambda: ps.periodic_orbit(LAGGED, ps.pitched_state(LAGGED, 1.0), 3.6), "system"),
     ],
 )
 def test_bad_input_names_the_parameter(call: object, name: str) -> None:

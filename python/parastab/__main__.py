@@ -224,18 +224,11 @@ def _orbits_report(system: Any, settings: Any) -> list[str]:
 
 def nonlinear_report(case: Case) -> list[str]:
     """The trims, critical disturbances and limit cycles a case's ``[analysis]`` table asks
-    for (the trims by default), as Markdown lines. A system the nonlinear model cannot take
-    (a lag) gets a note instead."""
+    for (the trims by default), as Markdown lines. The limit cycles of a lagged system get a
+    note instead."""
     settings = case.analysis
     system = case.system
     lines: list[str] = []
-    if system.tau1 != 0.0 or system.tau3 != 0.0:
-        if settings.trims or settings.critical or settings.orbits:
-            lines += [
-                "Trims, critical disturbances and limit cycles: not computed (the "
-                "nonlinear model is quasi-steady; the system has a lag)."
-            ]
-        return lines
     parts = []
     if settings.trims:
         try:
@@ -246,7 +239,12 @@ def nonlinear_report(case: Case) -> list[str]:
     if settings.critical:
         parts.append(_critical_report(system, settings.critical))
     if settings.orbits is not None:
-        parts.append(_orbits_report(system, settings.orbits))
+        if system.tau1 != 0.0 or system.tau3 != 0.0:
+            name = settings.orbits.parameter
+            note = "not computed: the monodromy does not carry a lagged system's lag states yet"
+            parts.append([f"## Limit cycles in {name}", "", note])
+        else:
+            parts.append(_orbits_report(system, settings.orbits))
     for part in parts:
         if lines:
             lines.append("")

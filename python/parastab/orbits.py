@@ -445,6 +445,18 @@ def _orbit(solved: _Solved, system: System, rtol: float) -> PeriodicOrbit:
     )
 
 
+def _quasi_steady(system: System) -> System:
+    """``system``, if it has no lag: the monodromy carries Wolf's 21 states only."""
+    system = _system(system)
+    if system.tau1 != 0.0 or system.tau3 != 0.0:
+        raise ParameterError(
+            f"system has tau1 = {system.tau1!r}, tau3 = {system.tau3!r}; periodic orbits need "
+            "a quasi-steady system (tau1 = tau3 = 0): the monodromy does not carry the lag "
+            "states yet"
+        )
+    return system
+
+
 def _gauge(system: System, y: FloatArray) -> list[int]:
     return list(_reduction(system, y).gauge)
 
@@ -503,7 +515,7 @@ def periodic_orbit(
     >>> bool(orbit.closure < 1e-9), round(orbit.period, 3)
     (True, 3.611)
     """
-    system = _system(system)
+    system = _quasi_steady(system)
     y = _finite_state(y0, "y0").copy()
     t_period = check_positive("period", period)
     tol = check_positive("tol", tol)
@@ -753,7 +765,7 @@ def continuation(
     >>> b.body, bool(b.amplitude_deg[-1, 0] > b.amplitude_deg[0, 0] > 0.49)
     (1, True)
     """
-    system = _system(system)
+    system = _quasi_steady(system)
     if not isinstance(name, str):
         raise ParameterError(f"name = {name!r} is out of range; it must be a parameter's name")
     _check_names(system, [name])
