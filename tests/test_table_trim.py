@@ -12,10 +12,11 @@ import pytest
 import scipy.linalg
 
 import parastab as ps
+from parastab import _core
 from parastab import reference as ref
 from parastab.linearization import _reduction
 
-N = 21
+N = int(_core.LAYOUT["n_dynamic"])
 DEGREES = [0, 5, 10, 15, 20, 30, 45, 60, 90, 120, 150, 180]
 #: C_N falls to −0.04 at 10°, crosses zero upwards at 15° and peaks broadside; C_T falls
 #: with incidence and reverses past 90°. The payload's centre of pressure is at its CG

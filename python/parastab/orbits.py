@@ -446,7 +446,7 @@ def _orbit(solved: _Solved, system: System, rtol: float) -> PeriodicOrbit:
 
 
 def _quasi_steady(system: System) -> System:
-    """``system``, if it has no lag: the monodromy carries Wolf's 21 states only."""
+    """``system``, if it has no lag: the monodromy carries Wolf's states only."""
     system = _system(system)
     if system.tau1 != 0.0 or system.tau3 != 0.0:
         raise ParameterError(
