@@ -501,7 +501,7 @@ def periodic_orbit(
     SimulationError
         If Newton's method does not converge (the message gives the last closure).
     ParameterError
-        For bad input (a steady state as the guess included).
+        For bad input (a steady state as the guess, or a system with a lag, included).
 
     Examples
     --------
@@ -754,6 +754,18 @@ def continuation(
     Returns
     -------
     OrbitBranch
+        Its ``stop_reason`` says why it ended: ``n_points`` orbits, the parameter leaving
+        ``bounds``, an amplitude past ``max_amplitude_deg``, or corrections that failed
+        down to a step of 1e-6 of the first.
+
+    Raises
+    ------
+    ParameterError
+        For bad input, a system with a lag, or ``bounds`` with no Hopf point (a crossing of
+        λp by a real root is a steady bifurcation, not a Hopf point).
+    SimulationError
+        If the first orbit, from the eigenvector, does not converge (try a smaller
+        ``first_amplitude_deg``).
 
     Examples
     --------
