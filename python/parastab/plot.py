@@ -647,11 +647,20 @@ def bifurcation(
     if body not in (1, 2, 3):
         raise ParameterError(f"body = {body!r} is out of range; it must be 1, 2 or 3")
     ax = _axes(ax)
-    # The branch starts at the Hopf point, at amplitude 0.
-    x = np.concatenate([[branch.hopf], branch.parameter])
-    amp = np.concatenate([[0.0], branch.amplitude_deg[:, body - 1]])
-    flags = branch.stable_in_plane if in_plane else branch.stable
-    flags = np.concatenate([flags[:1], flags])
+    # The branch starts at the Hopf point, at amplitude 0, and passes through its folds,
+    # where the orbits after them take over the line's style.
+    stability = branch.stable_in_plane if in_plane else branch.stable
+    xs, amps, marks = [branch.hopf], [0.0], [bool(stability[0])] if len(stability) else [True]
+    folds = {f.index: f for f in branch.folds}
+    for k, orbit in enumerate(branch.orbits):
+        xs.append(float(branch.parameter[k]))
+        amps.append(float(orbit.amplitude_deg[body - 1]))
+        marks.append(bool(stability[k]))
+        if k in folds and k + 1 < len(stability):
+            xs.append(folds[k].parameter)
+            amps.append(float(folds[k].amplitude_deg[body - 1]))
+            marks.append(bool(stability[k + 1]))
+    x, amp, flags = np.array(xs), np.array(amps), np.array(marks, dtype=bool)
     color = line_kwargs.pop("color", None)
     first = True
     for start, stop, stable in _runs(flags):
