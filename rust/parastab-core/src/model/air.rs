@@ -638,7 +638,12 @@ impl WindField {
         let [x, y, z] = self.uniform;
         let mut w = Vector3::new(convert(x), convert(y), convert(z));
         for part in &self.parts {
-            w += part.velocity(t, h);
+            // Turbulence here, the others out of line: the lanes of a seed per run
+            // evaluate each field in f64 through this, once per body and lane.
+            w += match part {
+                WindPart::Turbulence(f) => Vector3::from(f.velocity_at(h)),
+                other => other.velocity(t, h),
+            };
         }
         w
     }

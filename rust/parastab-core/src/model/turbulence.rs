@@ -636,6 +636,10 @@ struct Lattice {
     dh_below: f64,
     dh_middle: f64,
     dh_above: f64,
+    /// Their reciprocals and 1/Δs, for [`Self::guess`] (a product costs less than a
+    /// quotient, and the guess need not be exact).
+    per_dh: [f64; 3],
+    per_ds: f64,
     middle: Middle,
 }
 
@@ -658,6 +662,8 @@ impl Lattice {
                 dh_below: dh,
                 dh_middle: dh,
                 dh_above: dh,
+                per_dh: [1.0 / dh; 3],
+                per_ds: 1.0 / ds_max,
                 middle: Middle::Linear,
             });
         }
@@ -672,6 +678,7 @@ impl Lattice {
             Scale::Handbook { uv: false } => Middle::Log,
             Scale::Handbook { uv: true } => Middle::LogUv(UvNodes::shared(n as usize)),
         };
+        let (dh_low, dh_high) = (ds * profile.scale_at(LOW_FT), ds * profile.scale_at(HIGH_FT));
         Ok(Self {
             kinks: true,
             s1,
@@ -679,9 +686,11 @@ impl Lattice {
             n_mid: n as i64,
             b1,
             b2,
-            dh_below: ds * profile.scale_at(LOW_FT),
-            dh_middle: ds * profile.scale_at(LOW_FT),
-            dh_above: ds * profile.scale_at(HIGH_FT),
+            dh_below: dh_low,
+            dh_middle: dh_low,
+            dh_above: dh_high,
+            per_dh: [1.0 / dh_low, 1.0 / dh_low, 1.0 / dh_high],
+            per_ds: 1.0 / ds,
             middle,
         })
     }
@@ -719,17 +728,18 @@ impl Lattice {
     /// when b1 <= h < b2 and a log middle needs it.
     #[inline(always)]
     fn guess(&self, h: f64, tau: f64) -> i64 {
+        let [below, middle, above] = self.per_dh;
         if !self.kinks {
-            return floor(h / self.dh_middle);
+            return floor(h * middle);
         }
         if h < self.b1 {
-            floor((h - self.b1) / self.dh_below)
+            floor((h - self.b1) * below)
         } else if h >= self.b2 {
-            self.n_mid + ((h - self.b2) / self.dh_above) as i64
+            self.n_mid + ((h - self.b2) * above) as i64
         } else {
             match &self.middle {
-                Middle::Linear => ((h - self.b1) / self.dh_middle).floor() as i64,
-                Middle::Log => (tau / self.ds) as i64,
+                Middle::Linear => ((h - self.b1) * middle).floor() as i64,
+                Middle::Log => (tau * self.per_ds) as i64,
                 Middle::LogUv(nodes) => {
                     let b = ((tau * nodes.inv_width) as usize).min(nodes.buckets.len() - 1);
                     i64::from(nodes.buckets[b])
@@ -781,44 +791,69 @@ struct Rotation {
 #[derive(Debug, Clone, Copy)]
 struct Weights([f64x4; 4]);
 
-/// ξ, ξ', ξ'' and ξ''' of one component at `count` nodes s_0 + j Δs, j = 0…count−1.
+/// One component's lines in lanes of four, padded with zero lines to an even number of
+/// lanes (for the pairs of [`node_sums`]): what every chunk's sums start from, packed
+/// once per field instead of once per chunk.
+#[derive(Debug, Clone)]
+struct Packed {
+    /// Ω̂_n.
+    omega: Vec<f64x4>,
+    /// φ_i,n.
+    phase: Vec<f64x4>,
+    /// â, âΩ̂, âΩ̂², âΩ̂³.
+    weights: Vec<Weights>,
+}
+
+/// How many lanes of four `lines` lines take, padded to an even number.
+fn padded_lanes(lines: usize) -> usize {
+    let chunks = lines.div_ceil(4);
+    chunks + chunks % 2
+}
+
+/// Lane group `j` of `v` (zero past its end).
+fn lane(v: &[f64], j: usize) -> f64x4 {
+    f64x4::from([0, 1, 2, 3].map(|l| v.get(4 * j + l).copied().unwrap_or(0.0)))
+}
+
+impl Packed {
+    fn new(omega: &[f64], amp: &[f64], phase: &[f64]) -> Self {
+        let padded = padded_lanes(omega.len());
+        let omega_lanes: Vec<f64x4> = (0..padded).map(|j| lane(omega, j)).collect();
+        let weights = omega_lanes
+            .iter()
+            .enumerate()
+            .map(|(j, &w)| {
+                let a = lane(amp, j);
+                Weights([a, a * w, a * w * w, a * w * w * w])
+            })
+            .collect();
+        Self {
+            phase: (0..padded).map(|j| lane(phase, j)).collect(),
+            omega: omega_lanes,
+            weights,
+        }
+    }
+}
+
+/// ξ, ξ', ξ'' and ξ''' of one component at `count` nodes s_0 + j Δs, j = 0…count−1, from
+/// its packed `lines` and their steps `rotation` ([`rotations`]).
 ///
 /// Each line's angle starts at Ω̂ s_0 + φ (one sincos) and advances by the angle-addition
 /// recurrence (cos, sin)(θ + Ω̂Δs) = (c cδ − s sδ, s cδ + c sδ), four lanes at a time. Each
 /// step rounds the rotation by ~1 ulp, so after K nodes the angle and the amplitude are off
 /// by ~K ε (K = 10⁴: 2e-12), far below the interpolation error; the tests check it.
-fn node_sums(
-    omega: &[f64],
-    amp: &[f64],
-    phase: &[f64],
-    rotation: &[Rotation],
-    s0: f64,
-    count: usize,
-) -> Vec<[f64; 4]> {
-    let lane = |v: &[f64], j: usize| -> f64x4 {
-        f64x4::from([0, 1, 2, 3].map(|l| v.get(4 * j + l).copied().unwrap_or(0.0)))
-    };
-    // Pad to an even number of chunks (zero weights, zero rotation) for the pairs below.
-    let chunks = omega.len().div_ceil(4);
-    let padded = chunks + chunks % 2;
-    let mut weights = Vec::with_capacity(padded);
-    let mut angles = Vec::with_capacity(padded);
-    for j in 0..padded {
-        let (w, a) = (lane(omega, j), lane(amp, j));
-        weights.push(Weights([a, a * w, a * w * w, a * w * w * w]));
-        // Agner Fog's vectorised sincos (wide): within a few ulps for the angles here
-        // (|Ω̂ s0| < 1e8, where its three-part reduction is exact).
-        let (sin, cos) = w.mul_add(f64x4::splat(s0), lane(phase, j)).sin_cos();
-        angles.push(Rotation { cos, sin });
-    }
-    let mut step = rotation.to_vec();
-    step.resize(
-        padded,
-        Rotation {
-            cos: f64x4::ONE,
-            sin: f64x4::ZERO,
-        },
-    );
+fn node_sums(lines: &Packed, rotation: &[Rotation], s0: f64, count: usize) -> Vec<[f64; 4]> {
+    // Agner Fog's vectorised sincos (wide): within a few ulps for the angles here
+    // (|Ω̂ s0| < 1e8, where its three-part reduction is exact).
+    let mut angles: Vec<Rotation> = lines
+        .omega
+        .iter()
+        .zip(&lines.phase)
+        .map(|(&w, &phi)| {
+            let (sin, cos) = w.mul_add(f64x4::splat(s0), phi).sin_cos();
+            Rotation { cos, sin }
+        })
+        .collect();
     #[inline(always)]
     fn advance(z: Rotation, r: Rotation) -> Rotation {
         Rotation {
@@ -826,6 +861,8 @@ fn node_sums(
             sin: z.sin.mul_add(r.cos, z.cos * r.sin),
         }
     }
+    let weights = &lines.weights[..];
+    let step = &rotation[..weights.len()];
     let mut out = Vec::with_capacity(count);
     for _ in 0..count {
         // Two sets of accumulators, in registers: the additions into one set are a chain
@@ -860,12 +897,19 @@ fn node_sums(
     out
 }
 
-/// (cos, sin)(Ω̂_n Δs) in lanes of four (padding lines rotate by zero).
+/// (cos, sin)(Ω̂_n Δs) in lanes of four, as many as [`Packed`] has: a padding lane's
+/// lines do not rotate.
 fn rotations(omega: &[f64], ds: f64) -> Vec<Rotation> {
-    (0..omega.len().div_ceil(4))
+    let chunks = omega.len().div_ceil(4);
+    (0..padded_lanes(omega.len()))
         .map(|j| {
-            let w = f64x4::from([0, 1, 2, 3].map(|l| omega.get(4 * j + l).copied().unwrap_or(0.0)));
-            let (sin, cos) = (w * f64x4::splat(ds)).sin_cos();
+            if j >= chunks {
+                return Rotation {
+                    cos: f64x4::ONE,
+                    sin: f64x4::ZERO,
+                };
+            }
+            let (sin, cos) = (lane(omega, j) * f64x4::splat(ds)).sin_cos();
             Rotation { cos, sin }
         })
         .collect()
@@ -971,10 +1015,10 @@ impl Lane for f64x4 {
 /// A chunk's polynomials, per interval, coefficient by coefficient, lane l = the grid's
 /// l-th component.
 enum Coef {
-    One(Box<[[f64; 8]]>),
-    Two(Box<[[f64x2; 8]]>),
+    One(Box<[[f64; 8]; CHUNK]>),
+    Two(Box<[[f64x2; 8]; CHUNK]>),
     /// Three components (a last lane of zeros).
-    Four(Box<[[f64x4; 8]]>),
+    Four(Box<[[f64x4; 8]; CHUNK]>),
 }
 
 impl std::fmt::Debug for Coef {
@@ -1004,8 +1048,18 @@ struct Chunk {
     coef: Coef,
 }
 
-/// A block of chunk slots, each filled once, on first use.
-type Block = Box<[OnceLock<Box<Chunk>>]>;
+/// A block of chunk slots, each filled once, on first use (fixed sizes: the lookups need
+/// no bounds checks).
+type Block = Box<[OnceLock<Box<Chunk>>; BLOCK]>;
+
+/// `n` empty slots, boxed as an array.
+fn slots<T, const N: usize>() -> Box<[OnceLock<T>; N]> {
+    let slots: Box<[OnceLock<T>]> = (0..N).map(|_| OnceLock::new()).collect();
+    match slots.try_into() {
+        Ok(array) => array,
+        Err(_) => unreachable!("N slots were made"),
+    }
+}
 
 /// The table of the components that share one stretched coordinate: chunks of the lattice,
 /// built on first use. A chunk's values depend only on the spec and its index (its node
@@ -1018,9 +1072,7 @@ struct Grid {
     /// The same, as a fixed array (the first `components.len()` entries): the evaluation's
     /// lane-to-component map, without bounds checks.
     slots: [usize; 3],
-    /// (cos, sin)(Ω̂_n Δs) of the lines.
-    rotation: Vec<Rotation>,
-    blocks: Box<[OnceLock<Block>]>,
+    blocks: Box<[OnceLock<Block>; BLOCKS]>,
 }
 
 impl std::fmt::Debug for Grid {
@@ -1033,14 +1085,12 @@ impl std::fmt::Debug for Grid {
 }
 
 impl Grid {
-    fn new(lattice: Lattice, component: usize, omega: &[f64]) -> Self {
-        let rotation = rotations(omega, lattice.ds);
+    fn new(lattice: Lattice, component: usize) -> Self {
         Self {
             lattice,
             components: vec![component],
             slots: [component; 3],
-            rotation,
-            blocks: (0..BLOCKS).map(|_| OnceLock::new()).collect(),
+            blocks: slots(),
         }
     }
 
@@ -1056,19 +1106,36 @@ impl Grid {
     /// The slot of chunk `c` (lattice intervals c·CHUNK …), None outside the window.
     #[inline(always)]
     fn slot(&self, c: i64) -> Option<&OnceLock<Box<Chunk>>> {
-        let index = usize::try_from(c.checked_add(HALF)?).ok()?;
-        let block = self.blocks.get(index / BLOCK)?;
-        let block = block.get_or_init(|| (0..BLOCK).map(|_| OnceLock::new()).collect());
+        // Below the window the sum wraps to above it: one comparison for both ends.
+        let index = c.wrapping_add(HALF) as u64;
+        if index >= (BLOCK * BLOCKS) as u64 {
+            return None;
+        }
+        let index = index as usize;
+        let block = &self.blocks[index / BLOCK];
+        let block = match block.get() {
+            Some(block) => block,
+            None => new_block(block),
+        };
         Some(&block[index % BLOCK])
     }
+}
+
+/// A block's slots, made the first time one of its chunks is reached (out of line: the
+/// lookups' fast path stays short).
+#[cold]
+#[inline(never)]
+fn new_block(block: &OnceLock<Block>) -> &Block {
+    block.get_or_init(slots)
 }
 
 /// A turbulence part's field: the lines, the altitude dependence, and the table that
 /// evaluates it (see the module documentation).
 pub struct TurbulenceField {
     spec: TurbulenceSpec,
-    lines: Lines,
-    amplitudes: [Vec<f64>; 3],
+    /// The lines and what the table's sums take from them, made at the first evaluation
+    /// (in the thread of the run that needs it, not in the one that prepares the runs).
+    waves: OnceLock<Waves>,
     profiles: [Profile; 3],
     /// σ0 of u, v, w: σ_w for the handbook's intensities, the fixed σ otherwise.
     sigma0: [f64; 3],
@@ -1078,6 +1145,16 @@ pub struct TurbulenceField {
     /// Whether some grid locates in ln h between 10 ft and 1000 ft.
     tau_b1: Option<f64>,
     tau_b2: f64,
+}
+
+/// A field's lines, their unit amplitudes, each component's packed for the node sums, and
+/// each grid's steps (cos, sin)(Ω̂_n Δs).
+#[derive(Debug)]
+struct Waves {
+    lines: Lines,
+    amplitudes: [Vec<f64>; 3],
+    packed: [Packed; 3],
+    rotation: Vec<Vec<Rotation>>,
 }
 
 impl std::fmt::Debug for TurbulenceField {
@@ -1093,11 +1170,15 @@ impl std::fmt::Debug for TurbulenceField {
 /// chunks are built at once, and the values do not depend on it.
 impl PartialEq for TurbulenceField {
     fn eq(&self, other: &Self) -> bool {
-        let (a, b) = (&self.spec, &other.spec);
-        (a.form, a.seed, a.lines, a.band, a.w20, a.foot)
-            == (b.form, b.seed, b.lines, b.band, b.w20, b.foot)
-            && (a.sigma, a.scale_length, a.direction) == (b.sigma, b.scale_length, b.direction)
+        same_field(&self.spec, &other.spec)
     }
+}
+
+/// Whether two specs give the same field: all equal but the range.
+fn same_field(a: &TurbulenceSpec, b: &TurbulenceSpec) -> bool {
+    (a.form, a.seed, a.lines, a.band, a.w20, a.foot)
+        == (b.form, b.seed, b.lines, b.band, b.w20, b.foot)
+        && (a.sigma, a.scale_length, a.direction) == (b.sigma, b.scale_length, b.direction)
 }
 
 impl TurbulenceField {
@@ -1124,8 +1205,6 @@ impl TurbulenceField {
     /// [`ParamError`] naming a parameter out of range (the range aside).
     pub fn unbuilt(spec: &TurbulenceSpec) -> Result<Self, ParamError> {
         spec.validate_part()?;
-        let lines = Lines::new(spec.seed, spec.lines, spec.band);
-        let amplitudes = lines.unit_amplitudes(spec.form);
         let handbook = spec.sigma.is_none() || spec.scale_length.is_none();
         let profiles = [0, 1, 2].map(|i| Profile {
             scale: match spec.scale_length {
@@ -1159,7 +1238,7 @@ impl TurbulenceField {
             if lattice.needs_tau() {
                 tau_b1 = Some(lattice.b1);
             }
-            grids.push(Grid::new(lattice, i, &lines.omega));
+            grids.push(Grid::new(lattice, i));
         }
         for grid in &mut grids {
             for (l, &i) in grid.components.iter().enumerate() {
@@ -1168,8 +1247,7 @@ impl TurbulenceField {
         }
         Ok(Self {
             spec: spec.clone(),
-            lines,
-            amplitudes,
+            waves: OnceLock::new(),
             profiles,
             sigma0,
             axis,
@@ -1189,14 +1267,27 @@ impl TurbulenceField {
     /// As [`Self::unbuilt`].
     pub fn shared(spec: &TurbulenceSpec) -> Result<Arc<Self>, ParamError> {
         static RECENT: Mutex<Vec<Arc<TurbulenceField>>> = Mutex::new(Vec::new());
-        let probe = Self::unbuilt(spec)?;
-        let mut recent = RECENT
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        if let Some(k) = recent.iter().position(|f| **f == probe) {
+        let lock = || {
+            RECENT
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+        };
+        // Looked up by spec first: a field found costs no preparation. Only valid specs
+        // are kept, and one with a NaN equals none.
+        let found = |recent: &mut Vec<Arc<TurbulenceField>>| {
+            let k = recent.iter().position(|f| same_field(&f.spec, spec))?;
             let found = recent.remove(k);
             recent.push(Arc::clone(&found));
-            return Ok(found);
+            Some(found)
+        };
+        if let Some(field) = found(&mut lock()) {
+            return Ok(field);
+        }
+        let probe = Self::unbuilt(spec)?;
+        let mut recent = lock();
+        // Another thread may have made it meanwhile.
+        if let Some(field) = found(&mut recent) {
+            return Ok(field);
         }
         let made = Arc::new(probe);
         if recent.len() == SHARED {
@@ -1231,6 +1322,14 @@ impl TurbulenceField {
         Some(slot.get_or_init(|| Box::new(self.tabulate(g, c))))
     }
 
+    /// Chunk `c` of grid `g` in its `slot`, built the first time it is reached (out of
+    /// line: the lookups' fast path stays short).
+    #[cold]
+    #[inline(never)]
+    fn new_chunk<'a>(&'a self, slot: &'a OnceLock<Box<Chunk>>, g: usize, c: i64) -> &'a Chunk {
+        slot.get_or_init(|| Box::new(self.tabulate(g, c)))
+    }
+
     /// Chunk `c` of grid `g`: its nodes and polynomials.
     fn tabulate(&self, g: usize, c: i64) -> Chunk {
         let grid = &self.grids[g];
@@ -1244,19 +1343,11 @@ impl TurbulenceField {
         let geo: [Geometry; CHUNK + 1] =
             std::array::from_fn(|m| profile.geometry(nodes[m], region_of(m.min(CHUNK - 1))));
         let s0 = lat.s1 + k0 as f64 * lat.ds;
+        let waves = self.waves();
         let sums: Vec<Vec<[f64; 4]>> = grid
             .components
             .iter()
-            .map(|&i| {
-                node_sums(
-                    &self.lines.omega,
-                    &self.amplitudes[i],
-                    &self.lines.phase[i],
-                    &grid.rotation,
-                    s0,
-                    CHUNK + 1,
-                )
-            })
+            .map(|&i| node_sums(&waves.packed[i], &waves.rotation[g], s0, CHUNK + 1))
             .collect();
         let mut inv_dh = [0.0; CHUNK];
         let mut coef: Vec<[[f64; 4]; 8]> = Vec::with_capacity(CHUNK);
@@ -1292,13 +1383,13 @@ impl TurbulenceField {
             coef.push(lanes);
         }
         let coef = match grid.components.len() {
-            1 => Coef::One(coef.iter().map(|p| p.map(|c| c[0])).collect()),
-            2 => Coef::Two(
-                coef.iter()
-                    .map(|p| p.map(|c| f64x2::from([c[0], c[1]])))
-                    .collect(),
-            ),
-            _ => Coef::Four(coef.iter().map(|p| p.map(f64x4::from)).collect()),
+            1 => Coef::One(Box::new(std::array::from_fn(|m| coef[m].map(|c| c[0])))),
+            2 => Coef::Two(Box::new(std::array::from_fn(|m| {
+                coef[m].map(|c| f64x2::from([c[0], c[1]]))
+            }))),
+            _ => Coef::Four(Box::new(std::array::from_fn(|m| {
+                coef[m].map(f64x4::from)
+            }))),
         };
         Chunk {
             nodes,
@@ -1312,12 +1403,29 @@ impl TurbulenceField {
     /// it can be, which it cannot for a finite h).
     #[inline(always)]
     fn locate(&self, g: usize, h: f64, tau: f64) -> Option<(&Chunk, usize)> {
-        let mut k = self.grids[g].lattice.guess(h, tau);
-        // The guess is exact up to one node either way.
+        self.locate_in(g, &self.grids[g], h, tau)
+    }
+
+    /// [`Self::locate`] in `grid`, grid `g`.
+    #[inline(always)]
+    fn locate_in<'a>(
+        &'a self,
+        g: usize,
+        grid: &'a Grid,
+        h: f64,
+        tau: f64,
+    ) -> Option<(&'a Chunk, usize)> {
+        let mut k = grid.lattice.guess(h, tau);
+        // The guess is exact up to one node either way (two where it multiplies by a
+        // rounded reciprocal at a node, within ulps of it).
         for _ in 0..4 {
             let c = k.div_euclid(CHUNK as i64);
-            let chunk = self.chunk(g, c)?;
-            let m = (k - c * CHUNK as i64) as usize;
+            let slot = grid.slot(c)?;
+            let chunk = match slot.get() {
+                Some(chunk) => chunk,
+                None => self.new_chunk(slot, g, c),
+            };
+            let m = k.rem_euclid(CHUNK as i64) as usize;
             if h < chunk.nodes[m] {
                 k -= 1;
             } else if h >= chunk.nodes[m + 1] {
@@ -1337,7 +1445,29 @@ impl TurbulenceField {
 
     /// The lines of the seed.
     pub fn lines(&self) -> &Lines {
-        &self.lines
+        &self.waves().lines
+    }
+
+    /// The lines and what the sums take from them, made on first use.
+    fn waves(&self) -> &Waves {
+        self.waves.get_or_init(|| {
+            let spec = &self.spec;
+            let lines = Lines::new(spec.seed, spec.lines, spec.band);
+            let amplitudes = lines.unit_amplitudes(spec.form);
+            let packed =
+                [0, 1, 2].map(|i| Packed::new(&lines.omega, &amplitudes[i], &lines.phase[i]));
+            let rotation = self
+                .grids
+                .iter()
+                .map(|g| rotations(&lines.omega, g.lattice.ds))
+                .collect();
+            Waves {
+                lines,
+                amplitudes,
+                packed,
+                rotation,
+            }
+        })
     }
 
     /// The number of table intervals built so far, over all grids.
@@ -1368,8 +1498,9 @@ impl TurbulenceField {
             let s = p.stretched(h);
             let geo = p.geometry(h, p.region(h));
             let (mut x, mut x1) = (0.0, 0.0);
-            let lines = self.lines.omega.iter().zip(&self.lines.phase[i]);
-            for ((&w, &phi), &a) in lines.zip(&self.amplitudes[i]) {
+            let waves = self.waves();
+            let lines = waves.lines.omega.iter().zip(&waves.lines.phase[i]);
+            for ((&w, &phi), &a) in lines.zip(&waves.amplitudes[i]) {
                 let (sin, cos) = libm::sincos(w * s + phi);
                 x += a * cos;
                 x1 -= a * w * sin;
@@ -1437,13 +1568,14 @@ impl TurbulenceField {
     #[inline]
     pub fn components_value(&self, h: f64) -> [f64; 3] {
         let tau = self.tau(h);
-        let mut value = [0.0; 3];
+        // Written at `slot & 3` (a slot is 0, 1 or 2): no bounds checks.
+        let mut value = [0.0; 4];
         for (g, grid) in self.grids.iter().enumerate() {
-            let Some((chunk, j)) = self.locate(g, h, tau) else {
+            let Some((chunk, j)) = self.locate_in(g, grid, h, tau) else {
                 return self.direct(h).0;
             };
             let x = (h - chunk.nodes[j]) * chunk.inv_dh[j];
-            let c = &grid.slots;
+            let c = grid.slots.map(|i| i & 3);
             match &chunk.coef {
                 Coef::One(p) => value[c[0]] = estrin(&p[j], x),
                 Coef::Two(p) => {
@@ -1459,7 +1591,7 @@ impl TurbulenceField {
                 }
             }
         }
-        value
+        [value[0], value[1], value[2]]
     }
 
     /// Turbulence-axes components to Earth axes (north, east, down).
@@ -1882,7 +2014,8 @@ mod tests {
         let ds = STEP_PHASE / BAND.1;
         let rotation = rotations(&lines.omega, ds);
         let (s0, count) = (-3.25, 20_000);
-        let sums = node_sums(&lines.omega, &amp[2], &lines.phase[2], &rotation, s0, count);
+        let packed = Packed::new(&lines.omega, &amp[2], &lines.phase[2]);
+        let sums = node_sums(&packed, &rotation, s0, count);
         for k in [0, 1, count / 2, count - 1] {
             let s = s0 + k as f64 * ds;
             let mut exact = [0.0; 4];
