@@ -279,3 +279,25 @@ def test_bad_turbulence_is_named_by_the_core() -> None:
     for spec, message in bad:
         with pytest.raises(ps.ParameterError, match=message):
             core.with_wind([spec])
+
+
+def test_a_reseeded_part_is_the_part_built_with_that_seed() -> None:
+    """A Monte Carlo sample's turbulence (``_reseeded``, a copy with the sample's seed) is
+    the part its constructor builds with that seed, and the seed is checked as there."""
+    part = ps.wind.VonKarman("severe", seed=3, direction=40.0, sigma=(1.0, 2.0, 0.5), lines=64)
+    built = ps.wind.VonKarman(
+        "severe", seed=2**64 - 1, direction=40.0, sigma=(1.0, 2.0, 0.5), lines=64
+    )
+    assert part._reseeded(2**64 - 1) == built
+    assert part.seed == 3
+    with pytest.raises(ps.ParameterError, match="seed"):
+        part._reseeded(-1)
+
+
+def test_a_dimensionless_systems_spec_skips_the_copy() -> None:
+    """In a dimensionless system's units (the identity) the core takes a part's numbers as
+    they are: the same spec as through ``nondimensional``."""
+    from parastab.wind import Scales, _core_spec
+
+    air = ps.wind.PowerLaw(0.3, 10.0, 0.2, direction=70.0) + ps.wind.Dryden(0.1, seed=4)
+    assert _core_spec(air, CUBIC) == air.nondimensional(Scales(1.0, 1.0))._core_spec()

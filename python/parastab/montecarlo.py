@@ -393,7 +393,10 @@ def _sample_wind(settings: _Settings, values: Mapping[str, float], index: int) -
             changes["seed"] = int(state[0])
         if changes:
             try:
-                parts[i] = _rebuilt(part, changes)
+                if part.turbulent and changes.keys() == {"seed"}:
+                    parts[i] = part._reseeded(changes["seed"])  # type: ignore[attr-defined]
+                else:
+                    parts[i] = _rebuilt(part, changes)
             except ParameterError as exc:
                 raise ParameterError(f"sample {index}: {exc}") from None
     return parts[0] if not isinstance(wind, Sum) else Sum(tuple(parts))

@@ -46,6 +46,7 @@ True
 
 from __future__ import annotations
 
+import copy
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -193,7 +194,7 @@ class Scales:
 def _scales(system: Any) -> Scales:
     """The units of a wind's numbers for ``system``: SI for a physical system (C0, L),
     already dimensionless (the identity) for any other."""
-    return Scales.of(system) if getattr(system, "C0", None) is not None else Scales(1.0, 1.0)
+    return Scales.of(system) if getattr(system, "C0", None) is not None else _IDENTITY
 
 
 def _core_spec(wind: object, system: Any) -> list[dict[str, Any]] | None:
@@ -208,7 +209,15 @@ def _core_spec(wind: object, system: Any) -> list[dict[str, Any]] | None:
             "PowerLaw, Logarithmic, Sounding, CosineGust, Dryden, VonKarman or a sum of them) "
             "or None"
         )
-    return wind.nondimensional(_scales(system))._core_spec()
+    scales = _scales(system)
+    # In the identity's units a part is its own nondimensional part (x / 1.0 is x): a
+    # Monte Carlo's samples then skip a copy each.
+    part = wind if scales == _IDENTITY else wind.nondimensional(scales)
+    return part._core_spec()
+
+
+#: The units of a dimensionless system's winds.
+_IDENTITY = Scales(1.0, 1.0)
 
 
 # --- the parts ------------------------------------------------------------------------------
@@ -684,6 +693,13 @@ class _Turbulence(WindPart):
             lines=check_int("lines", lines, minimum=1, maximum=65536),
             foot=check_positive("foot", foot),
         )
+
+    def _reseeded(self, seed: int) -> _Turbulence:
+        """The same part with another ``seed`` (checked as the constructor checks it): a
+        Monte Carlo sample's, without building the part anew."""
+        part = copy.copy(self)
+        _set(part, seed=check_int("seed", seed, minimum=0, maximum=2**64 - 1))
+        return part
 
     @property
     def stationary(self) -> bool:

@@ -18,17 +18,32 @@ use crate::error::CoreError;
 use crate::interrupt;
 use crate::{model_choice, CoreSystem};
 use parastab_core::linear::LinearError;
+use parastab_core::ParamError;
+use std::collections::HashMap;
 
 /// Runs per call into the core: all of them without output times; with them, about
 /// 16 MiB of states (`n_states` each) in flight, but at least four runs per lane on every
-/// thread.
-fn runs_per_chunk(n_times: usize, n_states: usize, threads: usize) -> usize {
+/// thread. In turbulence, at most [`TURBULENT_RUNS`] per thread.
+fn runs_per_chunk(n_times: usize, n_states: usize, threads: usize, turbulent: bool) -> usize {
+    let tables = if turbulent {
+        TURBULENT_RUNS * threads
+    } else {
+        usize::MAX
+    };
     if n_times == 0 {
-        return usize::MAX;
+        return tables;
     }
     let bytes_per_run = n_times * n_states * std::mem::size_of::<f64>();
-    ((16 << 20) / bytes_per_run).max(16 * threads)
+    ((16 << 20) / bytes_per_run).max(16 * threads).min(tables)
 }
+
+/// Turbulent runs per thread in one call into the core. Each run with a seed of its own
+/// builds a table along its path (~0.2 MB for 800 L): the calls' runs take tables of their
+/// own, freed after the call (`AirModel::with_own_tables`), so a batch holds at most this
+/// many per thread, and the allocator hands the next call the memory the last one freed
+/// (no new pages to fault in). Its lanes idle at the end of each call only while their
+/// last runs finish, under 1% of a call this long.
+const TURBULENT_RUNS: usize = 256;
 
 /// Summaries of runs i = 0..n of `systems[i]` from `y0[i]` (shape (n, 24)), as a dict of
 /// arrays (see `parastab.simulate_batch`).
@@ -162,7 +177,8 @@ fn run_batch<K: RunModel<N>, const N: usize>(
     batch::validate_starts_model(kind, &runs, options).map_err(CoreError::from)?;
     let threads =
         n_threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let per_chunk = runs_per_chunk(t_eval.len(), N, threads).min(runs.len().max(1));
+    let turbulent = owned.iter().any(|s| s.air.has_turbulence());
+    let per_chunk = runs_per_chunk(t_eval.len(), N, threads, turbulent).min(runs.len().max(1));
     let (result, raised) = interrupt::run(py, |stop| {
         let options = BatchOptions {
             interrupt: stop.clone(),
@@ -174,6 +190,27 @@ fn run_batch<K: RunModel<N>, const N: usize>(
         let mut samples = Array3::<f64>::zeros((runs.len(), N, t_eval.len()));
         let mut summaries: Vec<RunSummary> = Vec::with_capacity(runs.len());
         for (c, chunk) in runs.chunks(per_chunk).enumerate() {
+            // Each chunk's runs in turbulence take tables of their own, dropped with it.
+            let own: Vec<System> = if turbulent {
+                let mut made = HashMap::new();
+                chunk
+                    .iter()
+                    .map(|(s, _)| {
+                        let air = s.air.with_own_tables(&mut made)?;
+                        Ok((*s).clone().with_air(air))
+                    })
+                    .collect::<Result<_, ParamError>>()
+                    .map_err(LinearError::from)?
+            } else {
+                Vec::new()
+            };
+            let own_runs: Vec<(&System, State<f64, N>)>;
+            let chunk = if turbulent {
+                own_runs = own.iter().zip(chunk.iter().map(|r| r.1)).collect();
+                &own_runs[..]
+            } else {
+                chunk
+            };
             let sampled = batch::simulate_batch_model(kind, chunk, &options, t_eval, n_threads)?;
             for (i, (summary, states)) in sampled.into_iter().enumerate() {
                 summaries.push(summary);

@@ -10,6 +10,7 @@
 //! [`TurbulenceField`] shared by every clone of the system). A field is evaluated in the model's scalar (f64, dual
 //! numbers, SIMD lanes), so its derivatives enter the exact Jacobian.
 
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use nalgebra::{convert, RealField, Vector3};
@@ -207,6 +208,44 @@ impl AirModel {
     /// [`super::N_DYNAMIC`].
     pub fn varies_in_space(&self) -> bool {
         matches!(self, Self::Field(f) if f.varies_in_space())
+    }
+
+    /// Whether the air has turbulence, whose table its runs build as they go.
+    pub fn has_turbulence(&self) -> bool {
+        matches!(self, Self::Field(f) if f.parts.iter().any(|p| matches!(p, WindPart::Turbulence(_))))
+    }
+
+    /// The same air with tables of its own: each turbulence field replaced by an unbuilt
+    /// one of the same spec (the same values: a table's values do not depend on which of
+    /// its chunks are built), the one in `made` for a field met before, so airs that
+    /// shared a field still share one. A batch's runs take these, a chunk of runs at a
+    /// time, so that their tables are freed with the chunk.
+    ///
+    /// # Errors
+    ///
+    /// None in practice: the specs were valid when the fields were made.
+    pub fn with_own_tables(
+        &self,
+        made: &mut HashMap<*const TurbulenceField, Arc<TurbulenceField>>,
+    ) -> Result<Self, ParamError> {
+        let Self::Field(field) = self else {
+            return Ok(self.clone());
+        };
+        let mut field = field.clone();
+        for part in &mut field.parts {
+            if let WindPart::Turbulence(f) = part {
+                let own = match made.get(&Arc::as_ptr(f)) {
+                    Some(own) => Arc::clone(own),
+                    None => {
+                        let own = Arc::new(TurbulenceField::unbuilt(f.spec())?);
+                        made.insert(Arc::as_ptr(f), Arc::clone(&own));
+                        own
+                    }
+                };
+                *f = own;
+            }
+        }
+        Ok(Self::Field(field))
     }
 
     /// The velocity at time `t` and position `r`, in f64.
@@ -946,6 +985,50 @@ mod tests {
         match AirModel::from_parts(specs).unwrap() {
             AirModel::Field(f) => f,
             other => panic!("{other:?}"),
+        }
+    }
+
+    fn turbulence(seed: u64) -> WindSpec {
+        WindSpec::Turbulence {
+            form: TurbulenceForm::Dryden,
+            seed,
+            lines: 128,
+            w20: 0.1,
+            foot: 0.3048 / 3.9,
+            sigma: None,
+            scale_length: None,
+            direction: Some(180.0),
+        }
+    }
+
+    /// Tables of their own give the same field bit for bit, and airs that shared a field
+    /// share their own one: one table per field, as before.
+    #[test]
+    fn own_tables_give_the_same_field() {
+        let a = AirModel::from_parts(&[turbulence(1), sounding()]).unwrap();
+        let b = AirModel::from_parts(&[turbulence(2)]).unwrap();
+        assert!(a.has_turbulence() && b.has_turbulence());
+        assert!(!AirModel::from_parts(&[sounding()])
+            .unwrap()
+            .has_turbulence());
+        let mut made = HashMap::new();
+        let own = [&a, &b, &a].map(|air| air.with_own_tables(&mut made).unwrap());
+        assert_eq!(made.len(), 2);
+        let table = |air: &AirModel| match air {
+            AirModel::Field(f) => match &f.parts[0] {
+                WindPart::Turbulence(t) => Arc::clone(t),
+                other => panic!("{other:?}"),
+            },
+            other => panic!("{other:?}"),
+        };
+        assert!(Arc::ptr_eq(&table(&own[0]), &table(&own[2])));
+        assert!(!Arc::ptr_eq(&table(&own[0]), &table(&a)));
+        for (air, mine) in [(&a, &own[0]), (&b, &own[1])] {
+            for k in 0..400 {
+                let r = Vector3::new(0.0, 0.0, -(0.37 * k as f64 - 10.0));
+                let (w, v) = (air.velocity(0.0, &r), mine.velocity(0.0, &r));
+                assert_eq!(w.map(f64::to_bits), v.map(f64::to_bits), "{r:?}");
+            }
         }
     }
 

@@ -678,7 +678,10 @@ impl Lattice {
             Scale::Handbook { uv: false } => Middle::Log,
             Scale::Handbook { uv: true } => Middle::LogUv(UvNodes::shared(n as usize)),
         };
-        let (dh_low, dh_high) = (ds * profile.scale_at(LOW_FT), ds * profile.scale_at(HIGH_FT));
+        let (dh_low, dh_high) = (
+            ds * profile.scale_at(LOW_FT),
+            ds * profile.scale_at(HIGH_FT),
+        );
         Ok(Self {
             kinks: true,
             s1,
@@ -1387,9 +1390,7 @@ impl TurbulenceField {
             2 => Coef::Two(Box::new(std::array::from_fn(|m| {
                 coef[m].map(|c| f64x2::from([c[0], c[1]]))
             }))),
-            _ => Coef::Four(Box::new(std::array::from_fn(|m| {
-                coef[m].map(f64x4::from)
-            }))),
+            _ => Coef::Four(Box::new(std::array::from_fn(|m| coef[m].map(f64x4::from)))),
         };
         Chunk {
             nodes,
