@@ -249,6 +249,7 @@ impl AirModel {
     }
 
     /// The velocity at time `t` and position `r`, in f64.
+    #[inline]
     pub fn velocity(&self, t: f64, r: &Vector3<f64>) -> Vector3<f64> {
         match self {
             Self::Still => Vector3::zeros(),
