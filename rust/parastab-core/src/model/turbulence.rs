@@ -1015,40 +1015,18 @@ impl Lane for f64x4 {
     }
 }
 
-/// CHUNK intervals of one grid, lattice nodes k0 … k0 + CHUNK, in one allocation: a
-/// lookup's node, reciprocal width and polynomials lie together (the lanes of a seed per
-/// run each read a table of their own, so the reads are mostly cache misses).
-struct Intervals<T> {
-    /// (h_j, 1/(h_(j+1) − h_j)), j = 0…CHUNK (the last one's width unused, zero).
-    knots: [[f64; 2]; CHUNK + 1],
-    /// Per interval: the degree-7 Hermite polynomials in x = (h − h_j)/(h_(j+1) − h_j) of
-    /// the grid's components, coefficient by coefficient, lane l = the grid's l-th
-    /// component: one evaluation gives them all.
-    coef: [[T; 8]; CHUNK],
-}
-
-/// A chunk in the lane width of its grid's components.
-enum Chunk {
-    One(Box<Intervals<f64>>),
-    Two(Box<Intervals<f64x2>>),
+/// A chunk's polynomials, per interval, coefficient by coefficient, lane l = the grid's
+/// l-th component.
+enum Coef {
+    One(Box<[[f64; 8]; CHUNK]>),
+    Two(Box<[[f64x2; 8]; CHUNK]>),
     /// Three components (a last lane of zeros).
-    Four(Box<Intervals<f64x4>>),
+    Four(Box<[[f64x4; 8]; CHUNK]>),
 }
 
-impl Chunk {
-    #[inline(always)]
-    fn knots(&self) -> &[[f64; 2]; CHUNK + 1] {
-        match self {
-            Self::One(p) => &p.knots,
-            Self::Two(p) => &p.knots,
-            Self::Four(p) => &p.knots,
-        }
-    }
-}
-
-impl std::fmt::Debug for Chunk {
+impl std::fmt::Debug for Coef {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("Chunk")
+        f.write_str("Coef")
     }
 }
 
@@ -1063,9 +1041,19 @@ const BLOCKS: usize = 256;
 /// The chunk index of lattice node 0's chunk within a grid's window.
 const HALF: i64 = (BLOCK * BLOCKS / 2) as i64;
 
+/// CHUNK intervals of one grid, lattice nodes k0 … k0 + CHUNK.
+#[derive(Debug)]
+struct Chunk {
+    nodes: [f64; CHUNK + 1],
+    inv_dh: [f64; CHUNK],
+    /// Per interval: the degree-7 Hermite polynomials in x = (h − h_j)/(h_(j+1) − h_j) of
+    /// the grid's components, one per lane: one evaluation gives them all.
+    coef: Coef,
+}
+
 /// A block of chunk slots, each filled once, on first use (fixed sizes: the lookups need
 /// no bounds checks).
-type Block = Box<[OnceLock<Chunk>; BLOCK]>;
+type Block = Box<[OnceLock<Box<Chunk>>; BLOCK]>;
 
 /// `n` empty slots, boxed as an array.
 fn slots<T, const N: usize>() -> Box<[OnceLock<T>; N]> {
@@ -1120,7 +1108,7 @@ impl Grid {
 
     /// The slot of chunk `c` (lattice intervals c·CHUNK …), None outside the window.
     #[inline(always)]
-    fn slot(&self, c: i64) -> Option<&OnceLock<Chunk>> {
+    fn slot(&self, c: i64) -> Option<&OnceLock<Box<Chunk>>> {
         // Below the window the sum wraps to above it: one comparison for both ends.
         let index = c.wrapping_add(HALF) as u64;
         if index >= (BLOCK * BLOCKS) as u64 {
@@ -1334,15 +1322,15 @@ impl TurbulenceField {
     #[inline(always)]
     fn chunk(&self, g: usize, c: i64) -> Option<&Chunk> {
         let slot = self.grids[g].slot(c)?;
-        Some(slot.get_or_init(|| self.tabulate(g, c)))
+        Some(slot.get_or_init(|| Box::new(self.tabulate(g, c))))
     }
 
     /// Chunk `c` of grid `g` in its `slot`, built the first time it is reached (out of
     /// line: the lookups' fast path stays short).
     #[cold]
     #[inline(never)]
-    fn new_chunk<'a>(&'a self, slot: &'a OnceLock<Chunk>, g: usize, c: i64) -> &'a Chunk {
-        slot.get_or_init(|| self.tabulate(g, c))
+    fn new_chunk<'a>(&'a self, slot: &'a OnceLock<Box<Chunk>>, g: usize, c: i64) -> &'a Chunk {
+        slot.get_or_init(|| Box::new(self.tabulate(g, c)))
     }
 
     /// Chunk `c` of grid `g`: its nodes and polynomials.
@@ -1397,20 +1385,17 @@ impl TurbulenceField {
             }
             coef.push(lanes);
         }
-        let knots = std::array::from_fn(|m| [nodes[m], inv_dh.get(m).copied().unwrap_or(0.0)]);
-        match grid.components.len() {
-            1 => Chunk::One(Box::new(Intervals {
-                knots,
-                coef: std::array::from_fn(|m| coef[m].map(|c| c[0])),
-            })),
-            2 => Chunk::Two(Box::new(Intervals {
-                knots,
-                coef: std::array::from_fn(|m| coef[m].map(|c| f64x2::from([c[0], c[1]]))),
-            })),
-            _ => Chunk::Four(Box::new(Intervals {
-                knots,
-                coef: std::array::from_fn(|m| coef[m].map(f64x4::from)),
-            })),
+        let coef = match grid.components.len() {
+            1 => Coef::One(Box::new(std::array::from_fn(|m| coef[m].map(|c| c[0])))),
+            2 => Coef::Two(Box::new(std::array::from_fn(|m| {
+                coef[m].map(|c| f64x2::from([c[0], c[1]]))
+            }))),
+            _ => Coef::Four(Box::new(std::array::from_fn(|m| coef[m].map(f64x4::from)))),
+        };
+        Chunk {
+            nodes,
+            inv_dh,
+            coef,
         }
     }
 
@@ -1442,10 +1427,9 @@ impl TurbulenceField {
                 None => self.new_chunk(slot, g, c),
             };
             let m = k.rem_euclid(CHUNK as i64) as usize;
-            let knots = chunk.knots();
-            if h < knots[m][0] {
+            if h < chunk.nodes[m] {
                 k -= 1;
-            } else if h >= knots[m + 1][0] {
+            } else if h >= chunk.nodes[m + 1] {
                 k += 1;
             } else {
                 // Also a NaN: every comparison fails, and the polynomial gives NaN.
@@ -1548,28 +1532,28 @@ impl TurbulenceField {
             let Some((chunk, j)) = self.locate(g, h, tau) else {
                 return self.direct(h);
             };
-            let [node, scale] = chunk.knots()[j];
-            let x = (h - node) * scale;
+            let x = (h - chunk.nodes[j]) * chunk.inv_dh[j];
+            let scale = chunk.inv_dh[j];
             let c = &grid.slots;
-            match chunk {
-                Chunk::One(p) => {
-                    value[c[0]] = estrin(&p.coef[j], x);
-                    slope[c[0]] = scale * estrin_slope(&p.coef[j], x);
+            match &chunk.coef {
+                Coef::One(p) => {
+                    value[c[0]] = estrin(&p[j], x);
+                    slope[c[0]] = scale * estrin_slope(&p[j], x);
                 }
-                Chunk::Two(p) => {
+                Coef::Two(p) => {
                     let (v, d) = (
-                        estrin(&p.coef[j], x).to_array(),
-                        estrin_slope(&p.coef[j], x).to_array(),
+                        estrin(&p[j], x).to_array(),
+                        estrin_slope(&p[j], x).to_array(),
                     );
                     for l in 0..2 {
                         value[c[l]] = v[l];
                         slope[c[l]] = scale * d[l];
                     }
                 }
-                Chunk::Four(p) => {
+                Coef::Four(p) => {
                     let (v, d) = (
-                        estrin(&p.coef[j], x).to_array(),
-                        estrin_slope(&p.coef[j], x).to_array(),
+                        estrin(&p[j], x).to_array(),
+                        estrin_slope(&p[j], x).to_array(),
                     );
                     for l in 0..3 {
                         value[c[l]] = v[l];
@@ -1591,18 +1575,17 @@ impl TurbulenceField {
             let Some((chunk, j)) = self.locate_in(g, grid, h, tau) else {
                 return self.direct(h).0;
             };
-            let [node, scale] = chunk.knots()[j];
-            let x = (h - node) * scale;
+            let x = (h - chunk.nodes[j]) * chunk.inv_dh[j];
             let c = grid.slots.map(|i| i & 3);
-            match chunk {
-                Chunk::One(p) => value[c[0]] = estrin(&p.coef[j], x),
-                Chunk::Two(p) => {
-                    let v = estrin(&p.coef[j], x).to_array();
+            match &chunk.coef {
+                Coef::One(p) => value[c[0]] = estrin(&p[j], x),
+                Coef::Two(p) => {
+                    let v = estrin(&p[j], x).to_array();
                     value[c[0]] = v[0];
                     value[c[1]] = v[1];
                 }
-                Chunk::Four(p) => {
-                    let v = estrin(&p.coef[j], x).to_array();
+                Coef::Four(p) => {
+                    let v = estrin(&p[j], x).to_array();
                     value[c[0]] = v[0];
                     value[c[1]] = v[1];
                     value[c[2]] = v[2];
@@ -2074,7 +2057,7 @@ mod tests {
             for x in [0.0, 0.3, 0.999_999] {
                 let at = h + x * (next - h);
                 let (chunk, m) = field.locate(0, at, field.tau(at)).unwrap();
-                assert_eq!(chunk.knots()[m][0].to_bits(), h.to_bits(), "node {k}");
+                assert_eq!(chunk.nodes[m].to_bits(), h.to_bits(), "node {k}");
             }
         }
     }
