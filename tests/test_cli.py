@@ -44,6 +44,7 @@ PNGS = {
     "fig7_lambda_p_r21.png",
     "fig8_lambda_p_Fr.png",
     "fig9_response.png",
+    "fig9_lag.png",
     "root_locus_CNa1.png",
     "lag_lambda_p_tau.png",
     "bifurcation_CNa1.png",

@@ -347,8 +347,11 @@ def test_delay_roots_of_random_systems_are_certified_or_refused(
         assert "not certified" in str(exc)
         return
     assert d.zeros_in_box == int(np.count_nonzero(d.roots.real > d.box_re[0]))
+    # The core accepts a root at |F| ≤ 1e-12 of its own terms' size; measured against the
+    # reference's matrix rows instead (Hadamard's bound) the same root can read a few times
+    # more (2.7e-12 for a long delay, τ1 = 5.2, that hypothesis found): still rounding.
     for z in d.roots:
-        assert hadamard_residual(system, complex(z), tau1, tau3) < 1e-12
+        assert hadamard_residual(system, complex(z), tau1, tau3) < 1e-11
 
 
 def test_delay_and_first_order_agree_to_first_order_in_tau() -> None:

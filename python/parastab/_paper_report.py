@@ -262,6 +262,44 @@ def _fig9(out: Path, files: list[Path]) -> dict[str, Any]:
     return found
 
 
+#: The canopy's lag of the Fig. 9 comparison, in t* (docs/theory.md §5.2).
+FIG9_LAG_TAU1 = 0.6
+
+
+def _fig9_lag(out: Path, files: list[Path]) -> dict[str, Any]:
+    """Fig. 9's 5° response of the Eq. 36 sample, quasi-steady and with a canopy lag of
+    τ1 = FIG9_LAG_TAU1, first order and delay."""
+    degrees = FIG9_PITCHES[0]
+    systems = {
+        "quasi-steady": paper_sample(aero="cubic"),
+        "first order": paper_sample(aero="cubic", tau1=FIG9_LAG_TAU1),
+        "delay": paper_sample(aero="cubic", tau1=FIG9_LAG_TAU1, lag="delay"),
+    }
+    watch = [events.angle("th3", DIVERGED_DEG, terminal=False)]
+    fig, ax = _figure(1, 1, (7.2, 4.2))
+    found: dict[str, Any] = {"tau1": FIG9_LAG_TAU1, "pitch_deg": degrees}
+    for (label, system), style in zip(systems.items(), ("-", "--", ":"), strict=True):
+        res = _run(system, degrees, events=watch)
+        th3 = np.degrees(res.y[layout.PAYLOAD_PITCH])
+        crossings = res.t_events[0]
+        found[label] = {
+            "status": res.status,
+            "t_final": float(res.t[-1]),
+            "max_abs_th3_deg": float(np.max(np.abs(th3))),
+            "final_abs_th3_deg": float(abs(th3[-1])),
+            f"t_th3_{DIVERGED_DEG:g}deg": float(crossings[0]) if len(crossings) else None,
+        }
+        shown = res.t <= FIG9_SHOWN
+        ax[0, 0].plot(res.t[shown], th3[shown], style, label=label)
+    ax[0, 0].set_xlabel("t* = C0 t / L")
+    ax[0, 0].set_ylabel("payload pitch θ3 (°)")
+    ax[0, 0].set_xlim(0.0, FIG9_SHOWN)
+    ax[0, 0].legend(fontsize="small", title=f"canopy lag τ1 = {FIG9_LAG_TAU1:g} t*")
+    fig.suptitle(f"Fig. 9's {degrees:g}° response with an equivalent time lag on the canopy")
+    _save(fig, out, "fig9_lag.png", files)
+    return found
+
+
 def _past_the_paper(out: Path, files: list[Path]) -> dict[str, Any]:
     """The Eq. 36 sample's critical pitch and its limit cycles in C_Nα1 (docs/theory.md
     §5.5, §5.7), with the bifurcation diagram; and the branch of a parachute whose C_T
@@ -413,6 +451,25 @@ def _markdown(summary: dict[str, Any], base: System, modified: System) -> str:
     header = ["system", "lag", "form", *taus, f"λp = 0 at τ in [0, {LAG_MAX:g}]"]
     lines += table(header, lag_rows)
     lines += ["", "(τ in t* = C0 t / L; the other body without lag)"]
+    f9l = summary["fig9_lag"]
+    lag_runs = []
+    for label in ("quasi-steady", "first order", "delay"):
+        run = f9l[label]
+        crossed = run[f"t_th3_{DIVERGED_DEG:g}deg"]
+        outcome = (
+            f"bounded: |θ3| at most {run['max_abs_th3_deg']:.2f}°, {run['final_abs_th3_deg']:.3f}° "
+            f"at t* = {run['t_final']:g}"
+            if crossed is None
+            else f"diverges: θ3 passes {DIVERGED_DEG:g}° at t* = {crossed:.1f}"
+        )
+        lag_runs.append([label, outcome])
+    lines += [
+        "",
+        f"Fig. 9's {f9l['pitch_deg']:g}° response with a canopy lag τ1 = {f9l['tau1']:g} "
+        "(fig9_lag.png):",
+        "",
+    ]
+    lines += table(["canopy", "payload pitch over t* 0–800"], lag_runs)
 
     past = summary["past_the_paper"]
     lo, hi = past["critical_pitch_interval_deg"]
@@ -521,6 +578,8 @@ def write_paper_report(out: Path, progress: Callable[[str], None] | None = None)
     summary["lag"] = _lag_figure(base, modified, out, files)
     note("Fig. 9: nonlinear responses at 5° and 10°")
     summary["fig9"] = _fig9(out, files)
+    note(f"Fig. 9 at 5° with a canopy lag τ1 = {FIG9_LAG_TAU1:g}")
+    summary["fig9_lag"] = _fig9_lag(out, files)
     note("past the paper: the critical pitch and the limit cycles of the Eq. 36 sample")
     summary["past_the_paper"] = _past_the_paper(out, files)
     summary["sweeps"] = sweeps
