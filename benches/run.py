@@ -996,6 +996,50 @@ def case_lag(report: Report, sizes: Sizes) -> None:
             )
 
 
+def case_lag_runs(report: Report, sizes: Sizes) -> None:
+    """Issue 16's target: a delayed run costs at most twice a run without delay at the same
+    tolerance (Fig. 9's 5° run of the Eq. 36 sample, t* 0–800, rtol 1e-6)."""
+    print("\n== lag runs: Fig. 9's 5° run with a canopy lag, first order and delay")
+    span, rtol = (0.0, 800.0), 1e-6
+    quasi = ps.paper_sample(aero="cubic")
+    y0 = ps.pitched_state(quasi, 5.0)
+    lagged = {
+        f"{form} tau1={tau:g}": ps.paper_sample(aero="cubic", tau1=tau, lag=form)
+        for form in ("first_order", "delay")
+        for tau in (0.074, 0.6)
+    }
+    # Answers first: each lagged run against the reference's own (solve_ivp; the delay
+    # segment by segment) over t* 0–30, at tight tolerances.
+    for label, system in lagged.items():
+        check = np.linspace(0.0, 30.0, 4)
+        mine = ps.simulate(system, (0.0, 30.0), y0, t_eval=check, rtol=1e-10, atol=1e-12)
+        theirs = ref.simulate(
+            system, (0.0, 30.0), y0, t_eval=check, rtol=1e-11, atol=1e-13, method="DOP853"
+        )
+        report.check(
+            f"lag run {label} reference",
+            float(np.max(np.abs(mine.y - theirs.y))),
+            AGREE_PITCH_RAD,
+            "max |state gap| over t* 0-30",
+        )
+    fns = {"none": lambda: ps.simulate(quasi, span, y0, rtol=rtol)}
+    for label, system in lagged.items():
+        fns[label] = lambda system=system: ps.simulate(system, span, y0, rtol=rtol)
+    times = paired(fns, sizes.repeat)
+    for label in lagged:
+        report.add(
+            ratio_row(
+                f"trajectory 0-800, {label}",
+                f"ps.simulate with {label}",
+                times[label],
+                "ps.simulate without lag",
+                times["none"],
+                target=0.5 if label.startswith("delay") else None,
+                note="cost against the quasi-steady run at the same rtol (delay: <= 2x)",
+            )
+        )
+
+
 def companion(polys: FloatArray) -> FloatArray:
     """numpy.roots' companion matrices of monic polynomials (highest power first)."""
     n, deg = polys.shape[0], polys.shape[1] - 1
@@ -1183,7 +1227,7 @@ def main(argv: list[str] | None = None) -> int:
             ("critical", lambda: case_critical(report, sizes)),
             ("monte_carlo", lambda: case_monte_carlo(report, sizes, numba, jaxm)),
             ("lambda_p", lambda: case_lambda_p(report, sizes)),
-            ("lag", lambda: case_lag(report, sizes)),
+            ("lag", lambda: (case_lag(report, sizes), case_lag_runs(report, sizes))),
             ("roots", lambda: case_roots(report, sizes)),
         ):
             if name in chosen:

@@ -125,7 +125,7 @@ impl History {
     }
 
     /// Body `j`'s crossflow at time `s`, from the history in `system`'s air.
-    fn crossflow_at(&self, system: &System, s: f64, j: usize) -> [f64; 2] {
+    fn crossflow_at(&self, model: &Model<'_>, s: f64, j: usize) -> [f64; 2] {
         if s <= self.t0 {
             return match &self.before {
                 Before::Held(chi) => chi[j],
@@ -143,11 +143,8 @@ impl History {
                 }
             };
         }
-        let steps = self.steps.borrow();
-        // The last step that starts before s; past the last, its interpolant extrapolated.
-        let i = steps.partition_point(|step| step.t_span().0 < s).max(1) - 1;
-        match steps.get(i) {
-            Some(step) => crossflows(system, s, &step.eval(s))[j],
+        match self.past_crossflows(model, s) {
+            Some(chi) => chi[j],
             // No step yet: the first ends at t0 + min τ (a breaking point), so s ≤ t0.
             None => match &self.before {
                 Before::Held(chi) => chi[j],
@@ -156,12 +153,30 @@ impl History {
         }
     }
 
+    /// Both bodies' crossflows at `s` > t0 from the accepted steps: the last step that
+    /// starts before s, past the last its interpolant extrapolated; None before any step.
+    fn past_crossflows(&self, model: &Model<'_>, s: f64) -> Option<Crossflows> {
+        let steps = self.steps.borrow();
+        let i = steps.partition_point(|step| step.t_span().0 < s).max(1) - 1;
+        steps.get(i).map(|step| model.crossflows(s, &step.eval(s)))
+    }
+
     /// ξ of both bodies at time `t`: each lagged body's crossflow at t − τ.
-    fn xi(&self, system: &System, t: f64) -> Crossflows {
+    fn xi(&self, model: &Model<'_>, t: f64) -> Crossflows {
+        let [tau1, tau3] = self.tau;
+        if tau1 > 0.0 && tau1.to_bits() == tau3.to_bits() {
+            // One past state serves both bodies.
+            let s = t - tau1;
+            if s > self.t0 {
+                if let Some(chi) = self.past_crossflows(model, s) {
+                    return chi;
+                }
+            }
+        }
         let mut out = [[0.0; 2]; 2];
         for (j, tau) in self.tau.into_iter().enumerate() {
             if tau > 0.0 {
-                out[j] = self.crossflow_at(system, t - tau, j);
+                out[j] = self.crossflow_at(model, t - tau, j);
             }
         }
         out
@@ -196,10 +211,9 @@ impl Dynamics<N_STATES> for DelayedModel<'_> {
         T: ModelScalar,
         T::Element: RealField + Copy,
     {
-        let system = self.model.system();
         // Per lane, the history at its own time: constants of the scalar.
         let [a, b, c, d] = t.gather(|s| {
-            let xi = self.history.xi(system, s);
+            let xi = self.history.xi(&self.model, s);
             [xi[0][0], xi[0][1], xi[1][0], xi[1][1]]
         });
         let lagged = self.history.tau.map(|tau| tau > 0.0);
@@ -391,7 +405,7 @@ mod tests {
         }
         // Before t0 + τ3 both read the start's crossflow, held.
         let chi0 = crossflows(&s, 0.0, &y0);
-        assert_eq!(history.xi(&s, 0.25), chi0);
+        assert_eq!(history.xi(&Model::new(&s), 0.25), chi0);
         // A breaking point of order 7 is past the method's order: not stepped onto.
         assert!(history.breaks.iter().all(|&b| b <= 6.0 * 0.7 + 1e-12));
     }

@@ -91,6 +91,18 @@ pub(crate) struct BodyState<T: SimdRealField> {
     pub(crate) q: T,
 }
 
+impl<T: SimdRealField + Copy> BodyState<T> {
+    /// The body's velocity from state `v` and its rates from state `r` of `y`.
+    #[inline(always)]
+    pub(crate) fn read(y: &[T], v: usize, r: usize) -> Self {
+        Self {
+            velocity: Vector3::new(y[v], y[v + 1], y[v + 2]),
+            p: y[r],
+            q: y[r + 1],
+        }
+    }
+}
+
 /// One body's accelerations, affine in φ = f − f0, in its own axes.
 pub(crate) struct Motion<T: SimdRealField> {
     /// (u', v', w') at φ = 0 and per unit φ.

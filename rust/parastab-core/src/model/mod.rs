@@ -430,11 +430,7 @@ where
     G: Lagging<T>,
 {
     let y = y.as_slice();
-    let read = |v: usize, r: usize| BodyState {
-        velocity: Vector3::new(y[v], y[v + 1], y[v + 2]),
-        p: y[r],
-        q: y[r + 1],
-    };
+    let read = |v: usize, r: usize| BodyState::read(y, v, r);
     let (body1, body3) = (
         read(at.velocity[0], at.rates[0]),
         read(at.velocity[1], at.rates[2]),
@@ -525,36 +521,39 @@ where
 /// (docs/theory.md §5.2), in `system`'s air: what a lag follows, and what a delay reads of
 /// its history. `[parachute, payload]`.
 pub fn crossflows(system: &System, t: f64, y: &State<f64>) -> [[f64; 2]; 2] {
-    let k = Constants::new(system);
-    let at = &LAYOUT.at;
-    let y = y.as_slice();
-    let read = |v: usize, r: usize| BodyState {
-        velocity: Vector3::new(y[v], y[v + 1], y[v + 2]),
-        p: y[r],
-        q: y[r + 1],
-    };
-    let bodies = [
-        read(at.velocity[0], at.rates[0]),
-        read(at.velocity[1], at.rates[2]),
-    ];
-    let frames = [
-        <Euler as Attitude<f64>>::frame(&y[at.attitude[0]..]),
-        <Euler as Attitude<f64>>::frame(&y[at.attitude[2]..]),
-    ];
-    let riser_axis = RigidLine::read::<Euler>(at, y).axis();
-    let b = [frames[0].as_ref(), frames[1].as_ref()];
-    let bodies = [&bodies[0], &bodies[1]];
-    let (air1, air3) = match &system.air {
-        AirModel::Still => relative_velocities(at, &k, &StillAir, t, y, bodies, b, &riser_axis),
-        AirModel::Uniform(_) => {
-            let air = k.wind.uniform();
-            relative_velocities(at, &k, &air, t, y, bodies, b, &riser_axis)
-        }
-        AirModel::Field(field) => {
-            relative_velocities(at, &k, &FieldAir(field), t, y, bodies, b, &riser_axis)
-        }
-    };
-    [air1, air3].map(|a| aerodynamics::crossflow(a.x, a.y, a.z))
+    Model::new(system).crossflows(t, y)
+}
+
+impl Model<'_> {
+    /// [`crossflows`] with the system's constants prepared.
+    pub fn crossflows(&self, t: f64, y: &State<f64>) -> [[f64; 2]; 2] {
+        let (k, system) = (&self.constants, self.system);
+        let at = &LAYOUT.at;
+        let y = y.as_slice();
+        let read = |v: usize, r: usize| BodyState::read(y, v, r);
+        let bodies = [
+            read(at.velocity[0], at.rates[0]),
+            read(at.velocity[1], at.rates[2]),
+        ];
+        let frames = [
+            <Euler as Attitude<f64>>::frame(&y[at.attitude[0]..]),
+            <Euler as Attitude<f64>>::frame(&y[at.attitude[2]..]),
+        ];
+        let riser_axis = RigidLine::read::<Euler>(at, y).axis();
+        let b = [frames[0].as_ref(), frames[1].as_ref()];
+        let bodies = [&bodies[0], &bodies[1]];
+        let (air1, air3) = match &system.air {
+            AirModel::Still => relative_velocities(at, k, &StillAir, t, y, bodies, b, &riser_axis),
+            AirModel::Uniform(_) => {
+                let air = k.wind.uniform();
+                relative_velocities(at, k, &air, t, y, bodies, b, &riser_axis)
+            }
+            AirModel::Field(field) => {
+                relative_velocities(at, k, &FieldAir(field), t, y, bodies, b, &riser_axis)
+            }
+        };
+        [air1, air3].map(|a| aerodynamics::crossflow(a.x, a.y, a.z))
+    }
 }
 
 /// The exact Jacobian of the first 21 derivatives with respect to the first 21 states
