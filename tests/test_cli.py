@@ -222,6 +222,26 @@ def test_simulate_writes_csv_and_plot(tmp_path: Path) -> None:
     assert_not_blank(tmp_path / "run.png")
 
 
+@pytest.mark.parametrize("lag", ["first_order", "delay"])
+def test_simulate_a_lagged_case(tmp_path: Path, lag: str) -> None:
+    # A canopy lag from the case file (docs/case-files.md): first order adds the lag states
+    # as columns, a delay keeps Wolf's (docs/theory.md §5.2); both runs match simulate's.
+    text = (EXAMPLES / "paper_sample.toml").read_text()
+    text = text.replace("[system.ratios]\n", f'[system.ratios]\ntau1 = 0.6\nlag = "{lag}"\n', 1)
+    path = tmp_path / "lagged.toml"
+    path.write_text(text)
+    csv = tmp_path / "lagged.csv"
+    out = run("simulate", str(path), "--out", str(csv))
+    assert out.returncode == 0, out.stderr
+    frame = pd.read_csv(csv)
+    case = ps.load_case(path)
+    names = list(case.system.state_names)
+    assert list(frame.columns[1 : 1 + len(names)]) == names
+    assert ("a1x" in names) == (lag == "first_order")
+    res = case.simulate()
+    assert frame["th3"].to_numpy() == pytest.approx(res.y[names.index("th3")], abs=1e-12)
+
+
 def test_simulate_default_output_is_beside_the_user(tmp_path: Path) -> None:
     out = run("simulate", str(EXAMPLES / "physical_units.toml"), cwd=tmp_path)
     assert out.returncode == 0, out.stderr
