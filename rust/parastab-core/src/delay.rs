@@ -26,6 +26,9 @@ use crate::simulate::{simulate_prepared, EventSpec, SimOptions, SimResult};
 /// derivative is past DOPRI5's fifth order beyond it.
 const BREAK_ORDER: usize = 6;
 
+/// How many of the latest steps a look-up scans before it searches the whole history.
+const RECENT_STEPS: usize = 8;
+
 /// The crossflows of both bodies, `[parachute, payload]`.
 type Crossflows = [[f64; 2]; 2];
 
@@ -157,7 +160,14 @@ impl History {
     /// starts before s, past the last its interpolant extrapolated; None before any step.
     fn past_crossflows(&self, model: &Model<'_>, s: f64) -> Option<Crossflows> {
         let steps = self.steps.borrow();
-        let i = steps.partition_point(|step| step.t_span().0 < s).max(1) - 1;
+        let starts_before = |step: &DenseStep<N_STATES>| step.t_span().0 < s;
+        // A delay of a few steps reads one of the last: look there first, in memory still
+        // warm, and search the whole history only for a long delay.
+        let recent = steps.len().saturating_sub(RECENT_STEPS);
+        let i = match steps[recent..].iter().rposition(starts_before) {
+            Some(k) => recent + k,
+            None => steps[..recent].partition_point(starts_before).max(1) - 1,
+        };
         steps.get(i).map(|step| model.crossflows(s, &step.eval(s)))
     }
 
