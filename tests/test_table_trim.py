@@ -94,6 +94,8 @@ def test_a_run_released_near_the_glide_settles_as_the_analysis_says(glide: ps.Tr
     run = ps.simulate(
         SYSTEM, (0.0, 2000.0), y0, rtol=1e-10, atol=1e-13, t_eval=np.linspace(0, 2000, 4001)
     )
-    off = np.degrees(np.abs(run.y[ps.STATE_NAMES.index("th1")] - glide.state[13]))
+    off = np.degrees(
+        np.abs(run.y[ps.STATE_NAMES.index("th1")] - glide.state[ps.STATE_NAMES.index("th1")])
+    )
     assert off.max() < 1.1
     assert off[-400:].max() < 0.4 * off[:400].max()
