@@ -333,21 +333,9 @@ impl Dynamics<N_LAGGED> for LaggedModel<'_> {
 pub fn settled_lags(system: &System, t: f64, y: &State<f64>) -> State<f64, N_LAGGED> {
     let mut full = State::<f64, N_LAGGED>::zeros();
     full.fixed_rows_mut::<N_STATES>(0).copy_from(y);
-    // With τ = ∞ the lag states stand still, so the derivatives at ξ = 0 are χ/τ for any τ:
-    // read χ from a system whose lags are 1.
-    let unit = System {
-        lag: crate::params::Lag {
-            tau1: 1.0,
-            tau3: 1.0,
-            ..system.lag
-        },
-        ..system.clone()
-    };
-    let d = LaggedModel::new(&unit).rhs(t, &full).dy;
-    for s in [at::LAG1, at::LAG3] {
-        full[s] = d[s];
-        full[s + 1] = d[s + 1];
-    }
+    let [chi1, chi3] = crossflows(system, t, y);
+    (full[at::LAG1], full[at::LAG1 + 1]) = (chi1[0], chi1[1]);
+    (full[at::LAG3], full[at::LAG3 + 1]) = (chi3[0], chi3[1]);
     full
 }
 
