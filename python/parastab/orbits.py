@@ -445,7 +445,7 @@ def _orbit(solved: _Solved, system: System, rtol: float) -> PeriodicOrbit:
     )
 
 
-def _quasi_steady(system: System) -> System:
+def _unlagged(system: System) -> System:
     """``system``, if it has no lag: the monodromy carries Wolf's states only."""
     system = _system(system)
     if system.tau1 != 0.0 or system.tau3 != 0.0:
@@ -515,7 +515,7 @@ def periodic_orbit(
     >>> bool(orbit.closure < 1e-9), round(orbit.period, 3)
     (True, 3.611)
     """
-    system = _quasi_steady(system)
+    system = _unlagged(system)
     y = _finite_state(y0, "y0").copy()
     t_period = check_positive("period", period)
     tol = check_positive("tol", tol)
@@ -777,7 +777,7 @@ def continuation(
     >>> b.body, bool(b.amplitude_deg[-1, 0] > b.amplitude_deg[0, 0] > 0.49)
     (1, True)
     """
-    system = _quasi_steady(system)
+    system = _unlagged(system)
     if not isinstance(name, str):
         raise ParameterError(f"name = {name!r} is out of range; it must be a parameter's name")
     _check_names(system, [name])

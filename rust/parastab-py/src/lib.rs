@@ -331,8 +331,9 @@ fn settled_lags<'py>(
 }
 
 /// The exact derivative of the right-hand side with respect to the wind at each body, at
-/// time `t` and state `y`: shape (24, 6) (28 with first-order lags), columns (x, y, z) of the wind at the parachute's
-/// CG, then at the payload's centre of pressure (`model::wind_jacobian`).
+/// time `t` and state `y`: shape (24, 6), or (28, 6) with first-order lags; columns (x, y, z)
+/// of the wind at the parachute's CG, then at the payload's centre of pressure
+/// (`model::wind_jacobian`).
 #[pyfunction]
 #[pyo3(signature = (system, y, t = 0.0))]
 fn wind_jacobian<'py>(

@@ -288,11 +288,7 @@ pub fn jacobian<'py>(
     t: f64,
     full: bool,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    if !t.is_finite() {
-        return Err(error::parameter_error(format!(
-            "t = {t:?} is not finite; it must be a finite real number"
-        )));
-    }
+    let t = crate::finite_time(t)?;
     if crate::model_choice(system)? == ModelChoice::FirstOrderLag {
         let state: State<f64, N_LAGGED> = crate::state_of(&y, &model::EULER_RIGID_LAGGED)?;
         let j = py.detach(|| model::lagged_jacobian(&system.inner, t, &state));
