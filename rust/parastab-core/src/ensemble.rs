@@ -10,6 +10,9 @@
 //! has FMA. So a run differs from its scalar twin by rounding, far inside the integration
 //! tolerance; a failed run reports the same in both.
 
+use std::collections::HashMap;
+use std::sync::Arc;
+
 use nalgebra::SimdValue;
 use simba::simd::WideF64x4;
 
@@ -20,6 +23,7 @@ use nalgebra::Vector3;
 
 use crate::model::air::{Air, AirModel, FieldAir, StillAir};
 use crate::model::lag::{Lagging, QuasiSteady};
+use crate::model::turbulence::TurbulenceField;
 use crate::model::{
     self as model, evaluate, Aerodynamics, Constants, Dynamics, Euler, LaggedModel, Model, State,
     LAYOUT, N_LAGGED, N_STATES,
@@ -118,18 +122,22 @@ impl Aerodynamics<Lanes> for LaneAero<'_> {
 
 /// The air of four lanes.
 #[derive(Debug, Clone)]
-enum LaneAir<'a> {
+enum LaneAir {
     /// Every lane's air is still, so the wind terms are left out.
     Still,
     /// Each lane's uniform wind (or still air), from the lanes' constants.
     Uniform,
     /// At least one lane's air is a field: each distinct air of the lanes is evaluated in
-    /// lanes and each lane takes its own's ([`LaneFields`]).
-    Fields(LaneFields<'a>),
+    /// lanes and each lane takes its own's ([`LaneFields`]): which lanes share an air, and
+    /// whether every air goes lane by lane.
+    Fields {
+        first: [usize; LANES],
+        by_lane: bool,
+    },
 }
 
-impl<'a> LaneAir<'a> {
-    fn new(airs: [&'a AirModel; LANES]) -> Self {
+impl LaneAir {
+    fn new(airs: [&AirModel; LANES]) -> Self {
         if airs.iter().all(|a| **a == AirModel::Still) {
             Self::Still
         } else if airs.iter().all(|a| !matches!(a, AirModel::Field(_))) {
@@ -146,11 +154,7 @@ impl<'a> LaneAir<'a> {
                 AirModel::Field(f) => f.lane_by_lane(),
                 _ => true,
             });
-            Self::Fields(LaneFields {
-                airs,
-                first,
-                by_lane,
-            })
+            Self::Fields { first, by_lane }
         }
     }
 }
@@ -236,19 +240,65 @@ pub struct LaneModel<'a> {
     constants: Constants<Lanes>,
     parachute: LaneAero<'a>,
     payload: LaneAero<'a>,
-    air: LaneAir<'a>,
+    air: LaneAir,
+    airs: OwnAirs,
 }
 
 impl<'a> LaneModel<'a> {
     pub(crate) fn new(system: &'a System) -> Self {
         let systems = [system; LANES];
+        let airs = OwnAirs::new(&system.air);
         Self {
             systems,
             constants: Constants::new(system).map(&Lanes::splat),
             parachute: LaneAero::new(systems.map(|s| &s.parachute)),
             payload: LaneAero::new(systems.map(|s| &s.payload)),
-            air: LaneAir::new(systems.map(|s| &s.air)),
+            air: LaneAir::new(airs.airs.each_ref()),
+            airs,
         }
+    }
+}
+
+/// Each lane's air, with turbulence tables of the lanes' own: built as the lane's run
+/// reaches their altitudes, shared by lanes whose runs share a field, and freed as soon as
+/// no lane runs in it any more. The next run's table then takes the memory just freed,
+/// warm, where tables kept for a whole batch (about 0.2 MB per run with a seed of its own)
+/// would take fresh pages to fault in. The values are those of the system's own field bit
+/// for bit: a table's values do not depend on which of its chunks are built.
+#[derive(Debug, Clone)]
+struct OwnAirs {
+    airs: [AirModel; LANES],
+    /// The own field of each system field the lanes run in, by the system field's address.
+    made: HashMap<*const TurbulenceField, Arc<TurbulenceField>>,
+}
+
+impl OwnAirs {
+    fn new(air: &AirModel) -> Self {
+        let mut made = HashMap::new();
+        let own = Self::own(air, &mut made);
+        Self {
+            airs: std::array::from_fn(|_| own.clone()),
+            made,
+        }
+    }
+
+    /// `air` with tables of the lanes' own (itself if it has no turbulence; also if the
+    /// own tables cannot be made, which they can, since `air` was valid when made).
+    fn own(
+        air: &AirModel,
+        made: &mut HashMap<*const TurbulenceField, Arc<TurbulenceField>>,
+    ) -> AirModel {
+        if air.has_turbulence() {
+            air.with_own_tables(made).unwrap_or_else(|_| air.clone())
+        } else {
+            air.clone()
+        }
+    }
+
+    /// Lane `lane` runs in `air` from now on; the tables no lane runs in are freed.
+    fn load(&mut self, lane: usize, air: &AirModel) {
+        self.airs[lane] = Self::own(air, &mut self.made);
+        self.made.retain(|_, own| Arc::strong_count(own) > 1);
     }
 }
 
@@ -286,8 +336,13 @@ impl LaneModel<'_> {
                 let air = k.wind.uniform();
                 evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
             }
-            LaneAir::Fields(air) => {
-                evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, air, lag, t, y)
+            &LaneAir::Fields { first, by_lane } => {
+                let air = LaneFields {
+                    airs: self.airs.airs.each_ref(),
+                    first,
+                    by_lane,
+                };
+                evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
             }
         }
     }
@@ -317,7 +372,8 @@ impl<'a> BatchModel<'a, Lanes, N_STATES> for LaneModel<'a> {
             .update(&Constants::new(system), &mut |w, x| w.replace(lane, x));
         self.parachute = LaneAero::new(self.systems.map(|s| &s.parachute));
         self.payload = LaneAero::new(self.systems.map(|s| &s.payload));
-        self.air = LaneAir::new(self.systems.map(|s| &s.air));
+        self.airs.load(lane, &system.air);
+        self.air = LaneAir::new(self.airs.airs.each_ref());
     }
 
     fn riser_force(&mut self, lane: usize, t: f64, y: &State<f64>) -> f64 {
@@ -444,6 +500,48 @@ mod tests {
     use crate::batch::{summarise, RunStatus, RunSummary};
     use crate::model::pitched_state;
     use crate::samples::{fig9, paper_sample};
+
+    /// Lanes run in tables of their own, shared by lanes in one field, each freed when no
+    /// lane runs in it any more; and they give the system's field bit for bit.
+    #[test]
+    fn lanes_free_the_tables_they_no_longer_run_in() {
+        use crate::model::air::WindSpec;
+        use crate::model::turbulence::TurbulenceForm;
+        let air = |seed| {
+            AirModel::from_parts(&[WindSpec::Turbulence {
+                form: TurbulenceForm::Dryden,
+                seed,
+                lines: 128,
+                w20: 0.1,
+                foot: 0.3048 / 3.9,
+                sigma: None,
+                scale_length: None,
+                direction: None,
+            }])
+            .unwrap()
+        };
+        let (a, b) = (air(1), air(2));
+        let mut own = OwnAirs::new(&a);
+        assert_eq!(own.made.len(), 1, "one field in every lane: one table");
+        let first = Arc::downgrade(own.made.values().next().unwrap());
+        for lane in 0..LANES {
+            own.load(lane, &b);
+            let expected = if lane + 1 < LANES { 2 } else { 1 };
+            assert_eq!(own.made.len(), expected, "after lane {lane} moved to b");
+        }
+        assert!(
+            first.upgrade().is_none(),
+            "a's table is freed with its last lane"
+        );
+        own.load(1, &a);
+        for k in 0..200 {
+            let r = Vector3::new(0.0, 0.0, -(3.1 * k as f64 + 0.5));
+            for (system, lane) in [(&a, 1), (&b, 0)] {
+                let (w, v) = (system.velocity(0.0, &r), own.airs[lane].velocity(0.0, &r));
+                assert_eq!(w.map(f64::to_bits), v.map(f64::to_bits), "{r:?}");
+            }
+        }
+    }
 
     /// Fig. 9 systems with C_Nα1 spread around Eq. 36's, a tabulated twin, a linear one.
     fn systems() -> Vec<System> {

@@ -39,10 +39,11 @@ fn runs_per_chunk(n_times: usize, n_states: usize, threads: usize, turbulent: bo
 
 /// Turbulent runs per thread in one call into the core. Each run with a seed of its own
 /// builds a table along its path (~0.2 MB for 800 L): the calls' runs take tables of their
-/// own, freed after the call (`AirModel::with_own_tables`), so a batch holds at most this
-/// many per thread, and the allocator hands the next call the memory the last one freed
-/// (no new pages to fault in). Its lanes idle at the end of each call only while their
-/// last runs finish, under 1% of a call this long.
+/// own, freed after the call (`AirModel::with_own_tables`), so that no table stays with the
+/// caller's systems, and a scalar batch holds at most this many per thread. (SIMD lanes
+/// make tables of their own per lane and free each as its last lane moves on.) Its lanes
+/// idle at the end of each call only while their last runs finish, under 1% of a call
+/// this long.
 const TURBULENT_RUNS: usize = 256;
 
 /// Summaries of runs i = 0..n of `systems[i]` from `y0[i]` (shape (n, 24)), as a dict of
