@@ -6,14 +6,15 @@ from the core's (all 13 unknowns at once), so the tests can pair the two one to 
 ``integrate`` ↔ ``simulate.rs`` (through ``scipy.integrate.solve_ivp``), ``linear`` ↔
 ``linear/``, ``steady`` ↔ ``parastab.steady`` with ``parastab.linearization``, ``critical`` ↔
 ``parastab.critical`` (plain bisection), ``orbits`` ↔ ``parastab.orbits`` (scipy root on
-solve_ivp flows), and ``wind`` ↔ the core's wind field
-(``parastab.wind``'s parts evaluate through it for now).
+solve_ivp flows), ``wind`` ↔ the core's wind field (``parastab.wind``'s parts evaluate
+through it for now), and ``elastic``, the elastic riser (docs/theory.md §5.4), ahead of
+the core's.
 Correctness beats speed here; the benchmarks use it as their baseline.
 """
 
 from __future__ import annotations
 
-from . import critical, orbits, wind
+from . import critical, elastic, orbits, wind
 from .integrate import GroundEvent, SimulationResult, angle_event, simulate
 from .linear import LINEAR_STATE_NAMES, LinearAnalysis, linear_analysis
 from .model import (
@@ -47,6 +48,7 @@ __all__ = [
     "constraint_residual",
     "critical",
     "crossflow",
+    "elastic",
     "jacobian",
     "linear_analysis",
     "linearize",
