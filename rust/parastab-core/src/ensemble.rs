@@ -231,6 +231,40 @@ impl Air<Lanes> for LaneFields<'_> {
         }
         Vector3::from(w.map(Lanes::from))
     }
+
+    /// The two bodies' winds together where each lane's air is its f64 values: its
+    /// turbulence then looks up both bodies' intervals at once
+    /// ([`crate::model::turbulence::TurbulenceField::velocity2`]).
+    #[inline]
+    fn velocities(
+        &self,
+        t: Lanes,
+        a: &Vector3<Lanes>,
+        b: &Vector3<Lanes>,
+    ) -> (Vector3<Lanes>, Vector3<Lanes>) {
+        if self.first == [0; LANES] {
+            if let AirModel::Field(f) = self.airs[0] {
+                return FieldAir(f).velocities(t, a, b);
+            }
+        }
+        if !self.by_lane {
+            return (self.velocity(t, a), self.velocity(t, b));
+        }
+        let t = t.0.to_array();
+        let (ax, ay, az) = (a.x.0.to_array(), a.y.0.to_array(), a.z.0.to_array());
+        let (bx, by, bz) = (b.x.0.to_array(), b.y.0.to_array(), b.z.0.to_array());
+        let v: [(Vector3<f64>, Vector3<f64>); LANES] = std::array::from_fn(|l| {
+            let (a, b) = (
+                Vector3::new(ax[l], ay[l], az[l]),
+                Vector3::new(bx[l], by[l], bz[l]),
+            );
+            self.airs[l].velocities(t[l], &a, &b)
+        });
+        (
+            Vector3::from_fn(|k, _| Lanes::from(v.map(|w| w.0[k]))),
+            Vector3::from_fn(|k, _| Lanes::from(v.map(|w| w.1[k]))),
+        )
+    }
 }
 
 /// Four systems prepared for evaluation in lanes: Wolf's model ([`Wolf`]) in SIMD lanes.

@@ -257,6 +257,22 @@ impl AirModel {
             Self::Field(f) => f.velocity(t, r),
         }
     }
+
+    /// The velocities at time `t` and two positions (the two bodies'), in f64: a field
+    /// evaluates them together ([`WindField::velocities`]), the same values as one by one.
+    #[inline]
+    pub fn velocities(
+        &self,
+        t: f64,
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        match self {
+            Self::Still => (Vector3::zeros(), Vector3::zeros()),
+            Self::Uniform(w) => (Vector3::from(*w), Vector3::from(*w)),
+            Self::Field(f) => f.velocities(t, a, b),
+        }
+    }
 }
 
 /// What starts a cosine gust (docs/theory.md §5.1.5).
@@ -560,7 +576,9 @@ where
 impl WindPart {
     /// The part's velocity at time `t` and two altitudes: the profiles' powers and
     /// logarithms two at once ([`ModelScalar::powf2`]), the same values as one by one.
-    #[inline]
+    /// Out of line, so that [`WindField::velocities`] stays small enough to inline into the
+    /// lanes' per-lane calls (a seed per run: 2.4 M instructions less per run).
+    #[inline(never)]
     fn velocities<T>(&self, t: T, h1: T, h3: T) -> (Vector3<T>, Vector3<T>)
     where
         T: ModelScalar,
@@ -599,6 +617,10 @@ impl WindPart {
                     horizontal((w * l1 / d).select(a1, zero), *along),
                     horizontal((w * l3 / d).select(a3, zero), *along),
                 )
+            }
+            Self::Turbulence(f) => {
+                let (a, b) = T::turbulence2(f, h1, h3);
+                (Vector3::from(a), Vector3::from(b))
             }
             _ => (self.velocity(t, h1), self.velocity(t, h3)),
         }
@@ -740,7 +762,14 @@ impl WindField {
         let uniform = Vector3::new(convert(x), convert(y), convert(z));
         let (mut wa, mut wb) = (uniform, uniform);
         for part in &self.parts {
-            let (pa, pb) = part.velocities(t, -a.z, -b.z);
+            // Turbulence here, the others out of line, as in `velocity`.
+            let (pa, pb) = match part {
+                WindPart::Turbulence(f) => {
+                    let (pa, pb) = T::turbulence2(f, -a.z, -b.z);
+                    (Vector3::from(pa), Vector3::from(pb))
+                }
+                other => other.velocities(t, -a.z, -b.z),
+            };
             wa += pa;
             wb += pb;
         }

@@ -1575,24 +1575,32 @@ impl TurbulenceField {
             let Some((chunk, j)) = self.locate_in(g, grid, h, tau) else {
                 return self.direct(h).0;
             };
-            let x = (h - chunk.nodes[j]) * chunk.inv_dh[j];
-            let c = grid.slots.map(|i| i & 3);
-            match &chunk.coef {
-                Coef::One(p) => value[c[0]] = estrin(&p[j], x),
-                Coef::Two(p) => {
-                    let v = estrin(&p[j], x).to_array();
-                    value[c[0]] = v[0];
-                    value[c[1]] = v[1];
-                }
-                Coef::Four(p) => {
-                    let v = estrin(&p[j], x).to_array();
-                    value[c[0]] = v[0];
-                    value[c[1]] = v[1];
-                    value[c[2]] = v[2];
-                }
-            }
+            evaluate_in(grid, chunk, j, h, &mut value);
         }
         [value[0], value[1], value[2]]
+    }
+
+    /// [`Self::components_value`] at two altitudes, the two bodies' (about L apart, within
+    /// one node interval or two): each grid's interval for `h3` is found from `h1`'s by a
+    /// step or two within its chunk, where the chunk holds `h3`. The same values bit for bit.
+    #[inline]
+    pub fn components_value2(&self, h1: f64, h3: f64) -> ([f64; 3], [f64; 3]) {
+        let tau = self.tau(h1);
+        let (mut v1, mut v3) = ([0.0; 4], [0.0; 4]);
+        for (g, grid) in self.grids.iter().enumerate() {
+            let Some((chunk, j)) = self.locate_in(g, grid, h1, tau) else {
+                return (self.direct(h1).0, self.components_value(h3));
+            };
+            evaluate_in(grid, chunk, j, h1, &mut v1);
+            match nearby(chunk, j, h3) {
+                Some(m) => evaluate_in(grid, chunk, m, h3, &mut v3),
+                None => match self.locate_in(g, grid, h3, self.tau(h3)) {
+                    Some((other, m)) => evaluate_in(grid, other, m, h3, &mut v3),
+                    None => return (self.components_value(h1), self.direct(h3).0),
+                },
+            }
+        }
+        ([v1[0], v1[1], v1[2]], [v3[0], v3[1], v3[2]])
     }
 
     /// Turbulence-axes components to Earth axes (north, east, down).
@@ -1606,6 +1614,13 @@ impl TurbulenceField {
     #[inline]
     pub fn velocity(&self, h: f64) -> [f64; 3] {
         self.to_earth(self.components_value(h))
+    }
+
+    /// [`Self::velocity`] at two altitudes, the two bodies'.
+    #[inline]
+    pub fn velocity2(&self, h1: f64, h3: f64) -> ([f64; 3], [f64; 3]) {
+        let (a, b) = self.components_value2(h1, h3);
+        (self.to_earth(a), self.to_earth(b))
     }
 
     /// The velocity in Earth axes and its derivative in altitude, dW/dh.
@@ -1627,12 +1642,23 @@ impl TurbulenceField {
 pub trait TurbulenceScalar: Copy {
     /// The field's Earth-axes velocity at altitude `h`.
     fn turbulence(field: &TurbulenceField, h: Self) -> [Self; 3];
+
+    /// The velocities at the two bodies' altitudes, which f64 and lanes look up together.
+    #[inline]
+    fn turbulence2(field: &TurbulenceField, h1: Self, h3: Self) -> ([Self; 3], [Self; 3]) {
+        (Self::turbulence(field, h1), Self::turbulence(field, h3))
+    }
 }
 
 impl TurbulenceScalar for f64 {
     #[inline]
     fn turbulence(field: &TurbulenceField, h: f64) -> [f64; 3] {
         field.velocity(h)
+    }
+
+    #[inline]
+    fn turbulence2(field: &TurbulenceField, h1: f64, h3: f64) -> ([f64; 3], [f64; 3]) {
+        field.velocity2(h1, h3)
     }
 }
 
@@ -1650,6 +1676,61 @@ impl TurbulenceScalar for WideF64x4 {
         let lanes = h.0.to_array().map(|x| field.velocity(x));
         [0, 1, 2].map(|i| WideF64x4(f64x4::from(lanes.map(|v| v[i]))))
     }
+
+    #[inline]
+    fn turbulence2(
+        field: &TurbulenceField,
+        h1: WideF64x4,
+        h3: WideF64x4,
+    ) -> ([WideF64x4; 3], [WideF64x4; 3]) {
+        let (a, b) = (h1.0.to_array(), h3.0.to_array());
+        let lanes: [([f64; 3], [f64; 3]); 4] = std::array::from_fn(|l| field.velocity2(a[l], b[l]));
+        let pack = |v: [[f64; 3]; 4]| [0, 1, 2].map(|i| WideF64x4(f64x4::from(v.map(|w| w[i]))));
+        (pack(lanes.map(|v| v.0)), pack(lanes.map(|v| v.1)))
+    }
+}
+
+/// The grid's components at `h` in interval `j` of `chunk`, written into `value` at the
+/// grid's slots (`slot & 3`: no bounds checks).
+#[inline(always)]
+fn evaluate_in(grid: &Grid, chunk: &Chunk, j: usize, h: f64, value: &mut [f64; 4]) {
+    let x = (h - chunk.nodes[j]) * chunk.inv_dh[j];
+    let c = grid.slots.map(|i| i & 3);
+    match &chunk.coef {
+        Coef::One(p) => value[c[0]] = estrin(&p[j], x),
+        Coef::Two(p) => {
+            let v = estrin(&p[j], x).to_array();
+            value[c[0]] = v[0];
+            value[c[1]] = v[1];
+        }
+        Coef::Four(p) => {
+            let v = estrin(&p[j], x).to_array();
+            value[c[0]] = v[0];
+            value[c[1]] = v[1];
+            value[c[2]] = v[2];
+        }
+    }
+}
+
+/// The interval of `chunk` that holds `h`, searched from interval `j` by at most two steps
+/// either way; None if it is farther or outside the chunk (or `h` is NaN). The interval is
+/// the one [`TurbulenceField::locate`] finds: nodes[m] <= h < nodes[m + 1].
+#[inline(always)]
+fn nearby(chunk: &Chunk, j: usize, h: f64) -> Option<usize> {
+    let mut m = j;
+    for _ in 0..3 {
+        if h < chunk.nodes[m] {
+            m = m.checked_sub(1)?;
+        } else if h >= chunk.nodes[m + 1] {
+            m += 1;
+            if m >= CHUNK {
+                return None;
+            }
+        } else {
+            return Some(m);
+        }
+    }
+    None
 }
 
 #[cfg(test)]
@@ -2103,6 +2184,46 @@ mod tests {
             let v = field.velocity(h);
             for i in 0..3 {
                 assert_eq!(lanes[i].0.to_array()[l].to_bits(), v[i].to_bits());
+            }
+        }
+    }
+
+    /// Two altitudes at once are each altitude's value bit for bit: near each other (the
+    /// same interval, the next, across chunks and the handbook's kinks), far apart, outside
+    /// the window, and NaN, in f64 and in lanes.
+    #[test]
+    fn two_altitudes_at_once_are_each_ones_value() {
+        let field = TurbulenceField::new(&dryden_handbook((0.0, 1000.0))).unwrap();
+        let offsets = [0.0, 0.3, -0.3, 1.0, 2.5, -7.0, 40.0, -300.0, 1e9, f64::NAN];
+        let bits = |v: [f64; 3]| v.map(f64::to_bits);
+        for x in spread(400) {
+            let h1 = 1000.0 * x;
+            for &d in &offsets {
+                let h3 = h1 + d;
+                let (a, b) = field.velocity2(h1, h3);
+                assert_eq!(bits(a), bits(field.velocity(h1)), "h1 = {h1}, h3 = {h3}");
+                assert_eq!(bits(b), bits(field.velocity(h3)), "h1 = {h1}, h3 = {h3}");
+                let (b, a) = field.velocity2(h3, h1);
+                assert_eq!(bits(a), bits(field.velocity(h1)), "h1 = {h1}, h3 = {h3}");
+                assert_eq!(bits(b), bits(field.velocity(h3)), "h1 = {h1}, h3 = {h3}");
+            }
+        }
+        for h in [3.048, 304.8, 0.0] {
+            let (a, b) = field.velocity2(h, h - 1e-12);
+            assert_eq!(bits(a), bits(field.velocity(h)));
+            assert_eq!(bits(b), bits(field.velocity(h - 1e-12)));
+        }
+        let (h1, h3) = ([2.0, 55.5, 304.8, 812.25], [2.9, 54.0, 305.1, 1e9]);
+        let (a, b) = <WideF64x4 as TurbulenceScalar>::turbulence2(
+            &field,
+            WideF64x4(f64x4::from(h1)),
+            WideF64x4(f64x4::from(h3)),
+        );
+        for l in 0..4 {
+            let (v1, v3) = (field.velocity(h1[l]), field.velocity(h3[l]));
+            for i in 0..3 {
+                assert_eq!(a[i].0.to_array()[l].to_bits(), v1[i].to_bits());
+                assert_eq!(b[i].0.to_array()[l].to_bits(), v3[i].to_bits());
             }
         }
     }
