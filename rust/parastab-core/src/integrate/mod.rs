@@ -49,10 +49,15 @@ mod dense;
 pub(crate) mod driver;
 pub(crate) mod lanes;
 mod start;
+pub mod stiff;
 pub(crate) mod tableau;
 
 pub use dense::{DenseParts, DenseSolution, DenseStep};
 pub use lanes::{Lane, LaneProblem, MAX_LANES};
+pub use stiff::{
+    solve_radau, solve_radau_with_stats, FiniteDifferences, RadauControl, RadauStats, StiffProblem,
+    WithJacobian,
+};
 
 pub(crate) use driver::{drive, RunSpec};
 
