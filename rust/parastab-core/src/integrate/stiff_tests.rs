@@ -450,3 +450,121 @@ fn a_non_finite_rhs_is_reported() {
         "{r:?}"
     );
 }
+
+/// Two unit masses, the first on a soft spring (ω0 = 1), the second tied to it by a stiff
+/// spring–damper (damping ratio 0.1) whose axial frequency is 1000 times the slow mode's:
+/// the shape of a taut elastic riser. DOPRI5 is held to |hλ| ≲ 3.3 by the axial mode
+/// whatever the tolerance, so it needs ≈ 0.5·1000·ω_slow·t steps; Radau's steps follow
+/// the slow mode only. Both reach the matrix exponential's y(100) to the tolerance's scale
+/// (rtol 1e-6 over 11 periods: a few 1e-6).
+#[test]
+fn a_stiff_spring_costs_radau_far_fewer_steps_than_dopri5() {
+    type V4 = SVector<f64, 4>;
+    type M4 = SMatrix<f64, 4, 4>;
+    let ratio = 1000.0;
+    let slow = std::f64::consts::FRAC_1_SQRT_2;
+    let k = (ratio * slow).powi(2) / 2.0;
+    let c = 2.0 * 0.1 * (k / 2.0).sqrt();
+    #[rustfmt::skip]
+    let a = M4::new(
+        0.0, 0.0, 1.0, 0.0,
+        0.0, 0.0, 0.0, 1.0,
+        -1.0 - k, k, -c, c,
+        k, -k, c, -c,
+    );
+    let mut p = WithJacobian {
+        rhs: move |_t: f64, y: &V4, dy: &mut V4| *dy = a * y,
+        jacobian: move |_t: f64, _y: &V4, j: &mut M4| *j = a,
+    };
+    let y0 = V4::new(1.0, 1.0, 0.0, 0.0);
+    let span = (0.0, 100.0);
+    let options = Options {
+        output: Output::Final,
+        max_steps: 1_000_000,
+        ..Options::with_tolerances(1e-6, 1e-9)
+    };
+    let exact = (a * span.1).exp() * y0;
+    let radau = solve_radau(
+        &mut p,
+        span,
+        y0,
+        &options,
+        &RadauControl::default(),
+        &mut [],
+    )
+    .unwrap();
+    let dopri = solve(&mut p, span, y0, &options, &mut []).unwrap();
+    eprintln!(
+        "stiff spring 1000: radau {:?}, error {:e}; dopri {:?}, error {:e}",
+        radau.stats,
+        (radau.y_final - exact).amax(),
+        dopri.stats,
+        (dopri.y_final - exact).amax()
+    );
+    assert!((radau.y_final - exact).amax() < 1e-5);
+    assert!((dopri.y_final - exact).amax() < 1e-5);
+    assert!(radau.stats.n_steps < 1_000, "{:?}", radau.stats);
+    assert!(dopri.stats.n_steps > 20_000, "{:?}", dopri.stats);
+}
+
+/// The model's right-hand side is generic over its scalar, so its exact Jacobian comes
+/// from N evaluations in dual numbers (as `orbit.rs` does for the monodromy): here for van
+/// der Pol, matching the hand-written Jacobian to rounding and so giving the same run.
+#[test]
+fn a_jacobian_from_dual_numbers_plugs_in() {
+    use num_dual::{Dual64, DualNum};
+
+    fn vdp<T: DualNum<f64> + Copy>(eps: f64, y: &SVector<T, 2>) -> SVector<T, 2> {
+        SVector::from([y[1], ((T::one() - y[0] * y[0]) * y[1] - y[0]) / eps])
+    }
+    struct Dual {
+        eps: f64,
+    }
+    impl OdeProblem<2> for Dual {
+        fn rhs(&mut self, _t: f64, y: &V2, dy: &mut V2) {
+            *dy = vdp(self.eps, y);
+        }
+    }
+    impl StiffProblem<2> for Dual {
+        fn jacobian(&mut self, _t: f64, y: &V2, jac: &mut SMatrix<f64, 2, 2>) {
+            for j in 0..2 {
+                let seeded = SVector::<Dual64, 2>::from_fn(|i, _| {
+                    Dual64::new(y[i], if i == j { 1.0 } else { 0.0 })
+                });
+                jac.set_column(j, &vdp(self.eps, &seeded).map(|d| d.eps));
+            }
+        }
+    }
+    let y = V2::new(1.3, -0.7);
+    let (mut by_hand, mut by_duals) = (SMatrix::zeros(), SMatrix::zeros());
+    van_der_pol(1e-6).jacobian(0.0, &y, &mut by_hand);
+    Dual { eps: 1e-6 }.jacobian(0.0, &y, &mut by_duals);
+    assert!((by_hand - by_duals).amax() <= 1e-15 * by_hand.amax());
+
+    let options = radau5_options(1e-6, 1e-6);
+    let run = |p: &mut dyn FnMut(&Options) -> Solution<2>| p(&options);
+    let a = run(&mut |o| {
+        solve_radau(
+            &mut van_der_pol(1e-6),
+            (0.0, 2.0),
+            V2::new(2.0, 0.0),
+            o,
+            &RadauControl::default(),
+            &mut [],
+        )
+        .unwrap()
+    });
+    let b = run(&mut |o| {
+        solve_radau(
+            &mut Dual { eps: 1e-6 },
+            (0.0, 2.0),
+            V2::new(2.0, 0.0),
+            o,
+            &RadauControl::default(),
+            &mut [],
+        )
+        .unwrap()
+    });
+    assert_eq!(a.stats.n_steps, b.stats.n_steps);
+    assert!((a.y_final - b.y_final).amax() < 1e-10);
+}
