@@ -568,3 +568,40 @@ fn a_jacobian_from_dual_numbers_plugs_in() {
     assert_eq!(a.stats.n_steps, b.stats.n_steps);
     assert!((a.y_final - b.y_final).amax() < 1e-10);
 }
+
+/// A forcing that switches on at t = 1 (a breaking point the problem names): a step ends on
+/// it exactly, the steps respect `max_step`, and the solution matches the exact one,
+/// y = 1 − e^{−(t − 1)} after the switch, to the tolerance.
+#[test]
+fn steps_land_on_breaking_points_and_respect_max_step() {
+    struct Switch;
+    impl OdeProblem<1> for Switch {
+        fn rhs(&mut self, t: f64, y: &SVector<f64, 1>, dy: &mut SVector<f64, 1>) {
+            dy[0] = if t < 1.0 { 0.0 } else { 1.0 } - y[0];
+        }
+        fn next_break(&self, t: f64) -> f64 {
+            if t < 1.0 {
+                1.0
+            } else {
+                f64::INFINITY
+            }
+        }
+    }
+    let mut p = FiniteDifferences(Switch);
+    let options = Options {
+        max_step: 0.4,
+        ..Options::with_tolerances(1e-8, 1e-10)
+    };
+    let sol = solve_radau(
+        &mut p,
+        (0.0, 3.0),
+        SVector::from([0.0]),
+        &options,
+        &RadauControl::default(),
+        &mut [],
+    )
+    .unwrap();
+    assert!(sol.t.contains(&1.0), "{:?}", sol.t);
+    assert!(sol.t.windows(2).all(|w| w[1] - w[0] <= 0.4 + 1e-15));
+    assert!((sol.y_final[0] - (1.0 - (-2f64).exp())).abs() < 1e-7);
+}
