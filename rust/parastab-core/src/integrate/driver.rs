@@ -16,8 +16,8 @@ use super::lanes::{lane_of, set_lane, Lane, LaneProblem, Stages, MAX_LANES};
 use super::start::initial_step;
 use super::tableau::{MAX_NONFINITE_RETRIES, UROUND};
 use super::{
-    validate_options, validate_run, Event, EventHit, IntegrateError, Options, Output, Solution,
-    Stats, Status, StepControl,
+    start_output, validate_options, validate_run, Event, EventHit, IntegrateError, Options, Output,
+    Solution, Stats, Status, StepControl,
 };
 
 /// A run for [`drive`] to integrate: its span, initial state and events, and `tag`, the
@@ -508,25 +508,7 @@ where
         }
     };
 
-    let mut out_t = Vec::new();
-    let mut out_y = Vec::new();
-    match options.output {
-        Output::Steps => {
-            out_t.push(t0);
-            out_y.push(y0);
-        }
-        Output::Times(_) => {
-            out_t.reserve_exact(t_eval.len());
-            out_y.reserve_exact(t_eval.len());
-        }
-        Output::Final => {}
-    }
-    let mut next_eval = 0;
-    while next_eval < t_eval.len() && t_eval[next_eval] <= t0 {
-        out_t.push(t0);
-        out_y.push(y0);
-        next_eval += 1;
-    }
+    let (out_t, out_y, next_eval) = start_output(&options.output, t_eval, t0, &y0);
     observer(problem, lane, &mut tag, t0, &y0, Some(observed));
     let g_old: Vec<f64> = events
         .as_mut()

@@ -654,6 +654,36 @@ pub(crate) fn validate_run<const N: usize>(
     Ok(())
 }
 
+/// A run's outputs at its start `t0`: the start itself for [`Output::Steps`], room for the
+/// times for [`Output::Times`], and every output time at or before `t0` taken at `y0`
+/// (an event or step loop then starts from the next one, whose index it returns too).
+pub(crate) fn start_output<const N: usize>(
+    output: &Output,
+    t_eval: &[f64],
+    t0: f64,
+    y0: &SVector<f64, N>,
+) -> (Vec<f64>, Vec<SVector<f64, N>>, usize) {
+    let (mut out_t, mut out_y) = (Vec::new(), Vec::new());
+    match output {
+        Output::Steps => {
+            out_t.push(t0);
+            out_y.push(*y0);
+        }
+        Output::Times(_) => {
+            out_t.reserve_exact(t_eval.len());
+            out_y.reserve_exact(t_eval.len());
+        }
+        Output::Final => {}
+    }
+    let mut next_eval = 0;
+    while next_eval < t_eval.len() && t_eval[next_eval] <= t0 {
+        out_t.push(t0);
+        out_y.push(*y0);
+        next_eval += 1;
+    }
+    (out_t, out_y, next_eval)
+}
+
 #[cfg(test)]
 mod tests {
     use super::brent::brent;

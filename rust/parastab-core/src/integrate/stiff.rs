@@ -52,8 +52,8 @@ use super::brent::brent;
 use super::dense::{DenseParts, DenseSolution};
 use super::tableau::{MAX_NONFINITE_RETRIES, UROUND};
 use super::{
-    validate_options, validate_run, Event, EventHit, IntegrateError, OdeProblem, Options, Output,
-    Solution, Stats, Status,
+    start_output, validate_options, validate_run, Event, EventHit, IntegrateError, OdeProblem,
+    Options, Output, Solution, Stats, Status,
 };
 use crate::error::{finite, range_error, ParamError};
 
@@ -584,25 +584,7 @@ where
         return Err(IntegrateError::NonFinite { t: t0 });
     }
 
-    let mut out_t = Vec::new();
-    let mut out_y = Vec::new();
-    match options.output {
-        Output::Steps => {
-            out_t.push(t0);
-            out_y.push(y0);
-        }
-        Output::Times(_) => {
-            out_t.reserve_exact(t_eval.len());
-            out_y.reserve_exact(t_eval.len());
-        }
-        Output::Final => {}
-    }
-    let mut next_eval = 0;
-    while next_eval < t_eval.len() && t_eval[next_eval] <= t0 {
-        out_t.push(t0);
-        out_y.push(y0);
-        next_eval += 1;
-    }
+    let (mut out_t, mut out_y, mut next_eval) = start_output(&options.output, t_eval, t0, &y0);
     observer(problem, t0, &y0);
     let mut g_old: Vec<f64> = events.iter_mut().map(|e| (e.function)(t0, &y0)).collect();
     let mut counts = vec![0usize; events.len()];
