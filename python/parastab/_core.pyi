@@ -17,6 +17,8 @@ from numpy.typing import NDArray
 __all__ = [
     "LAGGED_LAYOUT",
     "LAYOUT",
+    "QUAT_LAGGED_LAYOUT",
+    "QUAT_LAYOUT",
     "SWEEP_SYMBOLS",
     "CoreSystem",
     "DenseOutput",
@@ -43,6 +45,8 @@ __all__ = [
 __version__: str
 LAYOUT: dict[str, Any]
 LAGGED_LAYOUT: dict[str, Any]
+QUAT_LAYOUT: dict[str, Any]
+QUAT_LAGGED_LAYOUT: dict[str, Any]
 
 @final
 class CoreSystem:
@@ -56,6 +60,9 @@ class CoreSystem:
     def derived(self) -> dict[str, float]: ...
     def with_wind(self, wind: Sequence[Mapping[str, Any]]) -> CoreSystem: ...
     def with_lag(self, tau1: float, tau3: float, lag: str) -> CoreSystem: ...
+    def with_attitude(self, attitude: str) -> CoreSystem: ...
+    @property
+    def attitude(self) -> str: ...
     @property
     def windy(self) -> bool: ...
     @property

@@ -20,9 +20,11 @@ use nalgebra::Vector3;
 
 use crate::model::air::{Air, AirModel, FieldAir, StillAir};
 use crate::model::lag::{Lagging, QuasiSteady};
+use crate::model::layout::{qat, Blocks};
 use crate::model::{
-    self as model, evaluate, Aerodynamics, Constants, Dynamics, Euler, LaggedModel, Model, State,
-    LAYOUT, N_LAGGED, N_STATES,
+    self as model, evaluate, Aerodynamics, Attitude, Constants, Dynamics, Euler, LaggedModel,
+    Model, QuatLaggedModel, QuatModel, Quaternion, State, LAYOUT, N_LAGGED, N_QUAT, N_QUAT_LAGGED,
+    N_STATES, QUAT_RIGID,
 };
 use crate::params::System;
 use crate::runs::{RunModel, Wolf};
@@ -261,33 +263,51 @@ impl LaneModel<'_> {
         t: Lanes,
         y: &State<Lanes, N>,
     ) -> model::Derivative<Lanes, N> {
+        self.evaluate_form::<Euler, N, LAGGED>(
+            &LAYOUT.at,
+            [model::layout::at::LAG1, model::layout::at::LAG3],
+            t,
+            y,
+        )
+    }
+
+    /// [`Self::evaluate_with`] with the attitude carried as `K`, the blocks at `at` and
+    /// the lag states (if `LAGGED`) at `lags`.
+    #[inline]
+    fn evaluate_form<K: Attitude<Lanes>, const N: usize, const LAGGED: bool>(
+        &self,
+        at: &Blocks,
+        lags: [usize; 2],
+        t: Lanes,
+        y: &State<Lanes, N>,
+    ) -> model::Derivative<Lanes, N> {
         let k = &self.constants;
         if LAGGED {
-            self.by_air(&model::first_order(&k.lag), t, y)
+            self.by_air::<K, _, N>(at, &model::first_order_at(&k.lag, lags), t, y)
         } else {
-            self.by_air(&QuasiSteady, t, y)
+            self.by_air::<K, _, N>(at, &QuasiSteady, t, y)
         }
     }
 
     #[inline(always)]
-    fn by_air<G: Lagging<Lanes>, const N: usize>(
+    fn by_air<K: Attitude<Lanes>, G: Lagging<Lanes>, const N: usize>(
         &self,
+        at: &Blocks,
         lag: &G,
         t: Lanes,
         y: &State<Lanes, N>,
     ) -> model::Derivative<Lanes, N> {
         let (k, parachute, payload) = (&self.constants, &self.parachute, &self.payload);
-        let at = &LAYOUT.at;
         match &self.air {
             LaneAir::Still => {
-                evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &StillAir, lag, t, y)
+                evaluate::<_, K, _, _, _, N>(at, k, parachute, payload, &StillAir, lag, t, y)
             }
             LaneAir::Uniform => {
                 let air = k.wind.uniform();
-                evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
+                evaluate::<_, K, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
             }
             LaneAir::Fields(air) => {
-                evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, air, lag, t, y)
+                evaluate::<_, K, _, _, _, N>(at, k, parachute, payload, air, lag, t, y)
             }
         }
     }
@@ -361,6 +381,89 @@ impl<'a> BatchModel<'a, Lanes, N_LAGGED> for LaneLaggedModel<'a> {
 
     fn riser_force(&mut self, lane: usize, t: f64, y: &State<f64, N_LAGGED>) -> f64 {
         LaggedModel::new(self.0.systems[lane]).rhs(t, y).riser_force
+    }
+}
+
+/// Four systems prepared for evaluation in lanes with quaternion attitudes
+/// ([`QuatModel`] in SIMD lanes).
+#[derive(Debug, Clone)]
+pub struct LaneQuatModel<'a>(LaneModel<'a>);
+
+impl<'a> LaneQuatModel<'a> {
+    pub(crate) fn new(system: &'a System) -> Self {
+        Self(LaneModel::new(system))
+    }
+}
+
+impl LaneProblem<Lanes, N_QUAT> for LaneQuatModel<'_> {
+    #[inline]
+    fn rhs(&mut self, t: Lanes, y: &State<Lanes, N_QUAT>, dy: &mut State<Lanes, N_QUAT>) -> Lanes {
+        let at = &QUAT_RIGID.at;
+        let d = self
+            .0
+            .evaluate_form::<Quaternion, N_QUAT, false>(at, [usize::MAX; 2], t, y);
+        *dy = d.dy;
+        d.riser_force
+    }
+
+    /// Each quaternion onto the unit sphere, then onto the riser constraint.
+    fn project(&mut self, _t: Lanes, y: &mut State<Lanes, N_QUAT>) {
+        model::project_form::<Lanes, Quaternion, N_QUAT>(&self.0.constants, &QUAT_RIGID.at, y);
+    }
+}
+
+impl<'a> BatchModel<'a, Lanes, N_QUAT> for LaneQuatModel<'a> {
+    fn load(&mut self, lane: usize, system: &'a System) {
+        BatchModel::<'a, Lanes, N_STATES>::load(&mut self.0, lane, system);
+    }
+
+    fn riser_force(&mut self, lane: usize, t: f64, y: &State<f64, N_QUAT>) -> f64 {
+        QuatModel::new(self.0.systems[lane]).rhs(t, y).riser_force
+    }
+}
+
+/// Four systems prepared for evaluation in lanes with quaternion attitudes and first-order
+/// lags ([`QuatLaggedModel`] in SIMD lanes).
+#[derive(Debug, Clone)]
+pub struct LaneQuatLaggedModel<'a>(LaneModel<'a>);
+
+impl<'a> LaneQuatLaggedModel<'a> {
+    pub(crate) fn new(system: &'a System) -> Self {
+        Self(LaneModel::new(system))
+    }
+}
+
+impl LaneProblem<Lanes, N_QUAT_LAGGED> for LaneQuatLaggedModel<'_> {
+    #[inline]
+    fn rhs(
+        &mut self,
+        t: Lanes,
+        y: &State<Lanes, N_QUAT_LAGGED>,
+        dy: &mut State<Lanes, N_QUAT_LAGGED>,
+    ) -> Lanes {
+        let (at, lags) = (&QUAT_RIGID.at, [qat::LAG1, qat::LAG3]);
+        let d = self
+            .0
+            .evaluate_form::<Quaternion, N_QUAT_LAGGED, true>(at, lags, t, y);
+        *dy = d.dy;
+        d.riser_force
+    }
+
+    fn project(&mut self, _t: Lanes, y: &mut State<Lanes, N_QUAT_LAGGED>) {
+        let k = &self.0.constants;
+        model::project_form::<Lanes, Quaternion, N_QUAT_LAGGED>(k, &QUAT_RIGID.at, y);
+    }
+}
+
+impl<'a> BatchModel<'a, Lanes, N_QUAT_LAGGED> for LaneQuatLaggedModel<'a> {
+    fn load(&mut self, lane: usize, system: &'a System) {
+        BatchModel::<'a, Lanes, N_STATES>::load(&mut self.0, lane, system);
+    }
+
+    fn riser_force(&mut self, lane: usize, t: f64, y: &State<f64, N_QUAT_LAGGED>) -> f64 {
+        QuatLaggedModel::new(self.0.systems[lane])
+            .rhs(t, y)
+            .riser_force
     }
 }
 

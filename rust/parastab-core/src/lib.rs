@@ -49,4 +49,6 @@ pub mod simulate;
 
 pub use aero::AeroModel;
 pub use error::{Error, ParamError};
-pub use params::{Dimensionless, Froude, I1Convention, Lag, LagForm, Physical, Ratios, System};
+pub use params::{
+    AttitudeForm, Dimensionless, Froude, I1Convention, Lag, LagForm, Physical, Ratios, System,
+};

@@ -37,6 +37,33 @@ pub enum LagForm {
     Delay,
 }
 
+/// How the nonlinear model carries each body's attitude (model.md §8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AttitudeForm {
+    /// Euler angles ψ, θ, φ (Eqs. 2, 3): singular at θ = ±90°, where runs stop at the guard.
+    #[default]
+    Euler,
+    /// A unit quaternion per body: no singularity; the Euler angles are derived.
+    Quaternion,
+}
+
+impl AttitudeForm {
+    /// The form called `name`: "euler" or "quaternion".
+    ///
+    /// # Errors
+    ///
+    /// [`ParamError`] naming `attitude`, the value and the allowed values.
+    pub fn parse(name: &str) -> Result<Self, ParamError> {
+        match name {
+            "euler" => Ok(Self::Euler),
+            "quaternion" => Ok(Self::Quaternion),
+            other => Err(ParamError::Inconsistent(format!(
+                "attitude = {other:?} is out of range; it must be \"euler\" or \"quaternion\""
+            ))),
+        }
+    }
+}
+
 /// The equivalent time lags of the parachute (τ1) and the payload (τ3) on their crossflow
 /// (model.md §8), dimensionless in t* = C0 t / L. Zero is no lag, the quasi-steady model.
 ///
@@ -487,6 +514,9 @@ pub struct System {
     pub air: AirModel,
     /// The bodies' equivalent time lags; none unless [`System::with_lag`] sets them.
     pub lag: Lag,
+    /// How the nonlinear runs carry the attitudes: Euler angles unless
+    /// [`System::with_attitude`] sets another form.
+    pub attitude: AttitudeForm,
 }
 
 impl System {
@@ -512,6 +542,7 @@ impl System {
             payload,
             air: AirModel::Still,
             lag: Lag::NONE,
+            attitude: AttitudeForm::Euler,
         };
         system.validate_derived()?;
         Ok(system)
@@ -573,6 +604,7 @@ impl System {
             payload,
             air: AirModel::Still,
             lag: Lag::NONE,
+            attitude: AttitudeForm::Euler,
         };
         system.validate_derived()?;
         Ok(system)
@@ -591,6 +623,11 @@ impl System {
     pub fn with_lag(self, lag: Lag) -> Result<Self, ParamError> {
         lag.validate()?;
         Ok(Self { lag, ..self })
+    }
+
+    /// The same system with its nonlinear runs carrying the attitudes as `attitude`.
+    pub fn with_attitude(self, attitude: AttitudeForm) -> Self {
+        Self { attitude, ..self }
     }
 
     /// The riser force f0 = C_T1 − r1g CT0 in the reference state.

@@ -11,11 +11,14 @@
 use nalgebra::Vector3;
 
 use crate::batch::BatchModel;
-use crate::ensemble::{LaneLaggedModel, LaneModel, Lanes};
+use crate::ensemble::{LaneLaggedModel, LaneModel, LaneQuatLaggedModel, LaneQuatModel, Lanes};
 use crate::error::ParamError;
-use crate::model::attitude::{Attitude, Euler, Watch};
-use crate::model::{self, Dynamics, LaggedModel, Model, State, N_LAGGED, N_STATES};
-use crate::params::{LagForm, System};
+use crate::model::attitude::{Attitude, Euler, Quaternion, Watch};
+use crate::model::{
+    self, Dynamics, LaggedModel, Model, QuatLaggedModel, QuatModel, State, N_LAGGED, N_QUAT,
+    N_QUAT_LAGGED, N_STATES,
+};
+use crate::params::{AttitudeForm, LagForm, System};
 
 /// What the runs read of a model's state besides its derivative: the quantities of the
 /// built-in events and of the batch summaries. Bodies are numbered 0 (parachute), 1 (riser)
@@ -162,6 +165,121 @@ impl Observe<N_LAGGED> for LaggedModel<'_> {
     }
 }
 
+/// Wolf's model with a unit quaternion per body ([`QuatModel`], and [`LaneQuatModel`] in
+/// lanes), 27 states: no Euler guard, the events on each body's angle from the vertical.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct QuatWolf;
+
+impl RunModel<N_QUAT> for QuatWolf {
+    type Scalar<'a> = QuatModel<'a>;
+    type Lanes<'a> = LaneQuatModel<'a>;
+
+    #[inline]
+    fn prepare(self, system: &System) -> QuatModel<'_> {
+        QuatModel::new(system)
+    }
+
+    fn lanes(self, system: &System) -> LaneQuatModel<'_> {
+        LaneQuatModel::new(system)
+    }
+}
+
+/// [`QuatWolf`] with first-order lags ([`QuatLaggedModel`], [`LaneQuatLaggedModel`]), 31
+/// states.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct QuatFirstOrderLag;
+
+impl RunModel<N_QUAT_LAGGED> for QuatFirstOrderLag {
+    type Scalar<'a> = QuatLaggedModel<'a>;
+    type Lanes<'a> = LaneQuatLaggedModel<'a>;
+
+    #[inline]
+    fn prepare(self, system: &System) -> QuatLaggedModel<'_> {
+        QuatLaggedModel::new(system)
+    }
+
+    fn lanes(self, system: &System) -> LaneQuatLaggedModel<'_> {
+        LaneQuatLaggedModel::new(system)
+    }
+}
+
+/// The observations of a quaternion state of N states, from its layout's blocks.
+fn quat_pitch<const N: usize>(layout: &model::Layout, y: &State<f64, N>, body: usize) -> f64 {
+    Quaternion::pitch(&y.as_slice()[layout.at.attitude[body]..])
+}
+
+fn quat_tilt<const N: usize>(layout: &model::Layout, y: &State<f64, N>, body: usize) -> f64 {
+    Quaternion::tilt(&y.as_slice()[layout.at.attitude[body]..])
+}
+
+/// The payload's position and the constraint residual of a quaternion state: those of its
+/// Euler state, which has the same direction cosines (to rounding).
+fn as_euler<const N: usize>(y: &State<f64, N>) -> State<f64> {
+    let mut head = State::<f64, N_QUAT>::zeros();
+    head.copy_from(&y.fixed_rows::<N_QUAT>(0));
+    model::euler_state::<N_QUAT, N_STATES>(&head)
+}
+
+impl Observe<N_QUAT> for QuatModel<'_> {
+    #[inline]
+    fn pitch(&self, y: &State<f64, N_QUAT>, body: usize) -> f64 {
+        quat_pitch(self.layout(), y, body)
+    }
+
+    #[inline]
+    fn tilt(&self, y: &State<f64, N_QUAT>, body: usize) -> f64 {
+        quat_tilt(self.layout(), y, body)
+    }
+
+    #[inline]
+    fn guarded(&self) -> bool {
+        Quaternion::GUARDED
+    }
+
+    /// The parachute CG plus r1, r2, r3 along the bodies' axes (Fig. 4).
+    fn payload_position(&self, y: &State<f64, N_QUAT>) -> Vector3<f64> {
+        let d = &self.system().params;
+        let at = &self.layout().at;
+        let [a1, a2, a3] = at.attitude.map(|k| {
+            <Quaternion as Attitude<f64>>::frame(&y.as_slice()[k..])
+                .as_ref()
+                .column(2)
+                .into_owned()
+        });
+        y.fixed_rows::<3>(at.position) + a1 * d.r1 + a2 * d.r2 + a3 * d.r3
+    }
+
+    fn constraint_residual(&self, y: &State<f64, N_QUAT>) -> f64 {
+        model::constraint_residual(self.system(), &as_euler(y)).amax()
+    }
+}
+
+impl Observe<N_QUAT_LAGGED> for QuatLaggedModel<'_> {
+    #[inline]
+    fn pitch(&self, y: &State<f64, N_QUAT_LAGGED>, body: usize) -> f64 {
+        quat_pitch(self.layout(), y, body)
+    }
+
+    #[inline]
+    fn tilt(&self, y: &State<f64, N_QUAT_LAGGED>, body: usize) -> f64 {
+        quat_tilt(self.layout(), y, body)
+    }
+
+    #[inline]
+    fn guarded(&self) -> bool {
+        Quaternion::GUARDED
+    }
+
+    fn payload_position(&self, y: &State<f64, N_QUAT_LAGGED>) -> Vector3<f64> {
+        let head = y.fixed_rows::<N_QUAT>(0).into_owned();
+        QuatModel::new(self.system()).payload_position(&head)
+    }
+
+    fn constraint_residual(&self, y: &State<f64, N_QUAT_LAGGED>) -> f64 {
+        model::constraint_residual(self.system(), &as_euler(y)).amax()
+    }
+}
+
 /// The models a run can ask for at run time. Each is a [`RunModel`] of its own state length;
 /// [`with_model!`](crate::with_model) dispatches a choice once, at the entry, to code
 /// monomorphised for it.
@@ -172,6 +290,10 @@ pub enum ModelChoice {
     Wolf,
     /// [`FirstOrderLag`]: Wolf's with first-order lags.
     FirstOrderLag,
+    /// [`QuatWolf`]: quaternion attitudes and a rigid riser.
+    Quaternion,
+    /// [`QuatFirstOrderLag`]: quaternion attitudes with first-order lags.
+    QuaternionLag,
 }
 
 impl ModelChoice {
@@ -183,10 +305,16 @@ impl ModelChoice {
     /// [`ParamError`] naming `lag` for pure delays, which no run path integrates yet.
     pub fn of(system: &System) -> Result<Self, ParamError> {
         let lag = &system.lag;
+        let quaternion = system.attitude == AttitudeForm::Quaternion;
         if lag.is_none() {
-            return Ok(Self::Wolf);
+            return Ok(if quaternion {
+                Self::Quaternion
+            } else {
+                Self::Wolf
+            });
         }
         match lag.form {
+            LagForm::FirstOrder if quaternion => Ok(Self::QuaternionLag),
             LagForm::FirstOrder => Ok(Self::FirstOrderLag),
             LagForm::Delay => Err(ParamError::Inconsistent(
                 "lag = \"delay\" (a pure delay) is in the linear analysis only so far; \
@@ -210,6 +338,14 @@ macro_rules! with_model {
             }
             $crate::runs::ModelChoice::FirstOrderLag => {
                 let $kind = $crate::runs::FirstOrderLag;
+                $body
+            }
+            $crate::runs::ModelChoice::Quaternion => {
+                let $kind = $crate::runs::QuatWolf;
+                $body
+            }
+            $crate::runs::ModelChoice::QuaternionLag => {
+                let $kind = $crate::runs::QuatFirstOrderLag;
                 $body
             }
         }

@@ -204,6 +204,24 @@ impl CoreSystem {
         })
     }
 
+    /// The same system with its nonlinear runs carrying the attitudes as `attitude`:
+    /// "euler" or "quaternion".
+    fn with_attitude(&self, attitude: &str) -> PyResult<Self> {
+        let form = parastab_core::AttitudeForm::parse(attitude).map_err(CoreError::from)?;
+        Ok(Self {
+            inner: self.inner.clone().with_attitude(form),
+        })
+    }
+
+    /// How its nonlinear runs carry the attitudes: "euler" or "quaternion".
+    #[getter]
+    fn attitude(&self) -> &'static str {
+        match self.inner.attitude {
+            parastab_core::AttitudeForm::Euler => "euler",
+            parastab_core::AttitudeForm::Quaternion => "quaternion",
+        }
+    }
+
     /// Whether its air is not still.
     #[getter]
     fn windy(&self) -> bool {
@@ -786,6 +804,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<CoreSystem>()?;
     m.add("LAYOUT", layout(m.py(), &model::LAYOUT)?)?;
     m.add("LAGGED_LAYOUT", layout(m.py(), &model::EULER_RIGID_LAGGED)?)?;
+    m.add("QUAT_LAYOUT", layout(m.py(), &model::QUAT_RIGID)?)?;
+    m.add(
+        "QUAT_LAGGED_LAYOUT",
+        layout(m.py(), &model::QUAT_RIGID_LAGGED)?,
+    )?;
     m.add_function(wrap_pyfunction!(settled_lags, m)?)?;
     m.add_function(wrap_pyfunction!(rhs, m)?)?;
     m.add_class::<DenseOutput>()?;

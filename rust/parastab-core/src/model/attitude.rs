@@ -138,3 +138,146 @@ fn cosines<T: SimdRealField + Copy>(sp: T, cp: T, st: T, ct: T, sf: T, cf: T) ->
         cf * ct,
     )
 }
+
+/// A unit quaternion (w, x, y, z) per body, body to Earth axes: no singularity, so runs go
+/// through any attitude. The Euler angles of Eq. 2 are derived from it
+/// ([`euler_from_quaternion`]). Its kinematics q' = ½ q ⊗ (0, p, q, 0) keep |q| = 1 only up to
+/// integration error, so [`Attitude::project`] divides q by |q| after each accepted step.
+pub struct Quaternion;
+
+impl Quaternion {
+    /// (sin, cos) of the half angle from the vertical, up to the common factor |q|:
+    /// (√(x² + y²), √(w² + z²)), since B33 = (w² + z² − x² − y²)/|q|².
+    #[inline]
+    fn half_tilt(block: &[f64]) -> (f64, f64) {
+        let [w, x, y, z] = [block[0], block[1], block[2], block[3]];
+        (x.hypot(y), w.hypot(z))
+    }
+}
+
+impl Watch for Quaternion {
+    const GUARDED: bool = false;
+
+    /// The derived pitch θ = asin(−B31), in [−π/2, π/2], by atan2 so that it is accurate
+    /// near ±90° too.
+    #[inline]
+    fn pitch(block: &[f64]) -> f64 {
+        let b = quaternion_cosines(block[0], block[1], block[2], block[3]);
+        (-b[(2, 0)]).atan2(b[(2, 1)].hypot(b[(2, 2)]))
+    }
+
+    /// 2 atan2(√(x² + y²), √(w² + z²)): acos(B33) without acos's loss of accuracy near 0
+    /// and π.
+    #[inline]
+    fn tilt(block: &[f64]) -> f64 {
+        let (s, c) = Self::half_tilt(block);
+        2.0 * s.atan2(c)
+    }
+}
+
+impl<T> Attitude<T> for Quaternion
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+{
+    const LEN: usize = 4;
+    type Frame = QuaternionFrame<T>;
+
+    #[inline(always)]
+    fn frame(block: &[T]) -> QuaternionFrame<T> {
+        let (w, x, y, z) = (block[0], block[1], block[2], block[3]);
+        QuaternionFrame {
+            b: quaternion_cosines(w, x, y, z),
+            q: [w, x, y, z],
+        }
+    }
+
+    /// q' = ½ q ⊗ (0, p, q, 0): the body rates with no roll about the symmetry axis.
+    #[inline(always)]
+    fn rates(frame: &QuaternionFrame<T>, p: T, q: T, out: &mut [T]) {
+        let half: T = nalgebra::convert(0.5);
+        let [w, x, y, z] = frame.q;
+        let (hp, hq) = (half * p, half * q);
+        out[0] = -(x * hp + y * hq);
+        out[1] = w * hp - z * hq;
+        out[2] = w * hq + z * hp;
+        out[3] = x * hq - y * hp;
+    }
+
+    /// q / |q|: back onto the unit sphere, which the exact flow keeps.
+    #[inline]
+    fn project(block: &mut [T]) {
+        let n2 =
+            block[0] * block[0] + block[1] * block[1] + block[2] * block[2] + block[3] * block[3];
+        let inv = T::one() / ModelScalar::sqrt(n2);
+        for v in &mut block[..4] {
+            *v *= inv;
+        }
+    }
+}
+
+/// One body's quaternion frame: B and the quaternion its rates read.
+pub(crate) struct QuaternionFrame<T: SimdRealField> {
+    b: Matrix3<T>,
+    q: [T; 4],
+}
+
+impl<T: SimdRealField> AsRef<Matrix3<T>> for QuaternionFrame<T> {
+    #[inline(always)]
+    fn as_ref(&self) -> &Matrix3<T> {
+        &self.b
+    }
+}
+
+/// Direction cosines B (body to Earth axes) of the quaternion (w, x, y, z), divided by
+/// |q|²: the rotation of q/|q|, so B is orthogonal for any q ≠ 0 (the riser's projection and
+/// the Jacobian off the unit sphere rely on it).
+pub fn quaternion_cosines<T>(w: T, x: T, y: T, z: T) -> Matrix3<T>
+where
+    T: SimdRealField + Copy,
+{
+    let s = (T::one() + T::one()) / (w * w + x * x + y * y + z * z);
+    let (xx, yy, zz) = (x * x * s, y * y * s, z * z * s);
+    let (xy, xz, yz) = (x * y * s, x * z * s, y * z * s);
+    let (wx, wy, wz) = (w * x * s, w * y * s, w * z * s);
+    let one = T::one();
+    Matrix3::new(
+        one - (yy + zz),
+        xy - wz,
+        xz + wy,
+        xy + wz,
+        one - (xx + zz),
+        yz - wx,
+        xz - wy,
+        yz + wx,
+        one - (xx + yy),
+    )
+}
+
+/// The unit quaternion (w, x, y, z) of the Euler angles ψ, θ, φ (Eq. 2): q_z(ψ) ⊗ q_y(θ) ⊗
+/// q_x(φ), with w ≥ 0 for |θ| ≤ 90°, |ψ|, |φ| ≤ 180°.
+pub fn quaternion_from_euler(psi: f64, theta: f64, phi: f64) -> [f64; 4] {
+    let (sp, cp) = (0.5 * psi).sin_cos();
+    let (st, ct) = (0.5 * theta).sin_cos();
+    let (sf, cf) = (0.5 * phi).sin_cos();
+    [
+        cp * ct * cf + sp * st * sf,
+        cp * ct * sf - sp * st * cf,
+        cp * st * cf + sp * ct * sf,
+        sp * ct * cf - cp * st * sf,
+    ]
+}
+
+/// The Euler angles (ψ, θ, φ) of the quaternion (w, x, y, z), any norm: θ in [−90°, 90°],
+/// ψ and φ in (−180°, 180°] (at θ = ±90° only ψ ∓ φ is defined; φ is taken as 0 there).
+pub fn euler_from_quaternion(q: [f64; 4]) -> (f64, f64, f64) {
+    let b = quaternion_cosines(q[0], q[1], q[2], q[3]);
+    let theta = (-b[(2, 0)]).atan2(b[(2, 1)].hypot(b[(2, 2)]));
+    if b[(2, 1)].hypot(b[(2, 2)]) < 1e-300 {
+        // Gimbal lock: B12 = sinφ sinθ cosψ − cosφ sinψ with φ = 0.
+        return ((-b[(0, 1)]).atan2(b[(1, 1)]), theta, 0.0);
+    }
+    let phi = b[(2, 1)].atan2(b[(2, 2)]);
+    let psi = b[(1, 0)].atan2(b[(0, 0)]);
+    (psi, theta, phi)
+}

@@ -208,6 +208,108 @@ pub const EULER_RIGID_LAGGED: Layout = Layout {
     ..EULER_RIGID
 };
 
+/// Where the blocks of the quaternion layouts start ([`QUAT_RIGID`]): Wolf's velocities and
+/// rates where they are in [`EULER_RIGID`], then each body's unit quaternion (w, x, y, z),
+/// then the position.
+pub mod qat {
+    /// (w, x, y, z) of body j = 1, 2, 3.
+    pub const ATTITUDE: [usize; 3] = [12, 16, 20];
+    /// x, y, z.
+    pub const POSITION: usize = 24;
+    /// Number of states.
+    pub const N_STATES: usize = 27;
+    /// a1x, a1y: the parachute's lagged crossflow (first-order lags).
+    pub const LAG1: usize = 27;
+    /// a3x, a3y: the payload's.
+    pub const LAG3: usize = 29;
+    /// Number of states with first-order lags.
+    pub const N_LAGGED: usize = 31;
+}
+
+/// The names of the quaternion layouts' first 27 states.
+const QUAT_NAMES: [&str; qat::N_STATES] = [
+    "u1", "v1", "w1", "u3", "v3", "w3", "p1", "q1", "p2", "q2", "p3", "q3", "qw1", "qx1", "qy1",
+    "qz1", "qw2", "qx2", "qy2", "qz2", "qw3", "qx3", "qy3", "qz3", "x", "y", "z",
+];
+
+/// The blocks of the quaternion layout, the position last.
+const QUAT_RIGID_BLOCKS: [Block; 9] = {
+    let mut blocks = EULER_RIGID_BLOCKS;
+    let mut j = 0;
+    while j < 3 {
+        blocks[5 + j] = Block {
+            name: EULER_RIGID_BLOCKS[5 + j].name,
+            start: qat::ATTITUDE[j],
+            len: 4,
+        };
+        j += 1;
+    }
+    blocks[8] = Block {
+        name: "position",
+        start: qat::POSITION,
+        len: 3,
+    };
+    blocks
+};
+
+/// The layout of Wolf's model with a unit quaternion per body (docs/theory.md §6) and a
+/// rigid riser: 27 states. No state is an angle; each body's pitch and angle from the
+/// vertical are derived from its quaternion (`attitude::Quaternion`), so [`Layout::pitch`]
+/// holds each body's attitude block start.
+pub const QUAT_RIGID: Layout = Layout {
+    names: &QUAT_NAMES,
+    blocks: &QUAT_RIGID_BLOCKS,
+    angles: &[],
+    n_dynamic: qat::POSITION,
+    pitch: qat::ATTITUDE,
+    at: Blocks {
+        velocity: [at::VELOCITY1, at::VELOCITY3],
+        rates: [at::RATES1, at::RATES2, at::RATES3],
+        attitude: qat::ATTITUDE,
+        position: qat::POSITION,
+    },
+};
+
+/// [`QUAT_RIGID`] with first-order lags: its 27 states, then each body's lagged crossflow,
+/// as [`EULER_RIGID_LAGGED`] follows [`EULER_RIGID`].
+pub const QUAT_RIGID_LAGGED: Layout = Layout {
+    names: &{
+        let mut names = [""; qat::N_LAGGED];
+        let mut i = 0;
+        while i < qat::N_STATES {
+            names[i] = QUAT_NAMES[i];
+            i += 1;
+        }
+        let lags = ["a1x", "a1y", "a3x", "a3y"];
+        while i < qat::N_LAGGED {
+            names[i] = lags[i - qat::N_STATES];
+            i += 1;
+        }
+        names
+    },
+    blocks: &{
+        let mut blocks = [QUAT_RIGID_BLOCKS[0]; 11];
+        let mut i = 0;
+        while i < 9 {
+            blocks[i] = QUAT_RIGID_BLOCKS[i];
+            i += 1;
+        }
+        blocks[9] = Block {
+            name: "lag1",
+            start: qat::LAG1,
+            len: 2,
+        };
+        blocks[10] = Block {
+            name: "lag3",
+            start: qat::LAG3,
+            len: 2,
+        };
+        blocks
+    },
+    n_dynamic: qat::N_LAGGED,
+    ..QUAT_RIGID
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -249,6 +351,34 @@ mod tests {
         assert_eq!(
             (l.pitch, l.at, l.angles),
             (EULER_RIGID.pitch, EULER_RIGID.at, EULER_RIGID.angles)
+        );
+    }
+
+    #[test]
+    fn the_quaternion_layouts_cover_every_state_once() {
+        for (l, n) in [
+            (QUAT_RIGID, qat::N_STATES),
+            (QUAT_RIGID_LAGGED, qat::N_LAGGED),
+        ] {
+            assert_eq!(l.len(), n);
+            let mut next = 0;
+            for b in l.blocks {
+                assert_eq!(b.start, next, "{}", b.name);
+                next += b.len;
+            }
+            assert_eq!(next, n);
+            assert_eq!(l.block("attitude3").map(|b| b.start), l.index("qw3"));
+            assert_eq!(l.index("x"), Some(l.at.position));
+            // Wolf's velocities and rates are where the Euler layout has them.
+            assert_eq!(&l.names[..12], &EULER_RIGID.names[..12]);
+        }
+        assert_eq!(
+            QUAT_RIGID_LAGGED.block("lag1").map(|b| b.start),
+            Some(qat::LAG1)
+        );
+        assert_eq!(
+            &QUAT_RIGID_LAGGED.names[qat::N_STATES..],
+            &EULER_RIGID_LAGGED.names[at::N_STATES..]
         );
     }
 }

@@ -32,13 +32,15 @@ pub use aerodynamics::aero_force_shifted;
 pub(crate) use aerodynamics::Aerodynamics;
 use air::{Air, AirModel, FieldAir, StillAir, WindConstants};
 pub use attitude::direction_cosines;
-pub(crate) use attitude::{Attitude, Euler};
+pub(crate) use attitude::{Attitude, Euler, Quaternion};
 use bodies::{BodyState, Motion, ParachuteConstants, PayloadConstants};
 use constants::constants;
 pub(crate) use lag::Given;
 use lag::{FirstOrder, LagConstants, Lagging, QuasiSteady};
 use layout::at;
-pub use layout::{Block, Blocks, Layout, EULER_RIGID, EULER_RIGID_LAGGED};
+pub use layout::{
+    Block, Blocks, Layout, EULER_RIGID, EULER_RIGID_LAGGED, QUAT_RIGID, QUAT_RIGID_LAGGED,
+};
 use riser::project_velocities;
 pub use riser::{constraint_residual, project_onto_constraint};
 use riser::{RigidLine, RigidRiserConstants};
@@ -47,11 +49,24 @@ pub use scalar::ModelScalar;
 /// The layout of the model: Euler angles and a rigid riser.
 pub const LAYOUT: Layout = EULER_RIGID;
 
+/// Where the lag states of [`EULER_RIGID_LAGGED`] start.
+const EULER_LAGS: [usize; 2] = [at::LAG1, at::LAG3];
+/// Where the lag states of [`layout::QUAT_RIGID_LAGGED`] start.
+const QUAT_LAGS: [usize; 2] = [layout::qat::LAG1, layout::qat::LAG3];
+/// A model without lag states.
+const NO_LAGS: [usize; 2] = [usize::MAX; 2];
+
 /// Number of states: 21 of motion and attitude, then the parachute CG position.
 pub const N_STATES: usize = at::N_STATES;
 
 /// Number of states with first-order lags ([`EULER_RIGID_LAGGED`]).
 pub const N_LAGGED: usize = at::N_LAGGED;
+
+/// Number of states with quaternion attitudes ([`QUAT_RIGID`]).
+pub const N_QUAT: usize = layout::qat::N_STATES;
+
+/// Number of states with quaternion attitudes and first-order lags ([`QUAT_RIGID_LAGGED`]).
+pub const N_QUAT_LAGGED: usize = layout::qat::N_LAGGED;
 
 /// Number of states that the motion itself depends on in still air or a wind that does not
 /// vary in space (the position is then an output); in a wind that does
@@ -202,29 +217,33 @@ impl<'a> Model<'a> {
         T: ModelScalar,
         T::Element: RealField + Copy,
     {
-        self.evaluate_with::<T, N_STATES, false>(t, y)
+        self.evaluate_with::<T, Euler, N_STATES, false>(&EULER_RIGID.at, NO_LAGS, t, y)
     }
 
-    /// The right-hand side in the layout of N states, with first-order lags if `LAGGED`
-    /// (whose states start at `at::LAG1` and `at::LAG3`), quasi-steady otherwise.
+    /// The right-hand side in the layout of N states with blocks at `at`, the attitude
+    /// carried as `K`, with first-order lags if `LAGGED` (whose states start at `lags`),
+    /// quasi-steady otherwise.
     #[inline]
-    fn evaluate_with<T, const N: usize, const LAGGED: bool>(
+    fn evaluate_with<T, K, const N: usize, const LAGGED: bool>(
         &self,
+        at: &Blocks,
+        lags: [usize; 2],
         t: T,
         y: &State<T, N>,
     ) -> Derivative<T, N>
     where
         T: ModelScalar,
         T::Element: RealField + Copy,
+        K: Attitude<T>,
     {
         let k = self.constants.map(&|x| -> T { convert(x) });
         let air = &self.system.air;
         let (parachute, payload) = (&self.system.parachute, &self.system.payload);
         if LAGGED {
-            let lag = first_order(&k.lag);
-            by_air::<T, _, _, N>(air, &k, parachute, payload, &lag, t, y)
+            let lag = first_order_at(&k.lag, lags);
+            by_air::<T, K, _, _, N>(at, air, &k, parachute, payload, &lag, t, y)
         } else {
-            by_air::<T, _, _, N>(air, &k, parachute, payload, &QuasiSteady, t, y)
+            by_air::<T, K, _, _, N>(at, air, &k, parachute, payload, &QuasiSteady, t, y)
         }
     }
 }
@@ -240,7 +259,8 @@ impl Model<'_> {
     {
         let k = self.constants.map(&|x| -> T { convert(x) });
         let (parachute, payload) = (&self.system.parachute, &self.system.payload);
-        by_air::<T, _, _, N_STATES>(&self.system.air, &k, parachute, payload, lag, t, y)
+        let air = &self.system.air;
+        by_air::<T, Euler, _, _, N_STATES>(&LAYOUT.at, air, &k, parachute, payload, lag, t, y)
     }
 }
 
@@ -253,9 +273,18 @@ pub(crate) fn first_order<T>(k: &LagConstants<T>) -> FirstOrder<'_, T> {
     }
 }
 
+/// The first-order lags of `k`, with their states at `start` (the parachute's, the
+/// payload's).
+#[inline(always)]
+pub(crate) fn first_order_at<T>(k: &LagConstants<T>, start: [usize; 2]) -> FirstOrder<'_, T> {
+    FirstOrder { k, start }
+}
+
 /// [`evaluate`] in the scalar system's air: one arm per kind of air, each compiled for it.
 #[inline(always)]
-fn by_air<T, A, G, const N: usize>(
+#[allow(clippy::too_many_arguments)]
+fn by_air<T, K, A, G, const N: usize>(
+    at: &Blocks,
     air: &AirModel,
     k: &Constants<T>,
     parachute: &A,
@@ -269,19 +298,19 @@ where
     T::Element: RealField + Copy,
     A: Aerodynamics<T> + ?Sized,
     G: Lagging<T>,
+    K: Attitude<T>,
 {
-    let at = &LAYOUT.at;
     match air {
         AirModel::Still => {
-            evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &StillAir, lag, t, y)
+            evaluate::<_, K, _, _, _, N>(at, k, parachute, payload, &StillAir, lag, t, y)
         }
         AirModel::Uniform(_) => {
             let air = k.wind.uniform();
-            evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
+            evaluate::<_, K, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
         }
         AirModel::Field(field) => {
             let air = FieldAir(field);
-            evaluate::<_, Euler, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
+            evaluate::<_, K, _, _, _, N>(at, k, parachute, payload, &air, lag, t, y)
         }
     }
 }
@@ -320,12 +349,141 @@ impl Dynamics<N_LAGGED> for LaggedModel<'_> {
         T: ModelScalar,
         T::Element: RealField + Copy,
     {
-        self.0.evaluate_with::<T, N_LAGGED, true>(t, y)
+        self.0
+            .evaluate_with::<T, Euler, N_LAGGED, true>(&LAYOUT.at, EULER_LAGS, t, y)
     }
 
     fn project(&self, y: &mut State<f64, N_LAGGED>) {
         project(&self.0.constants, y);
     }
+}
+
+/// Wolf's model with a unit quaternion per body instead of Euler angles (model.md §8;
+/// docs/theory.md §6), in the layout [`QUAT_RIGID`]: the same equations, the direction
+/// cosines and their kinematics from the quaternions, so it has no singularity. Its
+/// projection divides each quaternion by its norm after every accepted step.
+#[derive(Debug, Clone, Copy)]
+pub struct QuatModel<'a>(Model<'a>);
+
+impl<'a> QuatModel<'a> {
+    /// Prepare `system`.
+    pub fn new(system: &'a System) -> Self {
+        Self(Model::new(system))
+    }
+
+    /// The system it evaluates.
+    pub fn system(&self) -> &'a System {
+        self.0.system
+    }
+}
+
+impl Dynamics<N_QUAT> for QuatModel<'_> {
+    fn layout(&self) -> &'static Layout {
+        &QUAT_RIGID
+    }
+
+    #[inline]
+    fn rhs<T>(&self, t: T, y: &State<T, N_QUAT>) -> Derivative<T, N_QUAT>
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
+        self.0
+            .evaluate_with::<T, Quaternion, N_QUAT, false>(&QUAT_RIGID.at, NO_LAGS, t, y)
+    }
+
+    fn project(&self, y: &mut State<f64, N_QUAT>) {
+        project_form::<f64, Quaternion, N_QUAT>(&self.0.constants, &QUAT_RIGID.at, y);
+    }
+}
+
+/// [`QuatModel`] with first-order lags, in the layout [`QUAT_RIGID_LAGGED`], as
+/// [`LaggedModel`] is Wolf's with them.
+#[derive(Debug, Clone, Copy)]
+pub struct QuatLaggedModel<'a>(Model<'a>);
+
+impl<'a> QuatLaggedModel<'a> {
+    /// Prepare `system`, with its lags.
+    pub fn new(system: &'a System) -> Self {
+        Self(Model::new(system))
+    }
+
+    /// The system it evaluates.
+    pub fn system(&self) -> &'a System {
+        self.0.system
+    }
+}
+
+impl Dynamics<N_QUAT_LAGGED> for QuatLaggedModel<'_> {
+    fn layout(&self) -> &'static Layout {
+        &QUAT_RIGID_LAGGED
+    }
+
+    #[inline]
+    fn rhs<T>(&self, t: T, y: &State<T, N_QUAT_LAGGED>) -> Derivative<T, N_QUAT_LAGGED>
+    where
+        T: ModelScalar,
+        T::Element: RealField + Copy,
+    {
+        self.0
+            .evaluate_with::<T, Quaternion, N_QUAT_LAGGED, true>(&QUAT_RIGID.at, QUAT_LAGS, t, y)
+    }
+
+    fn project(&self, y: &mut State<f64, N_QUAT_LAGGED>) {
+        project_form::<f64, Quaternion, N_QUAT_LAGGED>(&self.0.constants, &QUAT_RIGID.at, y);
+    }
+}
+
+/// The state of the quaternion layout (27 states, or 31 with lags) of the Euler state `y`
+/// (24, or 28): each body's Euler angles as its unit quaternion
+/// ([`attitude::quaternion_from_euler`]), every other state as it is.
+///
+/// # Panics
+///
+/// Unless N = M + 3 and M is [`N_STATES`] or [`N_LAGGED`].
+pub fn quaternion_state<const M: usize, const N: usize>(y: &State<f64, M>) -> State<f64, N> {
+    assert!(N == M + 3 && (M == N_STATES || M == N_LAGGED), "{M} -> {N}");
+    let (e, q) = (&EULER_RIGID.at, &QUAT_RIGID.at);
+    let mut out = State::<f64, N>::zeros();
+    out.fixed_rows_mut::<12>(0)
+        .copy_from(&y.fixed_rows::<12>(0));
+    for j in 0..3 {
+        let a = e.attitude[j];
+        let quat = attitude::quaternion_from_euler(y[a], y[a + 1], y[a + 2]);
+        for (i, v) in quat.into_iter().enumerate() {
+            out[q.attitude[j] + i] = v;
+        }
+    }
+    for i in e.position..M {
+        out[i + 3] = y[i];
+    }
+    out
+}
+
+/// The Euler state (24, or 28 with lags) of the quaternion state `y` (27, or 31): each
+/// body's Euler angles derived from its quaternion ([`attitude::euler_from_quaternion`]; θ
+/// in [−90°, 90°], ψ and φ in (−180°, 180°]), every other state as it is.
+///
+/// # Panics
+///
+/// Unless N = M + 3 and M is [`N_STATES`] or [`N_LAGGED`].
+pub fn euler_state<const N: usize, const M: usize>(y: &State<f64, N>) -> State<f64, M> {
+    assert!(N == M + 3 && (M == N_STATES || M == N_LAGGED), "{N} -> {M}");
+    let (e, q) = (&EULER_RIGID.at, &QUAT_RIGID.at);
+    let mut out = State::<f64, M>::zeros();
+    out.fixed_rows_mut::<12>(0)
+        .copy_from(&y.fixed_rows::<12>(0));
+    for j in 0..3 {
+        let b = q.attitude[j];
+        let (psi, theta, phi) =
+            attitude::euler_from_quaternion([y[b], y[b + 1], y[b + 2], y[b + 3]]);
+        let a = e.attitude[j];
+        (out[a], out[a + 1], out[a + 2]) = (psi, theta, phi);
+    }
+    for i in e.position..M {
+        out[i] = y[i + 3];
+    }
+    out
 }
 
 /// A lagged state with each lag settled on its crossflow, ξ = χ (docs/theory.md §5.2), from
@@ -365,11 +523,21 @@ where
     T: ModelScalar,
     T::Element: RealField + Copy,
 {
-    let len = <Euler as Attitude<T>>::LEN;
-    for s in LAYOUT.at.attitude {
-        <Euler as Attitude<T>>::project(&mut y.as_mut_slice()[s..s + len]);
+    project_form::<T, Euler, N>(k, &LAYOUT.at, y);
+}
+
+/// [`project`] for the attitude carried as `K`, with the blocks at `at`.
+#[inline]
+pub(crate) fn project_form<T, K, const N: usize>(k: &Constants<T>, at: &Blocks, y: &mut State<T, N>)
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+    K: Attitude<T>,
+{
+    for s in at.attitude {
+        K::project(&mut y.as_mut_slice()[s..s + K::LEN]);
     }
-    project_velocities(k.constraint_lengths(), y);
+    project_velocities::<T, K, N>(at, k.constraint_lengths(), y);
 }
 
 /// Body `j`'s rows of dy/dt* (0: the parachute, 1: the payload) at riser force f0 + φ.
@@ -999,6 +1167,169 @@ mod tests {
             let scale = scalar.dy.amax().max(1.0);
             for i in 0..N_LAGGED {
                 // wide's sin, cos and atan2 differ from libm's by a few ulps.
+                assert!(
+                    (dy[i].extract(l) - scalar.dy[i]).abs() < 1e-13 * scale,
+                    "lane {l}, state {i}"
+                );
+            }
+        }
+    }
+
+    /// Euler states at attitudes away from the singularity: ψ anywhere, θ and φ within
+    /// ±55° (so the angle from the vertical, acos(cos θ cos φ), stays below 80°), the
+    /// velocities and rates of a moderate disturbance. A fixed LCG, so the test is
+    /// repeatable.
+    fn random_euler_states(n: usize) -> Vec<State<f64>> {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move |lo: f64, hi: f64| {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let limit = 55f64.to_radians();
+        (0..n)
+            .map(|_| {
+                let mut y = State::<f64>::from_fn(|_, _| uniform(-0.3, 0.3));
+                y[2] += 0.9;
+                y[5] += 0.9;
+                for a in EULER {
+                    (y[a], y[a + 1], y[a + 2]) = (
+                        uniform(-3.1, 3.1),
+                        uniform(-limit, limit),
+                        uniform(-limit, limit),
+                    );
+                }
+                y
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_quaternion_rhs_is_the_euler_rhs_through_the_kinematics() {
+        // The same equations with B from the quaternion: every row but the attitude's agrees
+        // to rounding, and the quaternion's rates are d/dt of the Euler angles' quaternion
+        // along the Euler rates (central differences, h = 1e-5: truncation ~2e-11, rounding
+        // ~1e-11).
+        let systems = [
+            cubic(),
+            cubic().with_air(AirModel::uniform([0.05, -0.02, 0.01]).unwrap()),
+        ];
+        for s in &systems {
+            let qm = QuatModel::new(s);
+            for y in random_euler_states(200) {
+                let tilt = (y[EULER[2] + 1].cos() * y[EULER[2] + 2].cos()).acos();
+                assert!(tilt < 80f64.to_radians());
+                let yq: State<f64, N_QUAT> = quaternion_state(&y);
+                let (de, dq) = (rhs(s, &y), qm.rhs(0.0, &yq));
+                let scale = de.dy.amax().max(1.0);
+                for i in 0..12 {
+                    assert!((de.dy[i] - dq.dy[i]).abs() < 1e-13 * scale, "row {i}");
+                }
+                for i in 0..3 {
+                    let (pe, pq) = (LAYOUT.at.position + i, QUAT_RIGID.at.position + i);
+                    assert!((de.dy[pe] - dq.dy[pq]).abs() < 1e-13 * scale, "x{i}");
+                }
+                assert!((de.riser_force - dq.riser_force).abs() < 1e-13 * scale);
+                for (j, (&a, &b)) in EULER.iter().zip(&QUAT_RIGID.at.attitude).enumerate() {
+                    let h = 1e-5;
+                    let at = |sign: f64| {
+                        let e = |k: usize| y[a + k] + sign * h * de.dy[a + k];
+                        attitude::quaternion_from_euler(e(0), e(1), e(2))
+                    };
+                    let (up, down) = (at(1.0), at(-1.0));
+                    for k in 0..4 {
+                        let fd = (up[k] - down[k]) / (2.0 * h);
+                        assert!((dq.dy[b + k] - fd).abs() < 1e-9, "body {j}, q{k}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn quaternion_and_euler_states_map_back_and_forth() {
+        for y in random_euler_states(100) {
+            let yq: State<f64, N_QUAT> = quaternion_state(&y);
+            for b in QUAT_RIGID.at.attitude {
+                let norm = yq.rows(b, 4).norm();
+                assert!((norm - 1.0).abs() < 1e-15);
+            }
+            let back: State<f64> = euler_state(&yq);
+            // The angles' round trip through sines, cosines and atan2: a few ulps of π.
+            assert!((back - y).amax() < 1e-14, "{}", (back - y).amax());
+            let b = direction_cosines(y[EULER[1]], y[EULER[1] + 1], y[EULER[1] + 2]);
+            let [w, x, yy, z] = [16, 17, 18, 19].map(|k| yq[k]);
+            assert!((attitude::quaternion_cosines(w, x, yy, z) - b).amax() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn the_quaternion_projection_restores_the_norm_and_the_constraint() {
+        let s = cubic();
+        let qm = QuatModel::new(&s);
+        let mut y: State<f64, N_QUAT> = quaternion_state(&random_euler_states(1)[0]);
+        for k in QUAT_RIGID.at.attitude {
+            y[k] *= 1.0 + 1e-6;
+        }
+        qm.project(&mut y);
+        for b in QUAT_RIGID.at.attitude {
+            assert!((y.rows(b, 4).norm() - 1.0).abs() < 1e-15);
+        }
+        let back: State<f64> = euler_state(&y);
+        assert!(constraint_residual(&s, &back).amax() < 1e-14);
+    }
+
+    #[test]
+    fn lagged_quaternion_rhs_matches_the_lagged_euler_rhs() {
+        let s = lagged(0.6, 0.3);
+        for y in random_euler_states(20) {
+            let mut full = settled_lags(&s, 0.0, &y);
+            full[layout::at::LAG1] += 0.02;
+            let yq: State<f64, N_QUAT_LAGGED> = quaternion_state(&full);
+            let (de, dq) = (
+                LaggedModel::new(&s).rhs(0.0, &full),
+                QuatLaggedModel::new(&s).rhs(0.0, &yq),
+            );
+            let scale = de.dy.amax().max(1.0);
+            for i in 0..12 {
+                assert!((de.dy[i] - dq.dy[i]).abs() < 1e-13 * scale, "row {i}");
+            }
+            for i in 0..4 {
+                let (e, q) = (layout::at::LAG1 + i, layout::qat::LAG1 + i);
+                assert!((de.dy[e] - dq.dy[q]).abs() < 1e-13 * scale, "lag {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn quaternion_lanes_match_scalar_evaluations() {
+        use crate::batch::BatchModel;
+        use crate::ensemble::LaneQuatModel;
+        use crate::integrate::LaneProblem;
+        use nalgebra::SimdValue;
+        let systems = [
+            cubic(),
+            cubic().with_air(AirModel::uniform([0.05, -0.02, 0.01]).unwrap()),
+            cubic(),
+            cubic(),
+        ];
+        let states: Vec<State<f64, N_QUAT>> = random_euler_states(4)
+            .iter()
+            .map(quaternion_state)
+            .collect();
+        let mut lanes = LaneQuatModel::new(&systems[0]);
+        for (l, s) in systems.iter().enumerate() {
+            lanes.load(l, s);
+        }
+        let packed = State::<WideF64x4, N_QUAT>::from_fn(|i, _| {
+            WideF64x4::from(std::array::from_fn::<f64, 4, _>(|l| states[l][i]))
+        });
+        let mut dy = State::<WideF64x4, N_QUAT>::zeros();
+        lanes.rhs(WideF64x4::splat(0.0), &packed, &mut dy);
+        for (l, (s, y)) in systems.iter().zip(&states).enumerate() {
+            let scalar = QuatModel::new(s).rhs(0.0, y);
+            let scale = scalar.dy.amax().max(1.0);
+            for i in 0..N_QUAT {
+                // wide's atan2 and sqrt differ from libm's by a few ulps.
                 assert!(
                     (dy[i].extract(l) - scalar.dy[i]).abs() < 1e-13 * scale,
                     "lane {l}, state {i}"

@@ -5,11 +5,12 @@
 
 use nalgebra::{Matrix3, RealField, SimdRealField, Vector3};
 
+use super::attitude::Euler;
 use super::attitude::{direction_cosines, Attitude};
 use super::bodies::Motion;
 use super::constants::constants;
-use super::layout::{at, Blocks};
-use super::{ModelScalar, State};
+use super::layout::{at, Blocks, EULER_RIGID};
+use super::{ModelScalar, State, N_STATES};
 use crate::params::System;
 
 constants! {
@@ -103,6 +104,20 @@ const VELOCITIES: [usize; 12] = [
     at::RATES3 + 1,
 ];
 
+/// B1, B2, B3 from the attitude states of `y`, carried as `K` with the blocks at `at`.
+#[inline(always)]
+fn frames<T, K, const N: usize>(at: &Blocks, y: &State<T, N>) -> [Matrix3<T>; 3]
+where
+    T: ModelScalar,
+    T::Element: RealField + Copy,
+    K: Attitude<T>,
+{
+    let y = y.as_slice();
+    let b = |k: usize| *K::frame(&y[k..]).as_ref();
+    let [a1, a2, a3] = at.attitude;
+    [b(a1), b(a2), b(a3)]
+}
+
 /// B1, B2, B3 from the Euler angles of `y`.
 #[inline(always)]
 fn attitudes<T, const N: usize>(y: &State<T, N>) -> [Matrix3<T>; 3]
@@ -142,16 +157,20 @@ pub fn constraint_residual(system: &System, y: &State<f64>) -> Vector3<f64> {
 /// drifting with the integration error.
 pub fn project_onto_constraint(system: &System, y: &mut State<f64>) {
     let d = &system.params;
-    project_velocities([d.r1, d.r2, d.r3], y);
+    project_velocities::<f64, Euler, N_STATES>(&EULER_RIGID.at, [d.r1, d.r2, d.r3], y);
 }
 
 /// [`project_onto_constraint`] for any scalar (SIMD lanes too), given r1, r2, r3.
-pub(crate) fn project_velocities<T, const N: usize>([r1, r2, r3]: [T; 3], y: &mut State<T, N>)
-where
+pub(crate) fn project_velocities<T, K, const N: usize>(
+    at: &Blocks,
+    [r1, r2, r3]: [T; 3],
+    y: &mut State<T, N>,
+) where
     T: ModelScalar,
     T::Element: RealField + Copy,
+    K: Attitude<T>,
 {
-    let [b1, b2, b3] = attitudes(y);
+    let [b1, b2, b3] = frames::<T, K, N>(at, y);
     let column = |b: &Matrix3<T>, k: usize, scale: T| b.column(k) * scale;
     let (one, minus) = (T::one(), -T::one());
     // ∂R/∂(u1 v1 w1 u3 v3 w3 p1 q1 p2 q2 p3 q3), from constraint_residual's three terms.
