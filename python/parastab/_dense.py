@@ -30,15 +30,19 @@ class DenseSolution:
     the riser constraint. It pickles and compares by value.
     """
 
-    __slots__ = ("_core", "_system")
+    __slots__ = ("_attitude", "_core", "_system")
 
-    def __init__(self, core: _core.DenseOutput, system: System) -> None:
+    def __init__(self, core: _core.DenseOutput, system: System, attitude: str = "euler") -> None:
         self._core = core
         self._system = system
+        self._attitude = attitude
 
     @classmethod
-    def _from_parts(cls, system: System, parts: tuple[Any, ...]) -> DenseSolution:
-        return cls(_core.DenseOutput.from_parts(system._core, *parts), system)
+    def _from_parts(
+        cls, system: System, parts: tuple[Any, ...], attitude: str = "euler"
+    ) -> DenseSolution:
+        core = system._core if attitude == "euler" else system._core.with_attitude(attitude)
+        return cls(_core.DenseOutput.from_parts(core, *parts), system, attitude)
 
     @property
     def t_span(self) -> tuple[float, float]:
@@ -51,17 +55,28 @@ class DenseSolution:
         times = np.atleast_1d(check_real_array("t", t))
         if times.ndim != 1:
             raise ParameterError(f"t has shape {times.shape}; it must be 1-D")
-        return np.asarray(self._core(times.tolist()), dtype=np.float64)
+        y = np.asarray(self._core(times.tolist()), dtype=np.float64)
+        if self._attitude == "quaternion":
+            from . import _attitude
+
+            return _attitude.to_euler(y, _attitude.quaternion_names(self._system.state_names))
+        return y
 
     def __reduce__(self) -> tuple[Any, ...]:
-        return (DenseSolution._from_parts, (self._system, self._core.to_parts()))
+        parts = (self._system, self._core.to_parts(), self._attitude)
+        return (DenseSolution._from_parts, parts)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, DenseSolution):
             return NotImplemented
         mine, theirs = self._core.to_parts(), other._core.to_parts()
-        return self._system == other._system and all(
-            np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(mine, theirs, strict=True)
+        return (
+            self._system == other._system
+            and self._attitude == other._attitude
+            and all(
+                np.array_equal(np.asarray(a), np.asarray(b))
+                for a, b in zip(mine, theirs, strict=True)
+            )
         )
 
     __hash__ = None  # type: ignore[assignment]

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _core
+from . import _attitude, _core
 from ._dense import DenseSolution
 from ._errors import (
     ParameterError,
@@ -60,6 +60,12 @@ class SimulationResult:
         The riser force f at ``t``; negative means the rigid riser pushes.
     constraint_residual : ndarray, shape (n,)
         The largest component of the velocity-constraint residual (Eq. 8) at ``t``.
+    y_quaternion : ndarray or None
+        For a run with ``attitude="quaternion"``: the states it integrated, shape
+        (27, n) or, with first-order lags, (31, n): u1 … q3 as in ``STATE_NAMES``, each
+        body's unit quaternion ``qwj qxj qyj qzj`` (j = 1, 2, 3), x y z, then the lag
+        states; ``y`` holds the same states with each body's
+        Euler angles derived from its quaternion (docs/theory.md §5.3). None otherwise.
     """
 
     t: FloatArray
@@ -76,6 +82,7 @@ class SimulationResult:
     constraint_residual: FloatArray
     njev: int = field(default=0)
     nlu: int = field(default=0)
+    y_quaternion: FloatArray | None = field(default=None)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, SimulationResult):
@@ -158,6 +165,7 @@ def simulate(
     euler_guard_deg: float = 89.0,
     wind: WindPart | None = None,
     history: Callable[[float], ArrayLike] | None = None,
+    attitude: str = "euler",
 ) -> SimulationResult:
     """Integrate the nonlinear model (docs/theory.md §1) from ``y0`` over ``t_span``.
 
@@ -188,7 +196,7 @@ def simulate(
         automatic), most steps (an int in [1, sys.maxsize]).
     euler_guard_deg : float, default 89
         The run stops with status 1 when any |θj| reaches it, before the Euler angles'
-        singularity at 90°.
+        singularity at 90°. Runs with ``attitude="quaternion"`` have no guard.
     wind : parastab.wind part, optional
         The air the system descends through (docs/theory.md §5.1): a ``ps.wind`` part or
         a sum of them (Uniform, PowerLaw, Logarithmic, Sounding, CosineGust); None is
@@ -207,6 +215,16 @@ def simulate(
         after t0 (the method of steps, with the breaking points t0 + kτ1 + mτ3 stepped
         onto). With first-order lags (``lag="first_order"``) the model has the lag states
         instead (``system.state_names``), and a ``y0`` of Wolf's states starts them settled.
+    attitude : {"euler", "quaternion"}, default "euler"
+        How each body's attitude is integrated (docs/theory.md §5.3): Euler angles, singular
+        at θ = ±90° (the guard above), or a unit quaternion per body, with no singularity:
+        the run goes through any attitude, its norm kept by a projection after each step.
+        A quaternion run takes ``y0`` in the Euler layout (any angles, θ past 90° too) or
+        in the quaternion layout (as ``y_quaternion``'s rows), and returns ``y``, the
+        events' states and ``sol`` in the Euler layout, with each body's Euler angles
+        derived; ``y_quaternion`` holds the quaternion states. Its divergence event
+        watches each body's angle from the vertical; callables receive the Euler layout.
+        Pure delays take "euler" only.
 
     Returns
     -------
@@ -230,11 +248,28 @@ def simulate(
     >>> bool(np.isclose(res.y[x, -1], 0.2 * 10.0))  # 0.2 C0 north for 10 t*
     True
     """
+    form = _attitude.check_attitude(attitude)
     chosen = _system(system)
     delayed = chosen.lag == "delay" and (chosen.tau1 > 0.0 or chosen.tau3 > 0.0)
+    if delayed and form == "quaternion":
+        raise ParameterError(
+            "attitude = 'quaternion' with pure delays (lag = 'delay'): delayed runs take "
+            "attitude = 'euler' only so far"
+        )
     core = _core_for(chosen, wind, delays=delayed)
     t0, t1 = _span(t_span)
-    y = _run_state(chosen, core, y0, "y0", t0)
+    quat = _attitude.quaternion_names(chosen.state_names) if form == "quaternion" else None
+    if quat is not None and np.shape(y0) == (len(quat),):
+        y = check_real_array("y0", y0, contiguous=True)
+        if not np.all(np.isfinite(y)):
+            raise ParameterError(f"y0 = {y.tolist()!r} is not finite; every state must be")
+    else:
+        y = _run_state(chosen, core, y0, "y0", t0)
+        if quat is not None:
+            y = _attitude.quaternion_run_state(y, chosen.state_names, "y0")
+    if quat is not None:
+        core = core.with_attitude("quaternion")
+        events = _quaternion_events(events, quat)
     past = _history(chosen, history, t0) if history is not None else None
     rtol, atol = _tolerances(rtol, atol)
     dense_output = check_bool("dense_output", dense_output)
@@ -282,9 +317,56 @@ def simulate(
     for key in ("t_events", "y_events"):
         found = out[key]
         out[key] = [found[order.index(i)] for i in range(len(events))]
+    if quat is not None:
+        names = chosen.state_names
+        out["y_quaternion"] = out["y"]
+        out["y"] = _attitude.to_euler(out["y"], quat)
+        out["y_events"] = [
+            _attitude.to_euler(np.asarray(ye).T, quat).T.reshape(-1, len(names))
+            for ye in out["y_events"]
+        ]
     if out["sol"] is not None:
-        out["sol"] = DenseSolution(out["sol"], chosen)
+        out["sol"] = DenseSolution(out["sol"], chosen, attitude=form)
     return SimulationResult(**out)
+
+
+class _InEulerLayout:
+    """A user's event ``g(t, y)`` on the Euler layout, called with a quaternion state."""
+
+    def __init__(self, function: Callable[[float, FloatArray], float], names: tuple[str, ...]):
+        self.function, self.names = function, names
+        self.terminal = getattr(function, "terminal", False)
+        self.direction = getattr(function, "direction", 0.0)
+
+    def __call__(self, t: float, y: FloatArray) -> float:
+        return self.function(t, _attitude.to_euler(y, self.names))
+
+
+class _DerivedAngle:
+    """A built-in "angle" event on a derived Euler angle of a quaternion state."""
+
+    def __init__(self, event: Event, names: tuple[str, ...]) -> None:
+        self.state, self.limit, self.names = event.state, event.value, names
+        self.terminal, self.direction = event.terminal, event.direction
+
+    def __call__(self, t: float, y: FloatArray) -> float:
+        return float(abs(_attitude.to_euler(y, self.names)[self.state])) - self.limit
+
+
+def _quaternion_events(events: Any, names: tuple[str, ...]) -> Any:
+    """``events`` for a quaternion run: callables and "angle" events read the Euler
+    layout's states, derived from the quaternions; the other built-ins are the core's."""
+    if not isinstance(events, Sequence) or isinstance(events, str):
+        return events
+    out: list[object] = []
+    for e in events:
+        if isinstance(e, Event) and e.kind == "angle":
+            out.append(_DerivedAngle(e, names))
+        elif not isinstance(e, Event) and callable(e):
+            out.append(_InEulerLayout(e, names))
+        else:
+            out.append(e)
+    return out
 
 
 #: How many times a delay's ``history`` callable is sampled, over [t0 − max τ, t0].

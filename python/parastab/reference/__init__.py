@@ -13,7 +13,7 @@ Correctness beats speed here; the benchmarks use it as their baseline.
 
 from __future__ import annotations
 
-from . import critical, orbits, wind
+from . import critical, orbits, quaternion, wind
 from .integrate import GroundEvent, SimulationResult, angle_event, simulate
 from .linear import LINEAR_STATE_NAMES, LinearAnalysis, linear_analysis
 from .model import (
@@ -54,6 +54,7 @@ __all__ = [
     "paper_sample",
     "pitched_state",
     "quasi_steady",
+    "quaternion",
     "reference_state",
     "rhs",
     "riser_force",

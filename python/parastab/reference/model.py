@@ -521,14 +521,20 @@ def _solve(
     wind: WindField | None = None,
     xi1: Crossflow = None,
     xi3: Crossflow = None,
+    frames: tuple[FloatArray, FloatArray, FloatArray] | None = None,
 ) -> _Solution:
     """The 13×13 solve at ``y``; ``xi1``/``xi3``, where given, are the lagged crossflows
-    whose angle the coefficients of that body see (docs/theory.md §5.2); None: quasi-steady."""
+    whose angle the coefficients of that body see (docs/theory.md §5.2); None: quasi-steady.
+    ``frames``: the bodies' B1, B2, B3 (from quaternions, ``parastab.reference.quaternion``)
+    instead of those of ``y``'s Euler angles."""
     (u1, v1, w1, u3, v3, w3, p1, q1, p2, q2, p3, q3) = (float(c) for c in y[:12])
-    psi1, th1, phi1, psi2, th2, phi2, psi3, th3, phi3 = (float(c) for c in y[12:21])
-    b1 = _dcm(psi1, th1, phi1)
-    b2 = _dcm(psi2, th2, phi2)
-    b3 = _dcm(psi3, th3, phi3)
+    if frames is None:
+        psi1, th1, phi1, psi2, th2, phi2, psi3, th3, phi3 = (float(c) for c in y[12:21])
+        b1 = _dcm(psi1, th1, phi1)
+        b2 = _dcm(psi2, th2, phi2)
+        b3 = _dcm(psi3, th3, phi3)
+    else:
+        b1, b2, b3 = frames
     riser_axis = b2[:, 2]
     br = b1.T @ riser_axis  # Eq. 5
     bs = b3.T @ riser_axis  # Eq. 7

@@ -75,7 +75,8 @@ pub enum EventKind {
         limit: f64,
     },
     /// Any body's |θj|, or the payload's total angle acos(cos θ3 cos φ3) from the vertical,
-    /// reaches `limit`.
+    /// reaches `limit`; with an attitude that has no Euler guard ([`Observe::guarded`],
+    /// quaternions), any body's angle from the vertical.
     Divergence {
         /// The threshold, in (0, π/2).
         limit: f64,
@@ -250,6 +251,10 @@ fn event_function<'a, D: Observe<N> + Copy + 'a, const N: usize>(
 ) -> impl FnMut(f64, &SVector<f64, N>) -> f64 + 'a {
     move |t, y| match kind {
         EventKind::Angle { state, limit } => y[state].abs() - limit,
+        EventKind::Divergence { limit } if !model.guarded() => {
+            // No Euler angles to watch: each body's angle from the vertical.
+            (0..3).map(|j| model.tilt(y, j)).fold(0.0, f64::max) - limit
+        }
         EventKind::Divergence { limit } => {
             let total = model.tilt(y, 2);
             (0..3)

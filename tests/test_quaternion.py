@@ -1,0 +1,248 @@
+"""Quaternion attitudes (docs/theory.md §5.3): runs with ``attitude="quaternion"`` agree
+with Euler runs where both are valid, go through 90° where the Euler form stops, and keep
+each quaternion's norm."""
+
+from __future__ import annotations
+
+import math
+import pickle
+from typing import Any
+
+import numpy as np
+import pytest
+
+import parastab as ps
+from parastab import _attitude, _core
+from parastab.reference import quaternion as rq
+
+NAMES = ps.STATE_NAMES
+ANGLES = [NAMES.index(f"{a}{j}") for j in "123" for a in ("psi", "th", "phi")]
+TIGHT = {"rtol": 1e-11, "atol": 1e-13}
+
+
+def _angle_gap(a: np.ndarray, b: np.ndarray) -> float:
+    """The largest difference of angles, modulo 2π (ψ and φ near ±180° may wrap)."""
+    d = np.angle(np.exp(1j * (a - b)))
+    return float(np.abs(d).max())
+
+
+def tumbling_sample() -> ps.System:
+    """The paper's sample with a payload whose coefficients are tabulated to 180° and
+    vanish there (C_N = ½ C_Nα sin 2α, C_T = C_T3 cos α), so that its motion stays smooth
+    through any incidence: the linear and cubic models' C_N(π) ≠ 0 makes the normal force
+    jump where a body flies backwards (docs/theory.md §4.1)."""
+    alpha = np.linspace(0.0, math.pi, 37)
+    table = ps.aero.Table(alpha=alpha, cn=0.5 * np.sin(2 * alpha), ct=0.5 * np.cos(alpha))
+    return ps.paper_sample().replace(aero_payload=table)
+
+
+def released_at(system: ps.System, degrees: float) -> np.ndarray:
+    """The payload alone pitched by ``degrees`` (any angle), still descending at C0."""
+    y0 = ps.reference_state(system)
+    theta = math.radians(degrees)
+    y0[NAMES.index("th3")] = theta
+    y0[NAMES.index("u3")] = -math.sin(theta)
+    y0[NAMES.index("w3")] = math.cos(theta)
+    return y0
+
+
+def tilts(y: np.ndarray, body: str) -> np.ndarray:
+    """The body's angle from the vertical, degrees, from its Euler angles."""
+    c = np.cos(y[NAMES.index("th" + body)]) * np.cos(y[NAMES.index("phi" + body)])
+    return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+@pytest.mark.parametrize("degrees", [1.0, 3.0, 5.0])
+def test_quaternion_and_euler_runs_agree_on_the_fig9_cases(degrees: float) -> None:
+    # Both integrate the same equations at tight tolerances; the difference is the two
+    # integrations' errors, measured ~1e-11 at 5°. 1e-8 rad is the issue's bound.
+    s = ps.paper_sample(aero="cubic")
+    t = np.linspace(0.0, 100.0, 201)
+    y0 = ps.pitched_state(s, degrees)
+    e = ps.simulate(s, (0.0, 100.0), y0, t_eval=t, **TIGHT)
+    q = ps.simulate(s, (0.0, 100.0), y0, t_eval=t, attitude="quaternion", **TIGHT)
+    assert e.status == q.status == 0
+    assert _angle_gap(e.y[ANGLES], q.y[ANGLES]) < 1e-8
+    others = [i for i in range(len(NAMES)) if i not in ANGLES]
+    assert np.abs(e.y[others] - q.y[others]).max() < 1e-8
+    assert np.abs(e.riser_force - q.riser_force).max() < 1e-8
+    assert q.y_quaternion is not None and e.y_quaternion is None
+
+
+def test_the_fig9_divergence_goes_on_past_the_euler_guard() -> None:
+    # 10° of the cubic sample: the Euler run stops at the 89° guard; the quaternion run
+    # agrees until then and goes past 90°.
+    s = ps.paper_sample(aero="cubic")
+    y0 = ps.pitched_state(s, 10.0)
+    e = ps.simulate(s, (0.0, 40.0), y0, **TIGHT)
+    assert e.status == 1 and "guard" in e.message
+    end = float(e.t[-1])
+    t = np.linspace(0.0, end - 1.0, 50)
+    q = ps.simulate(s, (0.0, end), y0, t_eval=t, attitude="quaternion", **TIGHT)
+    e = ps.simulate(s, (0.0, end), y0, t_eval=t, **TIGHT)
+    assert _angle_gap(e.y[ANGLES], q.y[ANGLES]) < 1e-8
+    past = ps.simulate(s, (0.0, 25.0), y0, attitude="quaternion", **TIGHT)
+    assert past.status == 0
+    assert tilts(past.y, "3").max() > 120.0
+
+
+def random_3d_states(system: ps.System, n: int, seed: int) -> list[np.ndarray]:
+    """3-D disturbances of steady descent: the bodies yawed to any heading (each within
+    10° of a common one), pitched and rolled by up to 6°, moving and turning."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        y = ps.reference_state(system)
+        heading = rng.uniform(-math.pi, math.pi)
+        for j in "123":
+            y[NAMES.index("psi" + j)] = heading + math.radians(rng.uniform(-10.0, 10.0))
+            y[NAMES.index("th" + j)] = math.radians(rng.uniform(-6.0, 6.0))
+            y[NAMES.index("phi" + j)] = math.radians(rng.uniform(-6.0, 6.0))
+        for n_ in ("u1", "v1", "u3", "v3"):
+            y[NAMES.index(n_)] = rng.uniform(-0.05, 0.05)
+        for n_ in ("p1", "q1", "p3", "q3"):
+            y[NAMES.index(n_)] = rng.uniform(-0.05, 0.05)
+        out.append(y)
+    return out
+
+
+def test_random_3d_runs_below_80_degrees_agree() -> None:
+    # Over t* = 20 at rtol 1e-11 the two integrations differ by their errors, measured
+    # below 4e-9 rad in the angles.
+    s = ps.paper_sample(aero="cubic")
+    t = np.linspace(0.0, 20.0, 41)
+    checked = 0
+    for y0 in random_3d_states(s, 8, seed=17):
+        e = ps.simulate(s, (0.0, 20.0), y0, t_eval=t, **TIGHT)
+        q = ps.simulate(s, (0.0, 20.0), y0, t_eval=t, attitude="quaternion", **TIGHT)
+        if e.status != 0 or max(tilts(e.y, j).max() for j in "123") >= 80.0:
+            continue
+        checked += 1
+        assert _angle_gap(e.y[ANGLES], q.y[ANGLES]) < 1e-8
+    assert checked >= 6
+
+
+def test_a_payload_released_at_120_degrees_tumbles_through_90_and_keeps_its_norm() -> None:
+    # t* = 1e4: the payload swings from 120° through 90° and settles on its limit cycle
+    # (≈ 30°). The projection after each step holds |q| − 1 at rounding: measured 2.2e-16.
+    s = tumbling_sample()
+    res = ps.simulate(
+        s, (0.0, 1e4), released_at(s, 120.0), attitude="quaternion", max_steps=1_000_000
+    )
+    assert res.status == 0 and res.t[-1] == 1e4
+    assert res.y_quaternion is not None
+    drift = _attitude.norm_drift(res.y_quaternion, _attitude.QUAT_NAMES)
+    assert drift.max() < 1e-12
+    tilt = tilts(res.y, "3")
+    assert tilt[0] == pytest.approx(120.0)
+    assert tilt[-1] < 60.0
+    assert np.any(np.abs(tilt - 90.0) < 1.0)  # a step within 1° of 90°
+    assert res.constraint_residual.max() < 1e-12
+
+
+def test_the_plot_shows_the_tumble(tmp_path: Any) -> None:
+    # ps.plot.time_history of the derived θ3 (which turns back at 90° while ψ3 and φ3
+    # flip by 180°) beside the angle from the vertical, which shows the swing itself.
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s = tumbling_sample()
+    t = np.linspace(0.0, 60.0, 601)
+    res = ps.simulate(s, (0.0, 60.0), released_at(s, 120.0), t_eval=t, attitude="quaternion")
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True)
+    ps.plot.time_history(res, top, states=("th3",))
+    bottom.plot(res.t, tilts(res.y, "3"), label="payload's angle from the vertical")
+    bottom.axhline(90.0, color="0.5", linewidth=0.5)
+    bottom.set_ylabel("degrees")
+    path = tmp_path / "tumble.png"
+    fig.savefig(path)
+    plt.close(fig)
+    assert path.stat().st_size > 0
+    tilt = np.asarray(bottom.get_lines()[0].get_ydata())
+    assert tilt[0] == pytest.approx(120.0) and tilt.min() < 60.0
+    # Through 90° continuously: at most a few degrees between outputs 0.1 t* apart.
+    assert np.abs(np.diff(tilt)).max() < 5.0
+    theta = np.asarray(top.get_lines()[0].get_ydata())  # degrees
+    assert theta.max() < 90.0 + 1e-9  # the derived θ3 stays in [−90°, 90°]
+
+
+def test_the_reference_quaternion_rhs_matches_the_core() -> None:
+    # At any attitude, past 90° too: two implementations (Hamilton products and the 13×13
+    # solve against the core's B from q and triangular solve) agree to rounding.
+    s = ps.paper_sample(aero="cubic")
+    core = s._core.with_attitude("quaternion")
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        y = ps.reference_state(s) + rng.uniform(-0.3, 0.3, len(NAMES))
+        y[ANGLES] = rng.uniform(-math.pi, math.pi, len(ANGLES))
+        yq = rq.quaternion_state(y)
+        assert np.abs(_attitude.to_quaternion(y, NAMES) - yq).max() < 1e-15
+        mine = rq.rhs(s, yq)
+        dy, _ = _core.rhs(core, yq, 0.0)
+        assert np.abs(mine - dy).max() < 1e-13 * max(1.0, np.abs(mine).max())
+        back = rq.euler_state(yq)
+        assert np.abs(_attitude.to_euler(yq, _attitude.QUAT_NAMES) - back).max() < 1e-13
+
+
+def test_the_reference_quaternion_run_agrees_through_90_degrees() -> None:
+    # solve_ivp's DOP853 on the reference's rhs against the core's run, from 120°:
+    # both at rtol 1e-10; measured agreement ~1e-9.
+    s = tumbling_sample()
+    t = np.linspace(0.0, 20.0, 41)
+    y0 = released_at(s, 120.0)
+    _, ref = rq.simulate(s, (0.0, 20.0), y0, t_eval=t)
+    core = ps.simulate(s, (0.0, 20.0), y0, t_eval=t, attitude="quaternion", **TIGHT)
+    assert core.y_quaternion is not None
+    assert np.abs(core.y_quaternion - ref).max() < 1e-7
+    assert tilts(core.y, "3").min() < 90.0
+
+
+def test_events_dense_output_and_pickle_of_a_quaternion_run() -> None:
+    s = ps.paper_sample(aero="cubic")
+    y0 = ps.pitched_state(s, 10.0)
+    kw: dict[str, Any] = {"attitude": "quaternion", "dense_output": True, **TIGHT}
+    res = ps.simulate(s, (0.0, 40.0), y0, events=[ps.events.angle("th3", 60.0)], **kw)
+    euler = ps.simulate(s, (0.0, 40.0), y0, events=[ps.events.angle("th3", 60.0)], **TIGHT)
+    assert res.status == euler.status == 1
+    assert res.t_events[0][0] == pytest.approx(euler.t_events[0][0], abs=1e-8)
+    assert abs(res.y_events[0][0, NAMES.index("th3")]) == pytest.approx(math.radians(60.0))
+    assert res.sol is not None
+    mid = float(res.t[len(res.t) // 2])
+    assert np.abs(res.sol([mid])[:, 0] - res.y[:, len(res.t) // 2]).max() < 1e-12
+    again = pickle.loads(pickle.dumps(res))
+    assert again == res
+    # A callable sees the Euler layout.
+    seen: list[int] = []
+
+    def g(t: float, y: np.ndarray) -> float:
+        seen.append(len(y))
+        return 1.0
+
+    ps.simulate(s, (0.0, 1.0), y0, events=[g], attitude="quaternion")
+    assert set(seen) == {len(NAMES)}
+
+
+def test_a_lagged_quaternion_run_agrees_with_the_euler_one() -> None:
+    s = ps.paper_sample(aero="cubic", tau1=0.3, tau3=0.1)
+    t = np.linspace(0.0, 40.0, 81)
+    y0 = ps.pitched_state(s, 5.0)
+    e = ps.simulate(s, (0.0, 40.0), y0, t_eval=t, **TIGHT)
+    q = ps.simulate(s, (0.0, 40.0), y0, t_eval=t, attitude="quaternion", **TIGHT)
+    assert e.y.shape == q.y.shape == (len(s.state_names), t.size)
+    assert np.abs(e.y - q.y).max() < 1e-8
+
+
+@pytest.mark.parametrize("bad", ["foo", "Euler", 3, None])
+def test_a_bad_attitude_is_a_parameter_error(bad: object) -> None:
+    s = ps.paper_sample()
+    with pytest.raises(ps.ParameterError, match=r"attitude = .* 'euler' or 'quaternion'"):
+        ps.simulate(s, (0.0, 1.0), ps.reference_state(s), attitude=bad)  # type: ignore[arg-type]
+
+
+def test_pure_delays_refuse_quaternions() -> None:
+    s = ps.paper_sample(tau1=0.1, lag="delay")
+    with pytest.raises(ps.ParameterError, match="attitude = 'quaternion'"):
+        ps.simulate(s, (0.0, 1.0), ps.reference_state(s), attitude="quaternion")
