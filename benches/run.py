@@ -17,6 +17,8 @@ Cases (BENCHMARKS.md says what each measures):
 - lambda_p: a 10⁶-point λp sweep against numpy eigenvalues of the state matrices;
 - lag: the same sweep with first-order lags (τ1, then τ1 and τ3: degrees 8 and 9) against
   the sweep without, paired: the throughput kept (issue 16's target: at least half);
+- quaternion: Fig. 9's 5° run with quaternion attitudes against the Euler run, paired
+  (issue 17's target: at most 15% more);
 - roots: the roots of 10⁵ characteristic polynomials against numpy eigenvalues of their
   companion matrices, and numpy.roots on a subset.
 
@@ -1040,6 +1042,44 @@ def case_lag_runs(report: Report, sizes: Sizes) -> None:
         )
 
 
+def case_quaternion_runs(report: Report, sizes: Sizes) -> None:
+    """Issue 17's target: a quaternion run costs at most 15% more than the Euler run of the
+    same case (Fig. 9's 5° run of the Eq. 36 sample, t* 0–800, rtol 1e-6)."""
+    print("\n== quaternion runs: Fig. 9's 5° run with quaternion attitudes, against Euler")
+    span, rtol = (0.0, 800.0), 1e-6
+    system = ps.paper_sample(aero="cubic")
+    y0 = ps.pitched_state(system, 5.0)
+    # Answers first: the Euler angles of both forms over t* 0-100 at tight tolerances.
+    check = np.linspace(0.0, 100.0, 11)
+    tight = {"t_eval": check, "rtol": 1e-11, "atol": 1e-13}
+    euler = ps.simulate(system, (0.0, 100.0), y0, **tight)
+    quat = ps.simulate(system, (0.0, 100.0), y0, attitude="quaternion", **tight)
+    report.check(
+        "quaternion run against Euler",
+        float(np.max(np.abs(euler.y - quat.y))),
+        1e-8,
+        "max |state gap| over t* 0-100 (Euler angles derived)",
+    )
+    times = paired(
+        {
+            "euler": lambda: ps.simulate(system, span, y0, rtol=rtol),
+            "quaternion": lambda: ps.simulate(system, span, y0, rtol=rtol, attitude="quaternion"),
+        },
+        sizes.repeat,
+    )
+    report.add(
+        ratio_row(
+            "trajectory 0-800, quaternion",
+            'ps.simulate attitude="quaternion"',
+            times["quaternion"],
+            "ps.simulate Euler angles",
+            times["euler"],
+            target=1 / 1.15,
+            note="cost against the Euler run at the same rtol (<= 1.15x)",
+        )
+    )
+
+
 def companion(polys: FloatArray) -> FloatArray:
     """numpy.roots' companion matrices of monic polynomials (highest power first)."""
     n, deg = polys.shape[0], polys.shape[1] - 1
@@ -1190,6 +1230,7 @@ def main(argv: list[str] | None = None) -> int:
             "monte_carlo",
             "lambda_p",
             "lag",
+            "quaternion",
             "roots",
         ),
         help="run these cases only",
@@ -1200,7 +1241,17 @@ def main(argv: list[str] | None = None) -> int:
         sizes = Sizes(**{**asdict(sizes), "repeat": args.repeat})
     chosen = set(
         args.only
-        or ("rhs", "trajectory", "wind", "critical", "monte_carlo", "lambda_p", "lag", "roots")
+        or (
+            "rhs",
+            "trajectory",
+            "wind",
+            "critical",
+            "monte_carlo",
+            "lambda_p",
+            "lag",
+            "quaternion",
+            "roots",
+        )
     )
     started = time.perf_counter()
     report = Report(quick=args.quick, sizes=sizes, machine=machine())
@@ -1228,6 +1279,7 @@ def main(argv: list[str] | None = None) -> int:
             ("monte_carlo", lambda: case_monte_carlo(report, sizes, numba, jaxm)),
             ("lambda_p", lambda: case_lambda_p(report, sizes)),
             ("lag", lambda: (case_lag(report, sizes), case_lag_runs(report, sizes))),
+            ("quaternion", lambda: case_quaternion_runs(report, sizes)),
             ("roots", lambda: case_roots(report, sizes)),
         ):
             if name in chosen:
