@@ -246,3 +246,64 @@ def test_pure_delays_refuse_quaternions() -> None:
     s = ps.paper_sample(tau1=0.1, lag="delay")
     with pytest.raises(ps.ParameterError, match="attitude = 'quaternion'"):
         ps.simulate(s, (0.0, 1.0), ps.reference_state(s), attitude="quaternion")
+
+
+@pytest.mark.parametrize("simd", [False, True])
+def test_batches_take_the_attitude_in_lanes_and_one_by_one(simd: bool) -> None:
+    # Five Fig. 9 runs, the 10° one diverging: the same outcomes, and the sampled states
+    # (Euler layout) agree to the integrations' errors (measured 1.6e-11).
+    s = ps.paper_sample(aero="cubic")
+    y0 = np.array([ps.pitched_state(s, d) for d in (1.0, 3.0, 5.0, 10.0, 2.0)])
+    t = np.linspace(0.0, 50.0, 11)
+    kw: dict[str, Any] = {"t_eval": t, "simd": simd, "rtol": 1e-10, "atol": 1e-12}
+    e = ps.simulate_batch(s, (0.0, 50.0), y0, **kw)
+    q = ps.simulate_batch(s, (0.0, 50.0), y0, attitude="quaternion", **kw)
+    assert list(e.summary["status"]) == list(q.summary["status"])
+    assert list(e.summary["diverged"]) == list(q.summary["diverged"])
+    assert np.allclose(e.summary["t_final"], q.summary["t_final"], atol=1e-7)
+    assert e.y.shape == q.y.shape
+    assert np.nanmax(np.abs(e.y - q.y)) < 1e-8
+    with pytest.raises(ps.ParameterError, match="attitude"):
+        ps.simulate_batch(s, (0.0, 1.0), y0, attitude="euler angles")
+
+
+def test_a_batch_of_tumbles_passes_the_guard_that_stops_the_euler_batch() -> None:
+    # Released at 100°-150°, each payload swings down through 90°; from 120° and 150° it
+    # swings back up through 89° at t* ≈ 18 (the divergence event), from 100° it settles.
+    # The batch agrees with simulate's runs; the Euler form cannot start there.
+    s = tumbling_sample()
+    starts = (100.0, 120.0, 150.0)
+    y0 = np.array([released_at(s, d) for d in starts])
+    with pytest.raises(ps.ParameterError, match="euler_guard_deg"):
+        ps.simulate_batch(s, (0.0, 200.0), y0)
+    q = ps.simulate_batch(s, (0.0, 200.0), y0, attitude="quaternion", divergence_deg=89.0)
+    for i, d in enumerate(starts):
+        one = ps.simulate(
+            s,
+            (0.0, 200.0),
+            released_at(s, d),
+            attitude="quaternion",
+            events=[ps.events.divergence(89.0)],
+        )
+        assert int(q["status"][i]) == one.status
+        assert float(q["t_final"][i]) == pytest.approx(float(one.t[-1]), abs=1e-6)
+    assert list(q["status"]) == [0, 1, 1]
+
+
+def test_monte_carlo_takes_the_attitude() -> None:
+    s = ps.paper_sample(aero="cubic")
+    kw: dict[str, Any] = {
+        "seed": 5,
+        "t_span": (0.0, 100.0),
+        "initial_pitch_deg": 5.0,
+        "progress": False,
+        "rtol": 1e-10,
+        "atol": 1e-12,
+    }
+    spread = {"CNa1": ps.dist.Normal(0.1, 0.02)}
+    e = ps.monte_carlo(s, 16, spread, **kw)
+    q = ps.monte_carlo(s, 16, spread, attitude="quaternion", **kw)
+    assert list(e.summary["diverged"]) == list(q.summary["diverged"])
+    # The largest |θ3| over the steps: the steps differ by the integrations' errors.
+    assert np.allclose(e.summary["max_abs_th3"], q.summary["max_abs_th3"], atol=1e-5)
+    assert np.allclose(e.summary["final_th3"], q.summary["final_th3"], atol=1e-8)

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, NamedTuple, overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _core
+from . import _attitude, _core
 from . import _layout as layout
 from ._errors import ParameterError, check_bool, check_finite, check_int, check_real_array
 from .linear import _threads
@@ -88,6 +88,7 @@ def simulate_batch(
     simd: bool = ...,
     t_eval: None = ...,
     wind: WindPart | Sequence[WindPart | None] | None = ...,
+    attitude: str = ...,
     ground: bool = ...,
 ) -> pd.DataFrame: ...
 
@@ -107,6 +108,7 @@ def simulate_batch(
     simd: bool = ...,
     t_eval: ArrayLike,
     wind: WindPart | Sequence[WindPart | None] | None = ...,
+    attitude: str = ...,
     ground: bool = ...,
 ) -> BatchResult: ...
 
@@ -126,6 +128,7 @@ def simulate_batch(
     simd: bool = ...,
     t_eval: ArrayLike | None = ...,
     wind: WindPart | Sequence[WindPart | None] | None = ...,
+    attitude: str = ...,
     ground: bool = ...,
 ) -> pd.DataFrame | BatchResult: ...
 
@@ -144,6 +147,7 @@ def simulate_batch(
     simd: bool = True,
     t_eval: ArrayLike | None = None,
     wind: WindPart | Sequence[WindPart | None] | None = None,
+    attitude: str = "euler",
     ground: bool = False,
 ) -> pd.DataFrame | BatchResult:
     """Integrate many runs in parallel and keep one summary row per run.
@@ -185,6 +189,11 @@ def simulate_batch(
         which the wind profiles have their ground: the run has then landed (``landed``,
         status 0). Start a run released at altitude h0 at z = −h0 (units of L); a run whose
         payload CG does not start above the ground is a ParameterError.
+    attitude : {"euler", "quaternion"}, default "euler"
+        How every run carries the attitudes (docs/theory.md §5.3), as in
+        :func:`parastab.simulate`: with "quaternion" no run stops at the Euler guard, the
+        summaries' angles (``max_abs_th1``, ``final_th1``, ...) are the derived Euler
+        angles, and ``y0`` and the sampled states are in the Euler layout.
 
     Returns
     -------
@@ -212,6 +221,7 @@ def simulate_batch(
     """
     import pandas as pd
 
+    form = _attitude.check_attitude(attitude)
     try:
         chosen: list[System] = [systems] if isinstance(systems, System) else list(systems)
     except TypeError:
@@ -255,7 +265,7 @@ def simulate_batch(
             "must lie in (0, 90)"
         )
     guarded = np.abs(states[:, list(layout.PITCH)]) >= math.radians(guard)
-    if guarded.any():
+    if form == "euler" and guarded.any():
         i = int(np.argwhere(guarded)[0][0])
         raise ParameterError(f"y0[{i}] starts with a pitch at or past euler_guard_deg = {guard}")
     t0, t1 = _span(t_span)
@@ -264,6 +274,11 @@ def simulate_batch(
     y = np.ascontiguousarray(np.broadcast_to(states, (n, states.shape[1])))
     if y.shape[1] != width:
         y = np.array([_core.settled_lags(c, row, t0) for c, row in zip(cores, y, strict=True)])
+    names = layout.NAMES if width == layout.N_STATES else layout.LAGGED_NAMES
+    if form == "quaternion":
+        made = {id(c): c.with_attitude("quaternion") for c in cores}
+        cores = [made[id(c)] for c in cores]
+        y = np.ascontiguousarray(_attitude.to_quaternion(y.T, names).T)
     out = _core.simulate_batch(
         cores,
         y,
@@ -283,6 +298,9 @@ def simulate_batch(
     payload = out.pop("final_payload")
     rates = out.pop("final_rates")
     states = out.pop("y", None)
+    if states is not None and form == "quaternion":
+        quat = _attitude.quaternion_names(names)
+        states = np.moveaxis(_attitude.to_euler(np.moveaxis(states, 1, 0), quat), 0, 1)
     frame: pd.DataFrame = pd.DataFrame(
         {
             "status": out["status"],

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _layout as layout
+from ._attitude import check_attitude
 from ._errors import (
     ParameterError,
     _short,
@@ -282,6 +283,8 @@ class _Settings:
     seed: int = 0
     #: The payload CG's release altitude, in the system's units (m or L); None: no ground.
     release_altitude: float | None = None
+    #: How the runs carry the attitudes: "euler" or "quaternion".
+    attitude: str = "euler"
 
 
 _Chunk = tuple["pd.DataFrame", NDArray[np.float64] | None]
@@ -327,6 +330,7 @@ def _run_chunk(
             t_eval=settings.t_eval,
             wind=winds,
             ground=settings.release_altitude is not None,
+            attitude=settings.attitude,
         )
     frame = result.summary if isinstance(result, BatchResult) else result
     if settings.release_altitude is not None:
@@ -509,6 +513,7 @@ def monte_carlo(
     t_eval: ArrayLike | None = None,
     wind: WindPart | None = None,
     release_altitude: float | None = None,
+    attitude: str = "euler",
 ) -> MonteCarloResult:
     """Disperse inputs, run the nonlinear model for each sample, and summarise.
 
@@ -580,6 +585,9 @@ def monte_carlo(
         ``landed``, ``t_landing`` and the ``final_*`` landing attitude and rates; and
         :meth:`MonteCarloResult.landing_scatter` summarises the landing points.
 
+    attitude : {"euler", "quaternion"}, default "euler"
+        How the runs carry the attitudes (docs/theory.md §5.3), as in
+        :func:`parastab.simulate_batch`.
     Returns
     -------
     MonteCarloResult
@@ -642,6 +650,7 @@ def monte_carlo(
 
     span = _span(t_span)
     settings = _Settings(
+        attitude=check_attitude(attitude),
         t_span=span,
         rtol=float(rtol),
         atol=float(atol),

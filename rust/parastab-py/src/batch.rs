@@ -82,12 +82,23 @@ pub fn simulate_batch<'py>(
     };
     // One model for the whole batch: with first-order lags if any system has them (a
     // system without is then quasi-steady in it: its lag states stay put).
-    let mut choice = ModelChoice::Wolf;
+    // Quaternion attitudes if any system has them (the Python layer gives every run the
+    // same form).
+    let (mut lagged, mut quaternion) = (false, false);
     for s in &systems {
-        if model_choice(s)? == ModelChoice::FirstOrderLag {
-            choice = ModelChoice::FirstOrderLag;
-        }
+        let choice = model_choice(s)?;
+        lagged |= matches!(
+            choice,
+            ModelChoice::FirstOrderLag | ModelChoice::QuaternionLag
+        );
+        quaternion |= matches!(choice, ModelChoice::Quaternion | ModelChoice::QuaternionLag);
     }
+    let choice = match (quaternion, lagged) {
+        (false, false) => ModelChoice::Wolf,
+        (false, true) => ModelChoice::FirstOrderLag,
+        (true, false) => ModelChoice::Quaternion,
+        (true, true) => ModelChoice::QuaternionLag,
+    };
     let (summaries, samples, interrupted) = with_model!(choice, kind => {
         run_batch(py, kind, &systems, &y0, &options, &t_eval, n_threads)?
     });
