@@ -141,8 +141,8 @@ def test_a_payload_released_at_120_degrees_tumbles_through_90_and_keeps_its_norm
 
 
 def test_the_plot_shows_the_tumble(tmp_path: Any) -> None:
-    # ps.plot.time_history of the derived θ3 (which turns back at 90° while ψ3 and φ3
-    # flip by 180°) beside the angle from the vertical, which shows the swing itself.
+    # ps.plot.time_history draws a quaternion run's pitch as atan2(−B31, B33): 120° at the
+    # release, through 90° continuously, where the derived θ3 would turn back at 90°.
     pytest.importorskip("matplotlib")
     import matplotlib
 
@@ -152,21 +152,47 @@ def test_the_plot_shows_the_tumble(tmp_path: Any) -> None:
     s = tumbling_sample()
     t = np.linspace(0.0, 60.0, 601)
     res = ps.simulate(s, (0.0, 60.0), released_at(s, 120.0), t_eval=t, attitude="quaternion")
-    fig, (top, bottom) = plt.subplots(2, 1, sharex=True)
-    ps.plot.time_history(res, top, states=("th3",))
-    bottom.plot(res.t, tilts(res.y, "3"), label="payload's angle from the vertical")
-    bottom.axhline(90.0, color="0.5", linewidth=0.5)
-    bottom.set_ylabel("degrees")
+    fig, ax = plt.subplots()
+    ps.plot.time_history(res, ax, states=("th3",))
     path = tmp_path / "tumble.png"
     fig.savefig(path)
     plt.close(fig)
     assert path.stat().st_size > 0
-    tilt = np.asarray(bottom.get_lines()[0].get_ydata())
-    assert tilt[0] == pytest.approx(120.0) and tilt.min() < 60.0
-    # Through 90° continuously: at most a few degrees between outputs 0.1 t* apart.
-    assert np.abs(np.diff(tilt)).max() < 5.0
-    theta = np.asarray(top.get_lines()[0].get_ydata())  # degrees
-    assert theta.max() < 90.0 + 1e-9  # the derived θ3 stays in [−90°, 90°]
+    pitch = np.asarray(ax.get_lines()[0].get_ydata())  # degrees
+    assert pitch[0] == pytest.approx(120.0)
+    assert pitch.min() < -90.0  # the first swing carries it past −90° (measured −103°)
+    assert np.abs(np.diff(pitch)).max() < 5.0  # continuous: outputs 0.1 t* apart
+    assert np.degrees(np.abs(res.y[NAMES.index("th3")])).max() <= 90.0 + 1e-9
+
+
+def test_a_case_file_and_the_cli_take_the_attitude(tmp_path: Any) -> None:
+    from pathlib import Path
+
+    from parastab.__main__ import main
+
+    root = Path(__file__).resolve().parents[1]
+    case = ps.load_case(root / "examples" / "tumble.toml")
+    assert case.integration.attitude == "quaternion"
+    res = case.simulate()
+    assert res.status == 0 and res.y_quaternion is not None
+    text = (root / "examples" / "tumble.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('attitude = "quaternion"', 'attitude = "foo"'))
+    with pytest.raises(ps.CaseFileError, match=r"integration\.attitude.*euler, quaternion"):
+        ps.load_case(bad)
+    euler = tmp_path / "euler.toml"
+    euler.write_text(text.replace('attitude = "quaternion"', 'attitude = "euler"'))
+    with pytest.raises(ps.CaseFileError, match="euler_guard_deg"):
+        ps.load_case(euler)  # its payload starts past the Euler guard
+    five = root / "examples" / "paper_sample.toml"
+    out = tmp_path / "q.csv"
+    assert main(["simulate", str(five), "--attitude", "quaternion", "--out", str(out)]) == 0
+    import pandas as pd
+
+    q = pd.read_csv(out)
+    e = ps.load_case(five).simulate()
+    assert list(q.columns[1 : len(NAMES) + 1]) == list(NAMES)
+    assert abs(float(q["th3"].iloc[-1]) - float(e.y[NAMES.index("th3"), -1])) < 1e-6
 
 
 def test_the_reference_quaternion_rhs_matches_the_core() -> None:

@@ -255,8 +255,18 @@ def nonlinear_report(case: Case) -> list[str]:
 # --- simulate --------------------------------------------------------------------------
 
 
+def _with_attitude(case: Case, attitude: str | None) -> Case:
+    """The case with ``--attitude`` in place of its ``integration.attitude``, if given."""
+    if attitude is None:
+        return case
+    import dataclasses
+
+    integration = dataclasses.replace(case.integration, attitude=attitude)
+    return dataclasses.replace(case, integration=integration)
+
+
 def _simulate(args: argparse.Namespace) -> int:
-    case = load_case(args.case)
+    case = _with_attitude(load_case(args.case), args.attitude)
     out = _table_path(Path(args.out or f"{case.path.stem}.csv"), (".csv", ".parquet"))
     if args.plot:
         _need_matplotlib("--plot")
@@ -321,7 +331,7 @@ def _simulation_figure(case: Case, res: Any, png: Path) -> None:
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
-    case = load_case(args.case)
+    case = _with_attitude(load_case(args.case), args.attitude)
     if case.montecarlo is None:
         raise CaseFileError(case.path, "montecarlo", "the case file has no [montecarlo] table")
     default = f"{case.path.stem}-montecarlo.csv"
@@ -510,6 +520,7 @@ def _parser() -> argparse.ArgumentParser:
     simulate.add_argument(
         "--plot", action="store_true", help="also write the angles and trajectory to FILE.png"
     )
+    _attitude_option(simulate)
     simulate.set_defaults(run=_simulate)
 
     montecarlo = commands.add_parser(
@@ -536,8 +547,18 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also draw the largest payload pitches and the landing points to FILE.png",
     )
+    _attitude_option(montecarlo)
     montecarlo.set_defaults(run=_montecarlo)
     return parser
+
+
+def _attitude_option(command: argparse.ArgumentParser) -> None:
+    command.add_argument(
+        "--attitude",
+        choices=("euler", "quaternion"),
+        help="carry the attitudes as Euler angles or quaternions (docs/theory.md §5.3); "
+        "default: the case's integration.attitude",
+    )
 
 
 def _error(message: object) -> None:

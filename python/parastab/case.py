@@ -123,6 +123,8 @@ class Integration:
         As in :func:`parastab.simulate`.
     n_output : int or None
         Output on this many evenly spaced times; None keeps every accepted step.
+    attitude : {"euler", "quaternion"}
+        How the runs carry the attitudes (docs/theory.md §5.3); quaternions have no guard.
     """
 
     t_span: tuple[float, float] = (0.0, 800.0)
@@ -132,6 +134,7 @@ class Integration:
     max_steps: int = 100_000
     n_output: int | None = None
     euler_guard_deg: float = 89.0
+    attitude: str = "euler"
 
     @property
     def t_eval(self) -> NDArray[np.float64] | None:
@@ -275,6 +278,7 @@ class Case:
             max_steps=i.max_steps,
             euler_guard_deg=i.euler_guard_deg,
             wind=self.wind,
+            attitude=i.attitude,
         )
 
     def run_monte_carlo(
@@ -321,6 +325,7 @@ class Case:
             progress=progress,
             wind=self.wind,
             release_altitude=self.altitude,
+            attitude=i.attitude,
         )
 
 
@@ -710,7 +715,7 @@ def _in_range(table: _Reader, name: str, value: float, ok: bool, allowed: str) -
 def _integration(root: _Reader) -> Integration:
     table = root.sub("integration") or _Reader(root.path, "integration", {})
     names = ("t_start", "t_end", "rtol", "atol", "max_step", "max_steps", "n_output")
-    table.only((*names, "euler_guard_deg"))
+    table.only((*names, "euler_guard_deg", "attitude"))
     d = Integration()
     t0 = table.number("t_start", d.t_span[0])
     t1 = table.number("t_end", d.t_span[1])
@@ -719,13 +724,14 @@ def _integration(root: _Reader) -> Integration:
     max_steps = table.integer("max_steps", d.max_steps, low=1, high=MAX_STEPS)
     n_output = table.integer("n_output", low=2, high=MAX_OUTPUT)
     guard = table.number("euler_guard_deg", d.euler_guard_deg)
+    attitude = table.string("attitude", ("euler", "quaternion"), d.attitude)
     _in_range(table, "t_start", t0, math.isfinite(t0), "finite")
     _in_range(table, "t_end", t1, math.isfinite(t1) and t1 > t0, f"finite and > t_start = {t0}")
     _in_range(table, "rtol", rtol, math.isfinite(rtol) and rtol > 0, "finite and > 0")
     _in_range(table, "atol", atol, math.isfinite(atol) and atol >= 0, "finite and >= 0")
     _in_range(table, "max_step", max_step, max_step > 0, "> 0")
     _in_range(table, "euler_guard_deg", guard, 0 < guard < 90, "in (0, 90)")
-    return Integration((t0, t1), rtol, atol, max_step, max_steps, n_output, guard)
+    return Integration((t0, t1), rtol, atol, max_step, max_steps, n_output, guard, attitude)
 
 
 def _check_guard(root: _Reader, pitch: float, y: NDArray[np.float64], guard: float) -> None:
@@ -980,7 +986,8 @@ def load_case(path: str | Path) -> Case:
     wind = _wind(root, system)
     pitch, y0, altitude = _initial(root, system, wind)
     integration = _integration(root)
-    _check_guard(root, pitch, y0, integration.euler_guard_deg)
+    if integration.attitude == "euler":  # quaternions go through any attitude
+        _check_guard(root, pitch, y0, integration.euler_guard_deg)
     _check_finite_motion(root, system, y0)
     events, labels = _events(root)
     return Case(

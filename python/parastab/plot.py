@@ -116,7 +116,9 @@ def time_history(
         Where to draw; default the current axes.
     states : sequence of str, default ("th1", "th2", "th3")
         Angle states to draw: names of ``parastab.STATE_NAMES`` (ψ, θ, φ of each body)
-        for a run, of ``LINEAR_STATE_NAMES`` (th1, th2, th3) for a linear response.
+        for a run, of ``LINEAR_STATE_NAMES`` (th1, th2, th3) for a linear response. For a
+        run with ``attitude="quaternion"`` a pitch is drawn as atan2(−B31, B33), θ below
+        90° and continuous through it (docs/theory.md §5.3).
     label : str, optional
         Prefix of each line's legend entry, e.g. "linear".
     **line_kwargs
@@ -153,9 +155,18 @@ def time_history(
         if "color" not in kwargs and state[-1] in _BODY:
             kwargs["color"] = f"C{int(state[-1]) - 1}"
         name = _angle_label(state)
+        values = y[names.index(state)]
+        if getattr(result, "y_quaternion", None) is not None and state.startswith("th"):
+            # A quaternion run goes past 90°, where the derived θ turns back (and ψ, φ
+            # flip by 180°): draw the pitch in the body's vertical plane instead,
+            # atan2(−B31, B33) = atan2(sin θ, cos θ cos φ), equal to θ below 90° and
+            # continuous through it.
+            phi = y[names.index("phi" + state[2:])]
+            values = np.arctan2(np.sin(values), np.cos(values) * np.cos(phi))
+            name += " (through 90°)"
         ax.plot(
             t,
-            np.degrees(y[names.index(state)]),
+            np.degrees(values),
             label=f"{label}: {name}" if label else name,
             **kwargs,
         )
