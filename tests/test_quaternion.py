@@ -333,3 +333,36 @@ def test_monte_carlo_takes_the_attitude() -> None:
     # The largest |θ3| over the steps: the steps differ by the integrations' errors.
     assert np.allclose(e.summary["max_abs_th3"], q.summary["max_abs_th3"], atol=1e-5)
     assert np.allclose(e.summary["final_th3"], q.summary["final_th3"], atol=1e-8)
+
+
+def test_the_tangent_jacobian_is_the_euler_one_at_steady_descent() -> None:
+    # At zero attitude the rotation vector's components are δφ, δθ, δψ: the same matrix,
+    # to rounding; with lags too.
+    for s in (ps.paper_sample(aero="cubic"), ps.paper_sample(aero="cubic", tau1=0.3)):
+        y = ps.reference_state(s)
+        euler = ps.jacobian(s, y)
+        tangent = ps.jacobian(s, y, attitude="quaternion")
+        assert tangent.shape == euler.shape
+        assert np.abs(tangent - euler).max() < 1e-14 * max(1.0, np.abs(euler).max())
+    with pytest.raises(ps.ParameterError, match="attitude"):
+        ps.jacobian(s, y, attitude="foo")
+
+
+def test_the_tangent_jacobian_past_90_degrees_matches_differences() -> None:
+    # At a tumbled state (θ3 = 120°, every rate and angle non-zero), where no Euler
+    # Jacobian exists near θ = 90°: P f(q̂ + E x) differenced centrally (h = 1e-6:
+    # truncation ~1e-12, rounding ~1e-10) against P J E.
+    s = ps.paper_sample(aero="cubic")
+    rng = np.random.default_rng(8)
+    y = released_at(s, 120.0) + rng.uniform(-0.05, 0.05, len(NAMES))
+    tangent = ps.jacobian(s, y, attitude="quaternion", full=True)
+    core = s._core.with_attitude("quaternion")
+    yq = _attitude.to_quaternion(y, NAMES)
+    e, p = _attitude.tangent_maps(yq, _attitude.QUAT_NAMES)
+    assert np.abs(p @ e - np.eye(len(NAMES))).max() < 1e-15
+    h = 1e-6
+    for k in range(len(NAMES)):
+        up, _ = _core.rhs(core, np.ascontiguousarray(yq + h * e[:, k]), 0.0)
+        down, _ = _core.rhs(core, np.ascontiguousarray(yq - h * e[:, k]), 0.0)
+        column = p @ (up - down) / (2 * h)
+        assert np.abs(column - tangent[:, k]).max() < 1e-8, NAMES[k]

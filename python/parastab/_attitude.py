@@ -101,6 +101,41 @@ def norm_drift(y: FloatArray, names: tuple[str, ...]) -> FloatArray:
     return np.asarray(np.max(drift, axis=0), dtype=np.float64)
 
 
+def _left(q: FloatArray) -> FloatArray:
+    """L(q), the matrix of q ⊗ ·: q ⊗ b = L(q) b for quaternions (w, x, y, z)."""
+    w, x, y, z = (float(v) for v in q)
+    return np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])
+
+
+#: Each body's rotation vector (δx, δy, δz, body axes) in the Euler layout's slots: δψ ↔ δz,
+#: δθ ↔ δy, δφ ↔ δx, so that at zero attitude the tangent coordinates are the Euler ones.
+_SLOTS: Final[tuple[tuple[str, int], ...]] = (("psi", 2), ("th", 1), ("phi", 0))
+
+
+def tangent_maps(yq: FloatArray, names: tuple[str, ...]) -> tuple[FloatArray, FloatArray]:
+    """(E, P) at the quaternion state ``yq`` (ordered as ``names``): E maps the tangent
+    coordinates (the Euler layout, each body's angles replaced by its rotation vector
+    δθ in body axes, δq = ½ q ⊗ (0, δθ)) to the quaternion states, P maps a quaternion
+    state's change back (δθ = 2 vec(q̄ ⊗ δq) / |q|²); P E = I."""
+    tangent = euler_names(names)
+    e = np.zeros((len(names), len(tangent)))
+    p = np.zeros((len(tangent), len(names)))
+    where = {n: i for i, n in enumerate(names)}
+    for i, n in enumerate(tangent):
+        if n in where:
+            e[where[n], i] = p[i, where[n]] = 1.0
+    for j in _BODIES:
+        rows = [where[f"q{c}{j}"] for c in "wxyz"]
+        q = np.asarray(yq, dtype=np.float64)[rows]
+        left = _left(q)
+        conj = _left(q * np.array([1.0, -1.0, -1.0, -1.0])) / float(q @ q)
+        for angle, k in _SLOTS:
+            col = tangent.index(angle + j)
+            e[rows, col] = 0.5 * left[:, 1 + k]
+            p[col, rows] = 2.0 * conj[1 + k, :]
+    return e, p
+
+
 def quaternion_run_state(y: FloatArray, names: tuple[str, ...], name: str) -> FloatArray:
     """A run's initial state in the quaternion layout: ``y`` in the Euler layout ``names``
     is converted; one already in the quaternion layout is taken as it is."""

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _core, _layout, _sample
+from . import _attitude, _core, _layout, _sample
 from ._errors import (
     ParameterError,
     SimulationError,
@@ -490,6 +490,7 @@ def jacobian(
     t: float = 0.0,
     wind: WindPart | None = None,
     full: bool | None = None,
+    attitude: str = "euler",
 ) -> FloatArray:
     """The exact Jacobian ∂(dy/dt*)/∂y at time ``t`` and state ``y``.
 
@@ -509,6 +510,13 @@ def jacobian(
     ``wind`` and ``t`` as in :func:`parastab.rhs` (SI parts for a physical system,
     dimensionless ones otherwise).
 
+    With ``attitude="quaternion"`` (docs/theory.md §5.3) it is the Jacobian in the tangent
+    space of the quaternion model, valid at any attitude, past 90° too: the Euler layout
+    with each body's (ψ, θ, φ) replaced by its small rotation (δz, δy, δx) in body axes,
+    δq = ½ q ⊗ (0, δθ), the quaternion model's exact Jacobian projected by
+    δθ = 2 vec(q̄ ⊗ δq). At zero attitude it is the Euler Jacobian; at any equilibrium it
+    has the Euler Jacobian's eigenvalues. ``y`` is in the Euler layout, with any angles.
+
     >>> import parastab as ps
     >>> s = ps.paper_sample()
     >>> y = ps.reference_state(s)
@@ -520,11 +528,24 @@ def jacobian(
     >>> ps.jacobian(s, y, wind=shear).shape == (n, n)
     True
     """
+    form = _attitude.check_attitude(attitude)
     chosen = _system(system)
     core = _core_for(chosen, wind)
     t = check_finite("t", t)
     state = _run_state(chosen, core, y, "y", t)
     whole = core.wind_varies_in_space if full is None else check_bool("full", full)
+    if form == "quaternion":
+        quat = _attitude.quaternion_names(chosen.state_names)
+        yq = np.ascontiguousarray(_attitude.to_quaternion(state, chosen.state_names))
+        ambient = _core.jacobian(core.with_attitude("quaternion"), yq, t, True)
+        e, p = _attitude.tangent_maps(yq, quat)
+        tangent: FloatArray = p @ ambient @ e
+        if not whole:
+            keep = [i for i in range(len(chosen.state_names)) if i not in _layout.POSITION]
+            tangent = tangent[np.ix_(keep, keep)]
+        if not np.all(np.isfinite(tangent)):
+            _finite_model(chosen, state, t, wind)
+        return tangent
     out: FloatArray = _core.jacobian(core, state, t, whole)
     if len(chosen.state_names) != len(STATE_NAMES) and not whole:
         # The lagged model's Jacobian is over all its states; drop the position's.

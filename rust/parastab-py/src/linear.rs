@@ -5,7 +5,7 @@ use parastab_core::linear::{
     self, AnyAnalysis, GeneralSolution, LinearError, Mode, ModeTerm, SweepPoint,
     LINEAR_STATE_NAMES, N_STATES,
 };
-use parastab_core::model::{self, State, N_DYNAMIC, N_LAGGED};
+use parastab_core::model::{self, State, N_DYNAMIC, N_LAGGED, N_QUAT, N_QUAT_LAGGED};
 use parastab_core::params::{Froude, I1Convention, Lag, LagForm, Ratios};
 use parastab_core::roots;
 use parastab_core::runs::ModelChoice;
@@ -278,7 +278,8 @@ pub(crate) fn lag_form(name: &str) -> PyResult<LagForm> {
 /// The exact Jacobian of the right-hand side at time `t` and state `y`: over the first 21
 /// states (21, 21), or over all 24 with `full` (the position feeds back in a wind that
 /// varies in space). With first-order lags `y` has 28 states and the Jacobian is over all
-/// of them (28, 28), whatever `full`.
+/// of them (28, 28), whatever `full`. With quaternion attitudes, over all the quaternion
+/// model's states (27, 27; or 31, 31 with lags), whatever `full`.
 #[pyfunction]
 #[pyo3(signature = (system, y, t = 0.0, full = false))]
 pub fn jacobian<'py>(
@@ -289,6 +290,21 @@ pub fn jacobian<'py>(
     full: bool,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let t = crate::finite_time(t)?;
+    match crate::model_choice(system)? {
+        ModelChoice::Quaternion => {
+            let state: State<f64, N_QUAT> = crate::state_of(&y, &model::QUAT_RIGID)?;
+            let m = model::QuatModel::new(&system.inner);
+            let j = py.detach(|| model::jacobian_of(&m, t, &state));
+            return matrix(py, N_QUAT, N_QUAT, |r, c| j[(r, c)]);
+        }
+        ModelChoice::QuaternionLag => {
+            let state: State<f64, N_QUAT_LAGGED> = crate::state_of(&y, &model::QUAT_RIGID_LAGGED)?;
+            let m = model::QuatLaggedModel::new(&system.inner);
+            let j = py.detach(|| model::jacobian_of(&m, t, &state));
+            return matrix(py, N_QUAT_LAGGED, N_QUAT_LAGGED, |r, c| j[(r, c)]);
+        }
+        _ => {}
+    }
     if crate::model_choice(system)? == ModelChoice::FirstOrderLag {
         let state: State<f64, N_LAGGED> = crate::state_of(&y, &model::EULER_RIGID_LAGGED)?;
         let j = py.detach(|| model::lagged_jacobian(&system.inner, t, &state));

@@ -758,6 +758,17 @@ pub fn lagged_jacobian(
     dual_jacobian_of(&LaggedModel::new(system), t, y)
 }
 
+/// The exact Jacobian of all N derivatives of `model` with respect to all N states at time
+/// `t` and state `y`: for a [`QuatModel`] or [`QuatLaggedModel`], the Jacobian in the
+/// quaternions' own coordinates (the tangent space's projection is the caller's).
+pub fn jacobian_of<D: Dynamics<N>, const N: usize>(
+    model: &D,
+    t: f64,
+    y: &State<f64, N>,
+) -> SMatrix<f64, N, N> {
+    dual_jacobian_of(model, t, y)
+}
+
 /// The top-left M×M block of the Jacobian of `model`, one dual-number pass per column.
 fn dual_jacobian_of<D: Dynamics<N>, const N: usize, const M: usize>(
     model: &D,
