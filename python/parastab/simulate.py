@@ -247,6 +247,19 @@ def simulate(
     >>> res = ps.simulate(s, (0.0, 10.0), y0, wind=ps.wind.Uniform(0.2, direction=180.0))
     >>> bool(np.isclose(res.y[x, -1], 0.2 * 10.0))  # 0.2 C0 north for 10 t*
     True
+
+    Fig. 9's 10° run diverges: Euler angles stop at the 89° guard, quaternions go on
+    past 90° (the payload's angle from the vertical, from the derived angles):
+
+    >>> s = ps.paper_sample(aero="cubic")
+    >>> y0 = ps.pitched_state(s, 10.0)
+    >>> ps.simulate(s, (0.0, 25.0), y0).status  # the guard
+    1
+    >>> res = ps.simulate(s, (0.0, 25.0), y0, attitude="quaternion")
+    >>> th3, phi3 = (ps.STATE_NAMES.index(n) for n in ("th3", "phi3"))
+    >>> tilt = np.degrees(np.arccos(np.cos(res.y[th3]) * np.cos(res.y[phi3])))
+    >>> res.status, bool(tilt.max() > 120.0)
+    (0, True)
     """
     form = _attitude.check_attitude(attitude)
     chosen = _system(system)
