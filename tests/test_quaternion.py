@@ -366,3 +366,32 @@ def test_the_tangent_jacobian_past_90_degrees_matches_differences() -> None:
         down, _ = _core.rhs(core, np.ascontiguousarray(yq - h * e[:, k]), 0.0)
         column = p @ (up - down) / (2 * h)
         assert np.abs(column - tangent[:, k]).max() < 1e-8, NAMES[k]
+
+
+def test_winds_that_vary_in_space_read_the_quaternion_layouts_position() -> None:
+    # A shear and a gust by altitude: the wind is looked up where each body is, which the
+    # quaternion layout keeps at other indices; in lanes too.
+    s = ps.paper_sample(aero="cubic")
+    y0 = ps.released_state(s, 60.0, pitch_deg=5.0)
+    wind = ps.wind.PowerLaw(0.1, h_ref=10.0, exponent=1 / 7) + ps.wind.CosineGust(
+        0.05, 90.0, onset=40.0, rise=5.0, hold=0.0, fall=5.0, trigger="altitude"
+    )
+    t = np.linspace(0.0, 40.0, 21)
+    kw: dict[str, Any] = {"t_eval": t, "wind": wind, **TIGHT}
+    e = ps.simulate(s, (0.0, 40.0), y0, **kw)
+    q = ps.simulate(s, (0.0, 40.0), y0, attitude="quaternion", **kw)
+    assert e.status == q.status == 0
+    assert np.abs(e.y - q.y).max() < 1e-8
+    lanes = ps.simulate_batch(s, (0.0, 40.0), y0, attitude="quaternion", **kw)
+    assert np.nanmax(np.abs(lanes.y[0] - e.y)) < 1e-8
+
+
+def test_a_quaternion_run_takes_y0_in_its_own_layout() -> None:
+    s = ps.paper_sample(aero="cubic")
+    y0 = ps.pitched_state(s, 5.0)
+    yq = _attitude.to_quaternion(y0, NAMES)
+    a = ps.simulate(s, (0.0, 20.0), y0, attitude="quaternion")
+    b = ps.simulate(s, (0.0, 20.0), yq, attitude="quaternion")
+    assert a == b
+    with pytest.raises(ps.ParameterError, match="y0"):
+        ps.simulate(s, (0.0, 1.0), yq[:-1], attitude="quaternion")
