@@ -395,3 +395,22 @@ def test_a_quaternion_run_takes_y0_in_its_own_layout() -> None:
     assert a == b
     with pytest.raises(ps.ParameterError, match="y0"):
         ps.simulate(s, (0.0, 1.0), yq[:-1], attitude="quaternion")
+
+
+def test_quaternion_trims_are_the_euler_ones() -> None:
+    # The Newton solve in the tangent space finds the same trims (gauge-invariant
+    # quantities to rounding): the table canopy's glide from a disturbed guess, and the
+    # cubic sample's trim from a payload at 100°, whose iterates cross 90°.
+    from .test_table_trim import SYSTEM
+
+    cubic = ps.paper_sample(aero="cubic")
+    glide = ps.trims(SYSTEM, (0.0, 1.2), n_starts=7)[1]
+    for system, guess in ((SYSTEM, glide.state + 0.01), (cubic, released_at(cubic, 100.0))):
+        e = ps.trim(system, guess)
+        q = ps.trim(system, guess, attitude="quaternion")
+        assert q.residual_norm < 1e-12
+        for name in ("alpha1", "alpha3", "glide_angle", "descent_speed", "tilt1", "tilt3"):
+            assert getattr(q, name) == pytest.approx(getattr(e, name), abs=1e-12), name
+    assert ps.trim(cubic, attitude="quaternion").iterations == 0
+    with pytest.raises(ps.ParameterError, match="attitude"):
+        ps.trim(cubic, attitude="quat")

@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from . import _layout as layout
+from ._attitude import check_attitude
 from ._errors import (
     ParameterError,
     SimulationError,
@@ -315,6 +316,7 @@ def trim(
     tol: float = DEFAULT_TOL,
     max_iter: int = 200,
     wind: WindPart | None = None,
+    attitude: str = "euler",
 ) -> Trim:
     """A steady state of ``system`` near ``guess``, by Gauss–Newton on the exact Jacobian.
 
@@ -345,6 +347,14 @@ def trim(
         motion is made steady at the guess's position, with the air as it is there (the
         position is held): a steady shear changes the trim, which then holds only
         instantaneously, as the bodies descend through the field. Time (for a gust) is 0.
+    attitude : {"euler", "quaternion"}, default "euler"
+        The coordinates of the Newton solve (docs/theory.md §5.3). "quaternion" solves in
+        the tangent space of the quaternion model (the Jacobian of
+        ``ps.jacobian(..., attitude="quaternion")``), its steps rotations of each body, so
+        no iterate meets the Euler angles' singularity; the gauge is held by keeping each
+        step orthogonal to the symmetries (the joint heading, each body's spin), so the
+        trim found may differ from the Euler solve's by such a symmetry. The trim is
+        returned in the Euler layout.
 
     Returns
     -------
@@ -384,12 +394,16 @@ def trim(
     (0, 0.0, -0.2, 1.0)
     """
     system = _system(system)
+    form = check_attitude(attitude)
     if len(system.state_names) != len(STATE_NAMES):
         # A lagged system's trims are its quasi-steady twin's, each lag settled on its
         # crossflow (docs/theory.md §5.2): linearize settles them from Wolf's states.
         start = None if guess is None else _wolfs_state(system, guess, "guess")
-        found = trim(system._quasi_steady(), start, tol=tol, max_iter=max_iter, wind=wind)
+        twin = system._quasi_steady()
+        found = trim(twin, start, tol=tol, max_iter=max_iter, wind=wind, attitude=form)
         return replace(found, system=system)
+    if form == "quaternion":
+        return _quaternion_trim(system, guess, tol, max_iter, wind)
     core = _core_for(system, wind)
     y = reference_state(system) if guess is None else _finite_state(guess, "guess").copy()
     if guess is None:
@@ -455,6 +469,139 @@ def trim(
         y, r = trial, r_trial
         norm = _norm(r)
     return _trim_from(system, y, norm, iterations, core, wind)
+
+
+def _quaternion_trim(
+    system: System, guess: ArrayLike | None, tol: float, max_iter: int, wind: WindPart | None
+) -> Trim:
+    """:func:`trim` in the tangent space of the quaternion model (docs/theory.md §5.3)."""
+    from . import _attitude
+
+    core = _core_for(system, wind)
+    y = reference_state(system) if guess is None else _finite_state(guess, "guess").copy()
+    if guess is None:
+        y = _in_wind(core, system, y)
+    tol = check_positive("tol", tol)
+    max_iter = check_int("max_iter", max_iter, minimum=1, maximum=100_000)
+    quat = _attitude.QUAT_NAMES
+    qcore = core.with_attitude("quaternion")
+    yq = _attitude.to_quaternion(y, STATE_NAMES)
+
+    def residuals(state: FloatArray) -> FloatArray | None:
+        # The tangent derivative (velocities' and rates' rates, each body's rates (p, q, 0)
+        # from 2 vec(q̄ ⊗ q')) and the constraint, which reads B only.
+        dy, _ = _core.rhs(qcore, np.ascontiguousarray(state))
+        _, p = _attitude.tangent_maps(state, quat)
+        c = _core.constraint_residual(core, _attitude.to_euler(state, quat))
+        out = np.concatenate([(p @ np.asarray(dy))[_FULL], c])
+        return out if np.all(np.isfinite(out)) else None
+
+    def moved(state: FloatArray, step: FloatArray) -> FloatArray:
+        # Velocities and rates add; each body turns by its rotation vector, q ⊗ exp(δθ/2).
+        e, _ = _attitude.tangent_maps(state, quat)
+        full = np.zeros(len(STATE_NAMES))
+        full[_FULL] = step
+        out = state + e @ full  # first order, then exactly on the sphere:
+        for j in "123":
+            rows = [quat.index(f"q{c}{j}") for c in "wxyz"]
+            delta = np.array([full[STATE_NAMES.index(a + j)] for a in ("phi", "th", "psi")])
+            angle = float(np.linalg.norm(delta))
+            turn = np.concatenate(
+                ([math.cos(0.5 * angle)], np.sinc(angle / (2 * math.pi)) * 0.5 * delta)
+            )
+            out[rows] = _attitude._left(state[rows]) @ turn
+            out[rows] /= np.linalg.norm(out[rows])
+        return out
+
+    def constraint_jacobian_tangent(state: FloatArray) -> FloatArray:
+        # c is smooth in the rotation vectors: central differences (h = 1e-7; the Newton
+        # iteration needs a Jacobian, its residual is exact).
+        h = 1e-7
+        out = np.zeros((3, len(DYNAMIC_NAMES)))
+        for k in range(len(DYNAMIC_NAMES)):
+            step = np.zeros(len(DYNAMIC_NAMES))
+            step[k] = h
+            up = _core.constraint_residual(core, _attitude.to_euler(moved(state, step), quat))
+            down = _core.constraint_residual(core, _attitude.to_euler(moved(state, -step), quat))
+            out[:, k] = (np.asarray(up) - np.asarray(down)) / (2 * h)
+        return out
+
+    def gauge(state: FloatArray) -> FloatArray:
+        # The symmetries as tangent directions: the joint heading (each body's rotation
+        # vector Bᵀ e_z), and each body's spin about its axis (e_z, with its body-axis
+        # velocity and rates turned: (u, v)' = (v, −u), (p, q)' = (q, −p)).
+        e_state = _attitude.to_euler(state, quat)
+        heading = np.zeros(len(STATE_NAMES))
+        spins = []
+        for j in "123":
+            rows = [quat.index(f"q{c}{j}") for c in "wxyz"]
+            b = _core_rotation(state[rows])
+            for a, k in (("phi", 0), ("th", 1), ("psi", 2)):
+                heading[STATE_NAMES.index(a + j)] = b[2, k]
+            spin = np.zeros(len(STATE_NAMES))
+            spin[STATE_NAMES.index("psi" + j)] = 1.0
+            pairs = [("p", "q")] + ([("u", "v")] if j != "2" else [])
+            for x, yname in pairs:
+                spin[STATE_NAMES.index(x + j)] = e_state[STATE_NAMES.index(yname + j)]
+                spin[STATE_NAMES.index(yname + j)] = -e_state[STATE_NAMES.index(x + j)]
+            spins.append(spin)
+        g = np.array([heading, *spins]).T[_FULL]
+        fixing: FloatArray = _orthonormal_columns(g).T
+        return fixing
+
+    r = residuals(yq)
+    if r is None:
+        raise ParameterError(
+            f"guess = {_short(y.tolist())} is out of range: the model is not finite there"
+        )
+    norm, iterations, polish = _norm(r), 0, 0
+    while norm > tol or (0.0 < norm and polish < _POLISH):
+        if norm <= tol:
+            polish += 1
+        elif iterations == max_iter:
+            raise _not_converged(norm, iterations, tol, y, "max_iter reached")
+        e, p = _attitude.tangent_maps(yq, quat)
+        ambient = _core.jacobian(qcore, np.ascontiguousarray(yq), 0.0, True)
+        jac = (p @ ambient @ e)[np.ix_(_FULL, _FULL)]
+        fixing = gauge(yq)
+        matrix = np.vstack([jac, constraint_jacobian_tangent(yq), fixing])
+        rhs = np.concatenate([r, np.zeros(fixing.shape[0])])
+        step = -np.linalg.lstsq(matrix, rhs, rcond=None)[0]
+        if polish:
+            trial = moved(yq, step)
+            r_trial = residuals(trial)
+            if not _norm(r_trial) <= 0.5 * norm:
+                break
+            yq, r, norm = trial, r_trial, _norm(r_trial)
+            continue
+        iterations += 1
+        t, merit = 1.0, _merit(r)
+        while True:
+            trial = moved(yq, t * step)
+            r_trial = residuals(trial)
+            if _merit(r_trial) <= (1.0 - 1e-4 * t) * merit:
+                break
+            t *= 0.5
+            if t < 1e-10:
+                raise _not_converged(
+                    norm, iterations, tol, y, "no step along the Gauss–Newton direction reduces it"
+                )
+        yq, r = trial, r_trial
+        norm = _norm(r)
+    y = _attitude.to_euler(yq, quat)
+    return _trim_from(system, y, norm, iterations, core, wind)
+
+
+def _core_rotation(q: FloatArray) -> FloatArray:
+    """B of the quaternion q (w, x, y, z), any norm."""
+    w, x, y, z = (float(v) for v in q / np.linalg.norm(q))
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def _in_wind(core: CoreSystem, system: System, y: FloatArray) -> FloatArray:
