@@ -14,7 +14,7 @@ Correctness beats speed here; the benchmarks use it as their baseline.
 
 from __future__ import annotations
 
-from . import critical, elastic, orbits, wind
+from . import critical, elastic, orbits, quaternion, wind
 from .integrate import GroundEvent, SimulationResult, angle_event, simulate
 from .linear import LINEAR_STATE_NAMES, LinearAnalysis, linear_analysis
 from .model import (
@@ -56,6 +56,7 @@ __all__ = [
     "paper_sample",
     "pitched_state",
     "quasi_steady",
+    "quaternion",
     "reference_state",
     "rhs",
     "riser_force",
