@@ -48,16 +48,25 @@ def euler_names(quat_names: tuple[str, ...]) -> tuple[str, ...]:
     return layout.NAMES if len(quat_names) == len(QUAT_NAMES) else layout.LAGGED_NAMES
 
 
-def to_quaternion(y: FloatArray, names: tuple[str, ...]) -> FloatArray:
-    """The states ``y`` (rows ordered as the Euler layout ``names``; shape (n,) or (n, m))
-    in the quaternion layout."""
-    y = np.asarray(y, dtype=np.float64)
-    out_names = quaternion_names(names)
+def _carried(
+    y: FloatArray, names: tuple[str, ...], out_names: tuple[str, ...]
+) -> tuple[FloatArray, dict[str, int]]:
+    """``y``'s rows in the layout ``out_names``, those both layouts name copied (the
+    attitude rows left for the caller), and the row of each name in ``names``."""
     out = np.empty((len(out_names), *y.shape[1:]))
     where = {n: i for i, n in enumerate(names)}
     for i, n in enumerate(out_names):
         if n in where:
             out[i] = y[where[n]]
+    return out, where
+
+
+def to_quaternion(y: FloatArray, names: tuple[str, ...]) -> FloatArray:
+    """The states ``y`` (rows ordered as the Euler layout ``names``; shape (n,) or (n, m))
+    in the quaternion layout."""
+    y = np.asarray(y, dtype=np.float64)
+    out_names = quaternion_names(names)
+    out, where = _carried(y, names, out_names)
     for j in _BODIES:
         half = [0.5 * y[where[a + j]] for a in ("psi", "th", "phi")]
         (sp, st, sf), (cp, ct, cf) = (np.sin(half), np.cos(half))
@@ -77,11 +86,7 @@ def to_euler(y: FloatArray, names: tuple[str, ...]) -> FloatArray:
     Euler layout, each body's angles derived from its quaternion (any norm)."""
     y = np.asarray(y, dtype=np.float64)
     out_names = euler_names(names)
-    out = np.empty((len(out_names), *y.shape[1:]))
-    where = {n: i for i, n in enumerate(names)}
-    for i, n in enumerate(out_names):
-        if n in where:
-            out[i] = y[where[n]]
+    out, where = _carried(y, names, out_names)
     for j in _BODIES:
         w, x, yy, z = (y[where[f"q{c}{j}"]] for c in "wxyz")
         s = 2.0 / (w * w + x * x + yy * yy + z * z)

@@ -21,6 +21,7 @@ the least-squares (minimum-norm where rank-deficient) solution of the linearised
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -423,51 +424,27 @@ def trim(
     )
     fixing = np.zeros((len(gauge), len(DYNAMIC_NAMES)))
     fixing[np.arange(len(gauge)), gauge] = 1.0
-    norm = _norm(r)
-    iterations = 0
-    polish = 0
-    # Past tol, up to _POLISH more steps while each at least halves the residual: the
-    # residual bounds the state's error only through the Jacobian's scale (a heavy body's
-    # w' moves by 2 C_T δw / (k r)), and Newton's next step costs little.
-    while norm > tol or (0.0 < norm and polish < _POLISH):
-        if norm <= tol:
-            polish += 1
-        elif iterations == max_iter:
-            raise _not_converged(norm, iterations, tol, y, "max_iter reached")
-        jac = _core.jacobian(core, y, 0.0, False)
-        if not np.all(np.isfinite(jac)):
-            raise _not_converged(norm, iterations, tol, y, "the Jacobian is not finite there")
-        matrix = np.vstack([jac, constraint_jacobian(system, y), fixing])
-        rhs = np.concatenate([r, np.zeros(len(gauge))])
-        step = -np.linalg.lstsq(matrix, rhs, rcond=None)[0]
-        if polish:
-            trial = y.copy()
-            trial[_FULL] += step
-            r_trial = _residuals(core, trial)
-            if not _norm(r_trial) <= 0.5 * norm:
-                break
-            y, r, norm = trial, r_trial, _norm(r_trial)
-            continue
-        iterations += 1
-        # Backtrack until the residual falls (a step that overshoots a trim, or crosses
-        # θ = ±90° where the model is not finite, is halved).
-        t = 1.0
-        merit = _merit(r)
-        while True:
-            trial = y.copy()
-            trial[_FULL] += t * step
-            r_trial = _residuals(core, trial)
-            # Armijo's condition on ½‖r‖², whose slope along the step is −‖r‖² where the
-            # linearised equations are solved exactly.
-            if _merit(r_trial) <= (1.0 - 1e-4 * t) * merit:
-                break
-            t *= 0.5
-            if t < 1e-10:
-                raise _not_converged(
-                    norm, iterations, tol, y, "no step along the Gauss–Newton direction reduces it"
-                )
-        y, r = trial, r_trial
-        norm = _norm(r)
+
+    def moved(state: FloatArray, step: FloatArray) -> FloatArray:
+        out: FloatArray = state.copy()
+        out[_FULL] += step
+        return out
+
+    def equations(state: FloatArray, r: FloatArray) -> tuple[FloatArray, FloatArray]:
+        jac = _core.jacobian(core, state, 0.0, False)
+        matrix: FloatArray = np.vstack([jac, constraint_jacobian(system, state), fixing])
+        return matrix, np.concatenate([r, np.zeros(len(gauge))])
+
+    y, norm, iterations = _gauss_newton(
+        y,
+        r,
+        lambda state: _residuals(core, state),
+        moved,
+        equations,
+        lambda state: state,
+        tol=tol,
+        max_iter=max_iter,
+    )
     return _trim_from(system, y, norm, iterations, core, wind)
 
 
@@ -554,40 +531,25 @@ def _quaternion_trim(
         raise ParameterError(
             f"guess = {_short(y.tolist())} is out of range: the model is not finite there"
         )
-    norm, iterations, polish = _norm(r), 0, 0
-    while norm > tol or (0.0 < norm and polish < _POLISH):
-        if norm <= tol:
-            polish += 1
-        elif iterations == max_iter:
-            raise _not_converged(norm, iterations, tol, y, "max_iter reached")
-        e, p = _attitude.tangent_maps(yq, quat)
-        ambient = _core.jacobian(qcore, np.ascontiguousarray(yq), 0.0, True)
+
+    def equations(state: FloatArray, r: FloatArray) -> tuple[FloatArray, FloatArray]:
+        e, p = _attitude.tangent_maps(state, quat)
+        ambient = _core.jacobian(qcore, np.ascontiguousarray(state), 0.0, True)
         jac = (p @ ambient @ e)[np.ix_(_FULL, _FULL)]
-        fixing = gauge(yq)
-        matrix = np.vstack([jac, constraint_jacobian_tangent(yq), fixing])
-        rhs = np.concatenate([r, np.zeros(fixing.shape[0])])
-        step = -np.linalg.lstsq(matrix, rhs, rcond=None)[0]
-        if polish:
-            trial = moved(yq, step)
-            r_trial = residuals(trial)
-            if not _norm(r_trial) <= 0.5 * norm:
-                break
-            yq, r, norm = trial, r_trial, _norm(r_trial)
-            continue
-        iterations += 1
-        t, merit = 1.0, _merit(r)
-        while True:
-            trial = moved(yq, t * step)
-            r_trial = residuals(trial)
-            if _merit(r_trial) <= (1.0 - 1e-4 * t) * merit:
-                break
-            t *= 0.5
-            if t < 1e-10:
-                raise _not_converged(
-                    norm, iterations, tol, y, "no step along the Gauss–Newton direction reduces it"
-                )
-        yq, r = trial, r_trial
-        norm = _norm(r)
+        fixing = gauge(state)
+        matrix = np.vstack([jac, constraint_jacobian_tangent(state), fixing])
+        return matrix, np.concatenate([r, np.zeros(fixing.shape[0])])
+
+    yq, norm, iterations = _gauss_newton(
+        yq,
+        r,
+        residuals,
+        moved,
+        equations,
+        lambda state: _attitude.to_euler(state, quat),
+        tol=tol,
+        max_iter=max_iter,
+    )
     y = _attitude.to_euler(yq, quat)
     return _trim_from(system, y, norm, iterations, core, wind)
 
@@ -609,6 +571,68 @@ def _in_wind(core: CoreSystem, system: System, y: FloatArray) -> FloatArray:
     it, so that its velocity relative to the air is ``y``'s."""
     winds = _winds_at(core, system, y, 0.0)
     return y if winds is None else _moved_by_wind(y, winds)
+
+
+def _gauss_newton(
+    y: FloatArray,
+    r: FloatArray,
+    residuals: Callable[[FloatArray], FloatArray | None],
+    moved: Callable[[FloatArray, FloatArray], FloatArray],
+    equations: Callable[[FloatArray, FloatArray], tuple[FloatArray, FloatArray]],
+    reported: Callable[[FloatArray], FloatArray],
+    *,
+    tol: float,
+    max_iter: int,
+) -> tuple[FloatArray, float, int]:
+    """Gauss–Newton from ``y`` (residuals ``r``) to a residual max norm ≤ ``tol``: the last
+    iterate, its norm and the iterations taken. ``equations(y, r)`` is the least-squares
+    system (the Jacobian with its gauge rows) of the step, ``moved(y, step)`` takes it, and
+    ``reported(y)`` is the iterate a TrimError reports (ordered as STATE_NAMES)."""
+    norm, iterations, polish = _norm(r), 0, 0
+    # Past tol, up to _POLISH more steps while each at least halves the residual: the
+    # residual bounds the state's error only through the Jacobian's scale (a heavy body's
+    # w' moves by 2 C_T δw / (k r)), and Newton's next step costs little.
+    while norm > tol or (0.0 < norm and polish < _POLISH):
+        if norm <= tol:
+            polish += 1
+        elif iterations == max_iter:
+            raise _not_converged(norm, iterations, tol, reported(y), "max_iter reached")
+        matrix, rhs = equations(y, r)
+        if not np.all(np.isfinite(matrix)):
+            raise _not_converged(
+                norm, iterations, tol, reported(y), "the Jacobian is not finite there"
+            )
+        step = np.asarray(-np.linalg.lstsq(matrix, rhs, rcond=None)[0], dtype=np.float64)
+        if polish:
+            trial = moved(y, step)
+            r_trial = residuals(trial)
+            if r_trial is None or not _norm(r_trial) <= 0.5 * norm:
+                break
+            y, r, norm = trial, r_trial, _norm(r_trial)
+            continue
+        iterations += 1
+        # Backtrack until the residual falls (a step that overshoots a trim, or crosses
+        # θ = ±90° where the model is not finite, is halved).
+        t, merit = 1.0, _merit(r)
+        while True:
+            trial = moved(y, t * step)
+            r_trial = residuals(trial)
+            # Armijo's condition on ½‖r‖², whose slope along the step is −‖r‖² where the
+            # linearised equations are solved exactly.
+            if r_trial is not None and _merit(r_trial) <= (1.0 - 1e-4 * t) * merit:
+                break
+            t *= 0.5
+            if t < 1e-10:
+                raise _not_converged(
+                    norm,
+                    iterations,
+                    tol,
+                    reported(y),
+                    "no step along the Gauss–Newton direction reduces it",
+                )
+        y, r = trial, r_trial
+        norm = _norm(r)
+    return y, norm, iterations
 
 
 def _not_converged(norm: float, iterations: int, tol: float, y: FloatArray, why: str) -> TrimError:
